@@ -1,0 +1,4 @@
+use criterion::{criterion_group, criterion_main, Criterion};
+fn bench(_c: &mut Criterion) {}
+criterion_group!(benches, bench);
+criterion_main!(benches);

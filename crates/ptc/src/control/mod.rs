@@ -1,0 +1,1 @@
+//! Infinite-time controllers (ITCs) and the prescribed-time transform.

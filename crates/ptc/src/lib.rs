@@ -1,0 +1,30 @@
+//! # ptc — prescribed-time control of Euler–Lagrange systems
+//!
+//! This crate implements the method of Shakouri & Assadian, *Prescribed-time control for perturbed
+//! Euler–Lagrange systems with obstacle avoidance*: design an ordinary, asymptotically stable
+//! infinite-time controller (ITC) `u = f(q̇, q)` for the nominal plant
+//! `M(q)q̈ + C(q̇,q)q̇ + g(q) = u + d` (eqs. 1–2), then obtain the prescribed-time controller (PTC)
+//! by the substitution of eq. 19 through a time-scale function `κ ∈ K1(τ)` (Definition 1).
+//!
+//! The modules follow the method's data flow:
+//! - [`mapping`]: time-scale functions `κ` and their inverses `μ` (Definition 1, Lemma 1, eqs. 29, 30,
+//!   30p, A-7).
+//! - [`plant`]: Euler–Lagrange models (the [`plant::EulerLagrange`] trait, eqs. 33–35, the textbook
+//!   two-link arm, URDF manipulators).
+//! - [`control`]: ITCs (eqs. 36, 37, Corollary 2's ITC, obstacle avoidance) and the prescribed-time
+//!   transform with switching (eqs. 19, 26p, 26pp), plus the closed forms of Corollaries 1 and 2.
+//! - [`sim`]: closed-loop simulation, disturbances, integrators, Monte Carlo.
+//! - [`design`]: Lyapunov equation, Godunov's bound (Lemma A-1), eq. A-7, Assumption 1,
+//!   output assessment (Theorem 3), torque bounds and Algorithm 1.
+//!
+//! Everything is in SI units: angles in rad, time in s, torque in N·m.
+#![warn(missing_docs)]
+
+pub mod control;
+pub mod design;
+pub mod error;
+pub mod mapping;
+pub mod plant;
+pub mod sim;
+
+pub use error::{Error, Result};

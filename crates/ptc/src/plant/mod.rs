@@ -1,0 +1,38 @@
+//! Euler–Lagrange models `M(q)q̈ + C(q̇,q)q̇ + g(q) = u + d` (eqs. 1–2).
+//!
+//! Every model writes into caller-provided buffers and must not allocate per call, so that the same
+//! object serves a 1 kHz control loop and a Monte Carlo study. Models that need scratch space keep it
+//! inside (the Pinocchio `Model`/`Data` split: an immutable description shared by `Arc`, and a mutable
+//! workspace owned by each evaluator), which is why evaluation takes `&mut self`.
+
+use nalgebra::DMatrix;
+
+mod forward;
+mod two_link_paper;
+mod two_link_planar;
+pub mod urdf;
+
+pub use forward::ForwardDynamics;
+pub use two_link_paper::TwoLinkPaper;
+pub use two_link_planar::TwoLinkPlanar;
+
+/// An Euler–Lagrange system (eq. 1): inertia `M(q)`, Coriolis/centrifugal matrix `C(q̇,q)` and
+/// gravity `g(q)`.
+///
+/// Vectors are slices of length [`EulerLagrange::dof`]; matrices are `dof × dof` and are overwritten.
+pub trait EulerLagrange: Send {
+    /// Number of degrees of freedom `n`.
+    fn dof(&self) -> usize;
+    /// Writes the inertia matrix `M(q)` (symmetric positive definite) into `m`.
+    fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>);
+    /// Writes the Coriolis/centrifugal matrix `C(q̇,q)` into `c`.
+    fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>);
+    /// Writes the gravity torque `g(q)` into `g`.
+    fn gravity(&mut self, q: &[f64], g: &mut [f64]);
+    /// Writes `C(q̇,q)q̇` into `out`.
+    fn coriolis_times_velocity(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]);
+    /// Writes the non-linear effects `C(q̇,q)q̇ + g(q)` into `out`.
+    fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]);
+    /// A short human-readable name of the model.
+    fn name(&self) -> &str;
+}

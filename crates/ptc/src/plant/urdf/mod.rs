@@ -1,0 +1,1 @@
+//! Manipulators from URDF: rigid-body algorithms (CRBA, RNEA) over kinematic trees.

@@ -1,0 +1,3 @@
+//! placeholder
+/// Dormand–Prince 5(4).
+pub struct Dopri5;

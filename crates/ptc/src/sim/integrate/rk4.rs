@@ -1,0 +1,3 @@
+//! placeholder
+/// RK4.
+pub struct Rk4;

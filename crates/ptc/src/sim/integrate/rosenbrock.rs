@@ -1,0 +1,3 @@
+//! placeholder
+/// Rodas4.
+pub struct Rodas4;

@@ -1,0 +1,3 @@
+//! Closed-loop simulation, disturbances and Monte Carlo studies.
+
+pub mod integrate;
