@@ -1,3 +1,174 @@
-mod plot;
+//! `ptc`: prescribed-time control of Euler–Lagrange systems from the command line.
+//!
+//! A thin shell over the `ptc` library: scenario files (TOML), simulations, Monte Carlo studies,
+//! figures, design tools and robot models.
 
-fn main() {}
+mod figures;
+mod model_cmd;
+mod plot;
+mod robots;
+mod run;
+mod scenario;
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use scenario::Scenario;
+use std::path::PathBuf;
+
+/// Prescribed-time control of Euler–Lagrange systems (Shakouri & Assadian).
+///
+/// A prescribed-time controller (PTC) drives a robot to its goal at a time τ you choose, whatever the
+/// initial state, rejecting disturbances whose bound nobody knows. It is obtained from an ordinary
+/// controller (the ITC) by the time-scale substitution of the paper's eq. 19.
+#[derive(Parser)]
+#[command(name = "ptc", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario: ITC and PTC, nominal and disturbed, a Monte Carlo study, CSV files,
+    /// summary.json and the figure.
+    ///
+    /// Without a file it runs the built-in scenario `paper-fig2` (the paper's Section IV-B example and
+    /// its Fig. 2). Outputs go to `ptc-out/<scenario>` unless `--out` is given.
+    Run {
+        /// Scenario file (TOML), or the name of a built-in scenario (see `ptc scenarios`).
+        scenario: Option<String>,
+        /// Output directory (default: ptc-out/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Number of disturbed Monte Carlo runs per controller (overrides the scenario).
+        #[arg(long)]
+        runs: Option<usize>,
+        /// Seed of the Monte Carlo study (overrides the scenario); run i uses a seed derived from it
+        /// and i, so results do not depend on the thread count.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar and no report on standard output.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// List the built-in scenarios.
+    Scenarios,
+    /// Built-in scenarios: `ptc scenario show NAME` prints one as TOML to copy and edit.
+    Scenario {
+        #[command(subcommand)]
+        action: ScenarioAction,
+    },
+    /// Load a robot from its URDF and print its model; `--check REF.json` compares its dynamics with
+    /// reference values (e.g. from Pinocchio) and exits non-zero above the tolerance.
+    Model {
+        /// URDF file, or `builtin:panda` / `builtin:double-pendulum`.
+        urdf: String,
+        /// Reference file: {"joints", "gravity", "samples": [{"q","v","a","M","C","g","nle","tau"}]}.
+        #[arg(long)]
+        check: Option<PathBuf>,
+        /// Largest relative error accepted by --check.
+        #[arg(long, default_value_t = 1e-9)]
+        tol: f64,
+    },
+}
+
+#[derive(Subcommand)]
+enum ScenarioAction {
+    /// Print a built-in scenario as TOML.
+    Show {
+        /// Name of the built-in scenario.
+        name: String,
+    },
+}
+
+fn load_scenario(arg: Option<&str>) -> Result<Scenario> {
+    match arg {
+        None => Scenario::builtin("paper-fig2"),
+        Some(s) => {
+            let p = PathBuf::from(s);
+            if p.exists() {
+                Scenario::from_file(&p)
+            } else if scenario::BUILTIN.iter().any(|(n, _)| *n == s) {
+                Scenario::builtin(s)
+            } else {
+                bail!("`{s}` is neither a scenario file nor a built-in scenario (see `ptc scenarios`)")
+            }
+        }
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    match real_main() {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn real_main() -> Result<std::process::ExitCode> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { scenario, out, runs, seed, threads, quiet } => {
+            let mut sc = load_scenario(scenario.as_deref())?;
+            if let Some(r) = runs {
+                sc.monte_carlo.runs = r;
+            }
+            if let Some(s) = seed {
+                sc.monte_carlo.seed = s;
+            }
+            let out = out.unwrap_or_else(|| PathBuf::from("ptc-out").join(&sc.name));
+            let mut pool = rayon::ThreadPoolBuilder::new();
+            if let Some(t) = threads {
+                if t == 0 {
+                    bail!("--threads must be at least 1");
+                }
+                pool = pool.num_threads(t);
+            }
+            let pool = pool.build().context("cannot start the worker threads")?;
+            let res = pool.install(|| run::run(&sc, &run::RunOptions { out, quiet }))?;
+            if res.failures.is_empty() {
+                Ok(std::process::ExitCode::SUCCESS)
+            } else {
+                for f in &res.failures {
+                    eprintln!("error: {f} (the trajectory up to then is written)");
+                }
+                Ok(std::process::ExitCode::from(1))
+            }
+        }
+        Command::Scenarios => {
+            for (name, text) in scenario::BUILTIN {
+                let sc = Scenario::from_toml(text, name, std::path::Path::new("."))?;
+                println!("{name:<18} {}", sc.description);
+            }
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+        Command::Scenario { action: ScenarioAction::Show { name } } => {
+            match scenario::BUILTIN.iter().find(|(n, _)| *n == name) {
+                Some((_, text)) => print!("{text}"),
+                None => bail!(
+                    "no built-in scenario `{name}`; the built-ins are: {}",
+                    scenario::BUILTIN.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+                ),
+            }
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+        Command::Model { urdf, check, tol } => {
+            let model = robots::load(&urdf, std::path::Path::new("."))?;
+            print!("{}", model_cmd::describe(&model));
+            if let Some(reference) = check {
+                let report = model_cmd::check(&model, &reference, tol)?;
+                println!("{report}");
+                if !report.passed(tol) {
+                    eprintln!("error: largest relative error above --tol = {tol:e}");
+                    return Ok(std::process::ExitCode::from(1));
+                }
+            }
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+    }
+}

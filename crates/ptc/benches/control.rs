@@ -1,4 +1,41 @@
-use criterion::{criterion_group, criterion_main, Criterion};
-fn bench(_c: &mut Criterion) {}
+//! One PTC torque evaluation for the paper's two-link example (eq. 36 ITC with joint limits, eq. 29
+//! map, time switching at 19 s).
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use ptc::control::*;
+use ptc::mapping::FractionalPolynomial;
+use ptc::plant::TwoLinkPaper;
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+fn bench(c: &mut Criterion) {
+    let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &[90.0 * DEG, 0.0], true).unwrap();
+    let jl = JointLimits::new(
+        2,
+        vec![JointLimit { joint: 1, q_min: -3.0 * DEG, q_max: 3.0 * DEG, rho: 0.5 * DEG, eta: 1e-9 }],
+    )
+    .unwrap();
+    let mut ptc = PrescribedTime::new(
+        TwoLinkPaper::default(),
+        pd.plus(jl),
+        FractionalPolynomial::paper_example(),
+        0.0,
+        Switching::time(1.0),
+    )
+    .unwrap();
+    let mut u = [0.0; 2];
+    let mut t = 0.0;
+    c.bench_function("ptc_torque_paper_example", |b| {
+        b.iter(|| {
+            t += 1e-4;
+            if t > 18.0 {
+                t = 0.0;
+            }
+            ptc.torque(black_box(t), black_box(&[0.7, 2.7 * DEG]), black_box(&[0.3, -0.01]), &mut u);
+            black_box(u);
+        })
+    });
+}
+
 criterion_group!(benches, bench);
 criterion_main!(benches);

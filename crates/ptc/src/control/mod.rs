@@ -1,1 +1,185 @@
-//! Infinite-time controllers (ITCs) and the prescribed-time transform.
+//! Infinite-time controllers (ITCs) `u = f(q̇, q)` and the prescribed-time transform (eqs. 19, 26p).
+//!
+//! An ITC is anything implementing [`Itc`]; terms compose by addition ([`ItcSum`], or the `+`-like
+//! [`Itc::plus`]), so eq. 36 is written as `PdGravity + JointLimits`. A controller used in a loop or
+//! a simulation implements [`Controller`]: [`PrescribedTime`] (eq. 19 with the switching of eq. 26p),
+//! the closed forms [`GainScheduledPd`] (Corollary 1) and [`FeedbackLinearizingPtc`] (Corollary 2),
+//! and [`ItcController`], which runs an ITC on its own.
+
+use crate::plant::EulerLagrange;
+
+mod computed_torque;
+mod corollaries;
+mod joint_limits;
+mod matrix;
+mod pd_gravity;
+mod prescribed;
+mod switching;
+
+pub use computed_torque::ComputedTorque;
+pub use corollaries::{FeedbackLinearizingPtc, GainScheduledPd};
+pub use joint_limits::{JointLimit, JointLimits};
+pub use matrix::check_negative_definite;
+pub use pd_gravity::PdGravity;
+pub use prescribed::{ItcController, PrescribedTime};
+pub use switching::{Phase, SwitchClock, Switching};
+
+/// An infinite-time controller `u = f(q̇, q)` for the nominal model `P` (Section II, eq. 3's `f`).
+///
+/// Implementations *add* their torque to `out`, so terms compose without scratch buffers; they must
+/// not allocate.
+pub trait Itc<P: EulerLagrange + ?Sized>: Send {
+    /// Number of degrees of freedom.
+    fn dof(&self) -> usize;
+    /// The goal `q_d` the ITC stabilises, if it has one (used by state switching, eq. 26pp).
+    fn goal(&self) -> Option<&[f64]>;
+    /// Adds `f(q̇, q)` to `out`. `model` is the nominal model (for `g`, `M`, `C` as needed).
+    fn add_torque(&mut self, model: &mut P, q: &[f64], qd: &[f64], out: &mut [f64]);
+    /// Writes `f(q̇, q)` into `out`.
+    fn torque(&mut self, model: &mut P, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        self.add_torque(model, q, qd, out);
+    }
+    /// The sum of this ITC and `other` (e.g. eq. 36 = PD + g + γ).
+    fn plus<B: Itc<P>>(self, other: B) -> ItcSum<Self, B>
+    where
+        Self: Sized,
+    {
+        ItcSum { a: self, b: other }
+    }
+}
+
+/// The sum `f = f_a + f_b` of two ITC terms. The goal is `a`'s, or `b`'s if `a` has none.
+#[derive(Debug, Clone)]
+pub struct ItcSum<A, B> {
+    /// First term.
+    pub a: A,
+    /// Second term.
+    pub b: B,
+}
+
+impl<P: EulerLagrange + ?Sized, A: Itc<P>, B: Itc<P>> Itc<P> for ItcSum<A, B> {
+    fn dof(&self) -> usize {
+        self.a.dof()
+    }
+    fn goal(&self) -> Option<&[f64]> {
+        self.a.goal().or_else(|| self.b.goal())
+    }
+    fn add_torque(&mut self, model: &mut P, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        self.a.add_torque(model, q, qd, out);
+        self.b.add_torque(model, q, qd, out);
+    }
+}
+
+impl<P: EulerLagrange + ?Sized> Itc<P> for Box<dyn Itc<P>> {
+    fn dof(&self) -> usize {
+        (**self).dof()
+    }
+    fn goal(&self) -> Option<&[f64]> {
+        (**self).goal()
+    }
+    fn add_torque(&mut self, model: &mut P, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        (**self).add_torque(model, q, qd, out)
+    }
+}
+
+impl<P: EulerLagrange + ?Sized> Itc<P> for Vec<Box<dyn Itc<P>>> {
+    fn dof(&self) -> usize {
+        self.first().map_or(0, |f| f.dof())
+    }
+    fn goal(&self) -> Option<&[f64]> {
+        self.iter().find_map(|f| f.goal())
+    }
+    fn add_torque(&mut self, model: &mut P, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        for f in self.iter_mut() {
+            f.add_torque(model, q, qd, out);
+        }
+    }
+}
+
+/// What a controller reports about its last evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControllerStatus {
+    /// `κ̇` used in the last evaluation (1 for an ITC or after `t0 + τ`).
+    pub kappa_dot: f64,
+    /// `κ̈/κ̇` used in the last evaluation (0 for an ITC or after `t0 + τ`).
+    pub kddot_over_kdot: f64,
+    /// Whether the gains have been frozen (eq. 26p's second branch) or the law has become `f`.
+    pub switched: bool,
+    /// The latched switching time `t_s` (s), if the law has switched.
+    pub t_switch: Option<f64>,
+}
+
+/// A feedback law `u = h(q̇, q, t)` that can run in a real control loop or in a simulation.
+///
+/// [`Controller::torque`] is the real-time entry point: it evaluates the law and updates the
+/// switching latch (eq. 26pp). A simulator instead calls [`Controller::torque_frozen`] at trial
+/// stages (which never changes the latch), locates the state-switching event with
+/// [`Controller::switching_event`] and latches it with [`Controller::latch_switch`].
+pub trait Controller: Send {
+    /// Number of degrees of freedom.
+    fn dof(&self) -> usize;
+    /// Evaluates the law at `(t, q, q̇)` into `out`, latching a switch if the state has left
+    /// `S(ε, σ)`. Does not allocate.
+    fn torque(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]);
+    /// Evaluates the law without changing the switching latch. Time switching (`ε`) is a pure
+    /// function of `t` and is applied; state switching (`σ`) is applied only once latched.
+    fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]);
+    /// The instants at which the law has a kink whatever the state (`t0 + τ − ε`, `t0 + τ`), in
+    /// increasing order, for a simulator to make step boundaries. Writes up to 2 and returns how many.
+    fn kinks(&self, out: &mut [f64; 2]) -> usize {
+        let _ = out;
+        0
+    }
+    /// `‖[q − q_d; q̇]‖ − σ` while a state switch is still possible at `t`, else `None`. The law
+    /// switches when this becomes negative.
+    fn switching_event(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<f64> {
+        let _ = (t, q, qd);
+        None
+    }
+    /// Latches the switching time `t_s` (eq. 26p, `Δt_s = t_s − t0`).
+    fn latch_switch(&mut self, t_s: f64) {
+        let _ = t_s;
+    }
+    /// The switching time in effect at `t`: the latched `t_s`, or `t0 + τ − ε` once `t` has reached
+    /// it, or `t0 + τ` once the law has become `f`; `None` while the gains still move (and always for
+    /// an ITC).
+    fn switch_time(&self, t: f64) -> Option<f64> {
+        let _ = t;
+        None
+    }
+    /// Clears the switching latch (a new manoeuvre from the same `t0`).
+    fn reset(&mut self) {}
+    /// What the last evaluation used.
+    fn status(&self) -> ControllerStatus;
+}
+
+impl Controller for Box<dyn Controller> {
+    fn dof(&self) -> usize {
+        (**self).dof()
+    }
+    fn torque(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        (**self).torque(t, q, qd, out)
+    }
+    fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        (**self).torque_frozen(t, q, qd, out)
+    }
+    fn kinks(&self, out: &mut [f64; 2]) -> usize {
+        (**self).kinks(out)
+    }
+    fn switching_event(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<f64> {
+        (**self).switching_event(t, q, qd)
+    }
+    fn latch_switch(&mut self, t_s: f64) {
+        (**self).latch_switch(t_s)
+    }
+    fn switch_time(&self, t: f64) -> Option<f64> {
+        (**self).switch_time(t)
+    }
+    fn reset(&mut self) {
+        (**self).reset()
+    }
+    fn status(&self) -> ControllerStatus {
+        (**self).status()
+    }
+}

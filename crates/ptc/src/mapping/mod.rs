@@ -62,3 +62,12 @@ pub trait TimeScale: Send + Sync + std::fmt::Debug {
         }
     }
 }
+
+/// Checks Definition 1.2 (class K1). Placeholder until the full check lands.
+pub fn check_k1<K: TimeScale + ?Sized>(k: &K) -> crate::Result<()> {
+    let kd0 = k.eval(0.0).kd;
+    if (kd0 - 1.0).abs() > 1e-9 {
+        return Err(crate::Error::NotClassK1(format!("κ̇(0) = {kd0}, must be 1")));
+    }
+    Ok(())
+}

@@ -7,14 +7,16 @@
 
 use nalgebra::DMatrix;
 
+mod any;
 mod forward;
 mod two_link_paper;
 mod two_link_planar;
 pub mod urdf;
 
+pub use any::AnyPlant;
 pub use forward::ForwardDynamics;
 pub use two_link_paper::TwoLinkPaper;
-pub use two_link_planar::TwoLinkPlanar;
+pub use two_link_planar::{TwoLinkParams, TwoLinkPlanar};
 
 /// An Euler–Lagrange system (eq. 1): inertia `M(q)`, Coriolis/centrifugal matrix `C(q̇,q)` and
 /// gravity `g(q)`.

@@ -1,4 +1,86 @@
-//! stub
-/// stub
-#[derive(Debug, Clone)]
-pub struct TwoLinkPaper;
+//! The two-link manipulator exactly as printed in the paper (eqs. 33–35).
+
+use super::EulerLagrange;
+use crate::error::{check_finite, Result};
+use nalgebra::DMatrix;
+
+/// The paper's two-link arm, eqs. 33–35 *as printed*.
+///
+/// `M11 = cos q2 + 2.16`, `M12 = M21 = 0.5 sin(q1+q2) sin q1 + 0.25 sin²(q1+q2) + 0.33`,
+/// `M22 = 0.25 sin²(q1+q2) + 0.33`, `C = −cos(q1+q2) [[q̇2, q̇1+q̇2], [−q̇1, 0]]`,
+/// `g = g0 [1.5 cos q1 + 0.5 cos(q1+q2), 0.5 cos(q1+q2)]`.
+///
+/// These printed matrices are what the paper's Fig. 2 was computed with, but they are not physically
+/// consistent: `Ṁ − 2C` is not skew-symmetric and `M12` differs from the textbook arm with the
+/// stated parameters. Use [`super::TwoLinkPlanar`] for a physically consistent arm.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TwoLinkPaper {
+    g0: f64,
+}
+
+impl Default for TwoLinkPaper {
+    fn default() -> Self {
+        Self { g0: 9.81 }
+    }
+}
+
+impl TwoLinkPaper {
+    /// The printed model with gravitational acceleration `g0` (m/s², finite; the paper uses 9.81).
+    pub fn new(g0: f64) -> Result<Self> {
+        Ok(Self { g0: check_finite("g0", g0)? })
+    }
+
+    /// Gravitational acceleration `g0` (m/s²).
+    pub fn g0(&self) -> f64 {
+        self.g0
+    }
+}
+
+impl EulerLagrange for TwoLinkPaper {
+    fn dof(&self) -> usize {
+        2
+    }
+
+    /// Eq. 33.
+    fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
+        let s12 = (q[0] + q[1]).sin();
+        let m12 = 0.5 * s12 * q[0].sin() + 0.25 * s12 * s12 + 0.33;
+        m[(0, 0)] = q[1].cos() + 2.16;
+        m[(0, 1)] = m12;
+        m[(1, 0)] = m12;
+        m[(1, 1)] = 0.25 * s12 * s12 + 0.33;
+    }
+
+    /// Eq. 34.
+    fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
+        let k = -(q[0] + q[1]).cos();
+        c[(0, 0)] = k * qd[1];
+        c[(0, 1)] = k * (qd[0] + qd[1]);
+        c[(1, 0)] = -k * qd[0];
+        c[(1, 1)] = 0.0;
+    }
+
+    /// Eq. 35.
+    fn gravity(&mut self, q: &[f64], g: &mut [f64]) {
+        let c12 = (q[0] + q[1]).cos();
+        g[0] = self.g0 * (1.5 * q[0].cos() + 0.5 * c12);
+        g[1] = self.g0 * 0.5 * c12;
+    }
+
+    fn coriolis_times_velocity(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        let k = -(q[0] + q[1]).cos();
+        out[0] = k * (qd[1] * qd[0] + (qd[0] + qd[1]) * qd[1]);
+        out[1] = -k * qd[0] * qd[0];
+    }
+
+    fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        let (c12, c1) = ((q[0] + q[1]).cos(), q[0].cos());
+        let k = -c12;
+        out[0] = k * (qd[1] * qd[0] + (qd[0] + qd[1]) * qd[1]) + self.g0 * (1.5 * c1 + 0.5 * c12);
+        out[1] = -k * qd[0] * qd[0] + self.g0 * 0.5 * c12;
+    }
+
+    fn name(&self) -> &str {
+        "two-link-paper"
+    }
+}

@@ -1,0 +1,96 @@
+//! Joint-limit avoidance by Khatib's potential (eq. 37).
+
+use super::Itc;
+use crate::error::{check_finite, check_positive, Error, Result};
+use crate::plant::EulerLagrange;
+
+/// One joint's limits for eq. 37: range `[q_min, q_max]` (rad, or m for a prismatic joint),
+/// influence distance `ρ > 0` and gain `η > 0`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLimit {
+    /// Index of the joint in `q`.
+    pub joint: usize,
+    /// Lower limit.
+    pub q_min: f64,
+    /// Upper limit (`> q_min`).
+    pub q_max: f64,
+    /// Influence distance `ρ > 0`: the potential acts within `ρ` of a limit.
+    pub rho: f64,
+    /// Gain `η > 0`.
+    pub eta: f64,
+}
+
+impl JointLimit {
+    /// Eq. 37's term for this joint at position `q`:
+    /// `η (1/(q − q_min) − 1/ρ) / (q − q_min)²` when `q < q_min + ρ`,
+    /// `−η (1/(q_max − q) − 1/ρ) / (q_max − q)²` when `q > q_max − ρ`, else `0`.
+    ///
+    /// At or beyond a limit eq. 37 is singular; the distance is then clamped to `ρ·1e-6`, so the
+    /// term stays finite, very large, and pushes back inside.
+    #[inline]
+    pub fn gamma(&self, q: f64) -> f64 {
+        let floor = self.rho * 1e-6;
+        let mut out = 0.0;
+        let dl = q - self.q_min;
+        if dl < self.rho {
+            let d = dl.max(floor);
+            out += self.eta * (1.0 / d - 1.0 / self.rho) / (d * d);
+        }
+        let du = self.q_max - q;
+        if du < self.rho {
+            let d = du.max(floor);
+            out -= self.eta * (1.0 / d - 1.0 / self.rho) / (d * d);
+        }
+        out
+    }
+}
+
+/// `γ(q)` of eq. 37 for any subset of joints (joints not listed get `0`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointLimits {
+    n: usize,
+    limits: Vec<JointLimit>,
+}
+
+impl JointLimits {
+    /// Builds `γ` for an `n`-joint system. Errors name the entry (`joint_limits[k].q_max`, ...):
+    /// the joint index must be `< n` and unique, `q_min < q_max`, `ρ > 0`, `η > 0`, all finite.
+    pub fn new(n: usize, limits: Vec<JointLimit>) -> Result<Self> {
+        for (k, l) in limits.iter().enumerate() {
+            let f = |s: &str| format!("joint_limits[{k}].{s}");
+            if l.joint >= n {
+                return Err(Error::param(f("joint"), l.joint, format!("a joint index in 0..{n}")));
+            }
+            if limits[..k].iter().any(|o| o.joint == l.joint) {
+                return Err(Error::param(f("joint"), l.joint, "listed once"));
+            }
+            check_finite(&f("q_min"), l.q_min)?;
+            check_finite(&f("q_max"), l.q_max)?;
+            if l.q_min >= l.q_max {
+                return Err(Error::param(f("q_max"), l.q_max, format!("> q_min = {}", l.q_min)));
+            }
+            check_positive(&f("rho"), l.rho)?;
+            check_positive(&f("eta"), l.eta)?;
+        }
+        Ok(Self { n, limits })
+    }
+
+    /// The limits.
+    pub fn limits(&self) -> &[JointLimit] {
+        &self.limits
+    }
+}
+
+impl<P: EulerLagrange + ?Sized> Itc<P> for JointLimits {
+    fn dof(&self) -> usize {
+        self.n
+    }
+    fn goal(&self) -> Option<&[f64]> {
+        None
+    }
+    fn add_torque(&mut self, _model: &mut P, q: &[f64], _qd: &[f64], out: &mut [f64]) {
+        for l in &self.limits {
+            out[l.joint] += l.gamma(q[l.joint]);
+        }
+    }
+}

@@ -1,0 +1,51 @@
+//! Small matrix checks shared by the controllers.
+
+use crate::error::{Error, Result};
+use nalgebra::DMatrix;
+
+/// Checks that `a` is `n × n`, finite, and negative definite in its symmetric part
+/// `(A + Aᵀ)/2` (all eigenvalues `< 0`); the error names `field` and the largest eigenvalue.
+pub fn check_negative_definite(field: &str, a: &DMatrix<f64>, n: usize) -> Result<()> {
+    if a.nrows() != n || a.ncols() != n {
+        return Err(Error::dim(format!("{field} (rows×cols = {}×{})", a.nrows(), a.ncols()), n, a.nrows().max(a.ncols())));
+    }
+    for (k, x) in a.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(Error::param(format!("{field}[{},{}]", k % n, k / n), x, "a finite number"));
+        }
+    }
+    let sym = (a + a.transpose()) * 0.5;
+    let max = sym.symmetric_eigenvalues().max();
+    if max < 0.0 {
+        Ok(())
+    } else {
+        Err(Error::param(
+            field,
+            format!("a matrix whose symmetric part has largest eigenvalue {max:e}"),
+            "negative definite (every eigenvalue of (A + Aᵀ)/2 < 0)",
+        ))
+    }
+}
+
+/// Checks a vector's length and finiteness.
+pub(crate) fn check_vector(field: &str, v: &[f64], n: usize) -> Result<()> {
+    if v.len() != n {
+        return Err(Error::dim(field, n, v.len()));
+    }
+    crate::error::check_all_finite(field, v)
+}
+
+/// `out += a · x` for a square matrix `a` (no allocation).
+#[inline]
+pub(crate) fn add_mat_vec(out: &mut [f64], a: &DMatrix<f64>, x: &[f64], scale: f64) {
+    let n = x.len();
+    for j in 0..n {
+        let xj = x[j] * scale;
+        if xj != 0.0 {
+            let col = a.column(j);
+            for i in 0..n {
+                out[i] += col[i] * xj;
+            }
+        }
+    }
+}

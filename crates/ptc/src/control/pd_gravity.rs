@@ -1,0 +1,76 @@
+//! PD control with optional gravity compensation (eq. 36 without `γ`, Corollary 1's ITC).
+
+use super::matrix::{add_mat_vec, check_negative_definite, check_vector};
+use super::Itc;
+use crate::error::Result;
+use crate::plant::EulerLagrange;
+use nalgebra::{DMatrix, DVector};
+
+/// `f(q̇, q) = P q_e + D q̇ [+ g(q)]` with `q_e = q − q_d` and `P`, `D` negative definite (eq. 36
+/// without `γ`; with gravity compensation it is the ITC of Corollary 1).
+#[derive(Debug, Clone)]
+pub struct PdGravity {
+    p: DMatrix<f64>,
+    d: DMatrix<f64>,
+    q_d: Vec<f64>,
+    gravity_compensation: bool,
+    e: Vec<f64>,
+    g: DVector<f64>,
+}
+
+impl PdGravity {
+    /// Builds the law. `P` and `D` must be `n × n` with negative-definite symmetric part, `q_d` of
+    /// length `n`, everything finite.
+    pub fn new(p: DMatrix<f64>, d: DMatrix<f64>, q_d: &[f64], gravity_compensation: bool) -> Result<Self> {
+        let n = q_d.len();
+        check_negative_definite("P", &p, n)?;
+        check_negative_definite("D", &d, n)?;
+        check_vector("q_d", q_d, n)?;
+        Ok(Self { p, d, q_d: q_d.to_vec(), gravity_compensation, e: vec![0.0; n], g: DVector::zeros(n) })
+    }
+
+    /// Diagonal gains `P = diag(p)`, `D = diag(d)` (each entry `< 0`).
+    pub fn diagonal(p: &[f64], d: &[f64], q_d: &[f64], gravity_compensation: bool) -> Result<Self> {
+        Self::new(
+            DMatrix::from_diagonal(&DVector::from_column_slice(p)),
+            DMatrix::from_diagonal(&DVector::from_column_slice(d)),
+            q_d,
+            gravity_compensation,
+        )
+    }
+
+    /// The stiffness gain `P`.
+    pub fn p(&self) -> &DMatrix<f64> {
+        &self.p
+    }
+    /// The damping gain `D`.
+    pub fn d(&self) -> &DMatrix<f64> {
+        &self.d
+    }
+    /// Whether `g(q)` is added.
+    pub fn gravity_compensation(&self) -> bool {
+        self.gravity_compensation
+    }
+}
+
+impl<P: EulerLagrange + ?Sized> Itc<P> for PdGravity {
+    fn dof(&self) -> usize {
+        self.q_d.len()
+    }
+    fn goal(&self) -> Option<&[f64]> {
+        Some(&self.q_d)
+    }
+    fn add_torque(&mut self, model: &mut P, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        for ((e, q), qd) in self.e.iter_mut().zip(q).zip(&self.q_d) {
+            *e = q - qd;
+        }
+        add_mat_vec(out, &self.p, &self.e, 1.0);
+        add_mat_vec(out, &self.d, qd, 1.0);
+        if self.gravity_compensation {
+            model.gravity(q, self.g.as_mut_slice());
+            for (o, g) in out.iter_mut().zip(self.g.iter()) {
+                *o += g;
+            }
+        }
+    }
+}

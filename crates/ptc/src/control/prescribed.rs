@@ -1,0 +1,223 @@
+//! The prescribed-time transform (eq. 19) with the switching of eqs. 26p–26pp.
+
+use super::matrix::add_mat_vec;
+use super::switching::{Phase, SwitchClock, Switching};
+use super::{Controller, ControllerStatus, Itc};
+use crate::error::{Error, Result};
+use crate::mapping::TimeScale;
+use crate::plant::EulerLagrange;
+use nalgebra::{DMatrix, DVector};
+
+/// `‖[q − q_d; q̇]‖`, the state test of eq. 26pp.
+#[inline]
+pub(crate) fn error_norm(q: &[f64], qd: &[f64], goal: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for (q, g) in q.iter().zip(goal) {
+        s += (q - g) * (q - g);
+    }
+    for v in qd {
+        s += v * v;
+    }
+    s.sqrt()
+}
+
+/// The PTC of Theorem 1 (eq. 19) with the switching rule of eq. 26p, for any ITC `f`, any
+/// time-scale function `κ ∈ K1(τ)` and any nominal model:
+///
+/// `h(q̇, q, t) = κ̇²(Δt) f(q̇/κ̇(Δt), q) + [κ̈(Δt)/κ̇(Δt)] M(q) q̇ + [1 − κ̇²(Δt)] g(q)`
+///
+/// with `Δt = t − t0` while the state is in `S(ε, σ)`, `Δt = Δt_s` once it has left (latched), and
+/// `h = f(q̇, q)` for `t ≥ t0 + τ` when no switching happened. `M` and `g` come from the nominal
+/// model, which the controller owns. Evaluation never allocates.
+#[derive(Debug, Clone)]
+pub struct PrescribedTime<P, F, K> {
+    model: P,
+    itc: F,
+    kappa: K,
+    clock: SwitchClock,
+    goal: Vec<f64>,
+    qd_scaled: Vec<f64>,
+    m: DMatrix<f64>,
+    g: DVector<f64>,
+    status: ControllerStatus,
+}
+
+impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
+    /// Builds the PTC. Checks that the model and the ITC have the same number of degrees of
+    /// freedom, that `κ` is class K1 with the same `τ` as... (its own `τ` is the horizon), that `t0`
+    /// is finite and that the switching parameters are admissible (`ε ∈ (0, τ)`, `σ ≥ 0`; state
+    /// switching needs an ITC with a goal).
+    pub fn new(model: P, itc: F, kappa: K, t0: f64, switching: Switching) -> Result<Self> {
+        let n = model.dof();
+        if itc.dof() != n {
+            return Err(Error::dim("itc (degrees of freedom)", n, itc.dof()));
+        }
+        crate::mapping::check_k1(&kappa)?;
+        let clock = SwitchClock::new(t0, kappa.tau(), switching)?;
+        let goal = match itc.goal() {
+            Some(g) => g.to_vec(),
+            None if switching.sigma.is_some() => {
+                return Err(Error::param(
+                    "switching.sigma",
+                    switching.sigma.unwrap_or_default(),
+                    "unset: state switching needs an ITC with a goal q_d",
+                ))
+            }
+            None => vec![0.0; n],
+        };
+        if goal.len() != n {
+            return Err(Error::dim("itc goal q_d", n, goal.len()));
+        }
+        Ok(Self {
+            model,
+            itc,
+            kappa,
+            clock,
+            goal,
+            qd_scaled: vec![0.0; n],
+            m: DMatrix::zeros(n, n),
+            g: DVector::zeros(n),
+            status: ControllerStatus { kappa_dot: 1.0, ..Default::default() },
+        })
+    }
+
+    /// The nominal model.
+    pub fn model(&self) -> &P {
+        &self.model
+    }
+    /// The nominal model, mutably.
+    pub fn model_mut(&mut self) -> &mut P {
+        &mut self.model
+    }
+    /// The ITC `f`.
+    pub fn itc(&self) -> &F {
+        &self.itc
+    }
+    /// The time-scale function `κ`.
+    pub fn kappa(&self) -> &K {
+        &self.kappa
+    }
+    /// The switching clock.
+    pub fn clock(&self) -> &SwitchClock {
+        &self.clock
+    }
+    /// The goal `q_d` used by the state test.
+    pub fn goal(&self) -> &[f64] {
+        &self.goal
+    }
+
+    /// Eq. 19 / 26p evaluated in the given branch.
+    #[inline]
+    fn eval_phase(&mut self, phase: Phase, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        match phase {
+            Phase::Final => {
+                self.itc.torque(&mut self.model, q, qd, out);
+                self.status.kappa_dot = 1.0;
+                self.status.kddot_over_kdot = 0.0;
+                self.status.switched = true;
+            }
+            Phase::Scaled { dt, frozen } => {
+                let e = self.kappa.eval(dt);
+                let kd = e.kd;
+                let ratio = e.kdd / e.kd;
+                let kd2 = kd * kd;
+                let inv = 1.0 / kd;
+                for (s, v) in self.qd_scaled.iter_mut().zip(qd) {
+                    *s = v * inv;
+                }
+                self.itc.torque(&mut self.model, q, &self.qd_scaled, out);
+                for o in out.iter_mut() {
+                    *o *= kd2;
+                }
+                self.model.mass_matrix(q, &mut self.m);
+                add_mat_vec(out, &self.m, qd, ratio);
+                self.model.gravity(q, self.g.as_mut_slice());
+                let gk = 1.0 - kd2;
+                for (o, g) in out.iter_mut().zip(self.g.iter()) {
+                    *o += gk * g;
+                }
+                self.status.kappa_dot = kd;
+                self.status.kddot_over_kdot = ratio;
+                self.status.switched = frozen;
+            }
+        }
+        self.status.t_switch = self.clock.t_switch();
+    }
+}
+
+impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Controller for PrescribedTime<P, F, K> {
+    fn dof(&self) -> usize {
+        self.goal.len()
+    }
+    fn torque(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        let en = if self.clock.sigma().is_some() { error_norm(q, qd, &self.goal) } else { f64::INFINITY };
+        let phase = self.clock.update(t, en);
+        self.eval_phase(phase, q, qd, out);
+    }
+    fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        let phase = self.clock.phase(t);
+        self.eval_phase(phase, q, qd, out);
+    }
+    fn kinks(&self, out: &mut [f64; 2]) -> usize {
+        self.clock.kinks(out)
+    }
+    fn switching_event(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<f64> {
+        if self.clock.state_switch_pending(t) {
+            self.clock.sigma().map(|s| error_norm(q, qd, &self.goal) - s)
+        } else {
+            None
+        }
+    }
+    fn latch_switch(&mut self, t_s: f64) {
+        self.clock.latch(t_s);
+    }
+    fn switch_time(&self, t: f64) -> Option<f64> {
+        self.clock.switch_time(t)
+    }
+    fn reset(&mut self) {
+        self.clock.reset();
+    }
+    fn status(&self) -> ControllerStatus {
+        self.status
+    }
+}
+
+/// An ITC run on its own as a [`Controller`] (`u = f(q̇, q)` for all `t`).
+#[derive(Debug, Clone)]
+pub struct ItcController<P, F> {
+    model: P,
+    itc: F,
+}
+
+impl<P: EulerLagrange, F: Itc<P>> ItcController<P, F> {
+    /// Wraps an ITC and its nominal model; their degrees of freedom must agree.
+    pub fn new(model: P, itc: F) -> Result<Self> {
+        if itc.dof() != model.dof() {
+            return Err(Error::dim("itc (degrees of freedom)", model.dof(), itc.dof()));
+        }
+        Ok(Self { model, itc })
+    }
+    /// The ITC.
+    pub fn itc(&self) -> &F {
+        &self.itc
+    }
+    /// The nominal model.
+    pub fn model(&self) -> &P {
+        &self.model
+    }
+}
+
+impl<P: EulerLagrange, F: Itc<P>> Controller for ItcController<P, F> {
+    fn dof(&self) -> usize {
+        self.model.dof()
+    }
+    fn torque(&mut self, _t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        self.itc.torque(&mut self.model, q, qd, out);
+    }
+    fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        self.torque(t, q, qd, out);
+    }
+    fn status(&self) -> ControllerStatus {
+        ControllerStatus { kappa_dot: 1.0, ..Default::default() }
+    }
+}

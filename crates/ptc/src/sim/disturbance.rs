@@ -1,0 +1,324 @@
+//! Disturbances `d(t)` (eq. 2): bounded on every finite interval (Assumption on `d`), unknown to the
+//! controller.
+//!
+//! Every random disturbance is generated from a seed (ChaCha8), so a run is reproducible. Piecewise
+//! definitions report their breakpoints through [`Disturbance::next_kink`] so the simulator never
+//! takes a step across one.
+
+use crate::error::{check_all_finite, check_positive, Error, Result};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+/// A disturbance torque `d(t)`.
+pub trait Disturbance: Send + Sync {
+    /// Number of joints.
+    fn dof(&self) -> usize;
+    /// Writes `d(t)` into `out`. Does not allocate.
+    fn eval(&self, t: f64, out: &mut [f64]);
+    /// The first breakpoint (kink) strictly after `t`, if any.
+    fn next_kink(&self, t: f64) -> Option<f64> {
+        let _ = t;
+        None
+    }
+}
+
+/// No disturbance, `d = 0`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoDisturbance {
+    /// Number of joints.
+    pub n: usize,
+}
+
+impl Disturbance for NoDisturbance {
+    fn dof(&self) -> usize {
+        self.n
+    }
+    fn eval(&self, _t: f64, out: &mut [f64]) {
+        out.fill(0.0);
+    }
+}
+
+/// A constant disturbance `d(t) = d0`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Constant {
+    d0: Vec<f64>,
+}
+
+impl Constant {
+    /// `d(t) = d0` (finite entries).
+    pub fn new(d0: Vec<f64>) -> Result<Self> {
+        check_all_finite("disturbance.value", &d0)?;
+        Ok(Self { d0 })
+    }
+}
+
+impl Disturbance for Constant {
+    fn dof(&self) -> usize {
+        self.d0.len()
+    }
+    fn eval(&self, _t: f64, out: &mut [f64]) {
+        out.copy_from_slice(&self.d0);
+    }
+}
+
+/// A sinusoidal disturbance per joint, `d_i(t) = A_i sin(ω_i t + φ_i)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sinusoid {
+    amplitude: Vec<f64>,
+    omega: Vec<f64>,
+    phase: Vec<f64>,
+}
+
+impl Sinusoid {
+    /// Amplitudes (N·m), angular frequencies (rad/s) and phases (rad), one per joint, all finite.
+    pub fn new(amplitude: Vec<f64>, omega: Vec<f64>, phase: Vec<f64>) -> Result<Self> {
+        let n = amplitude.len();
+        if omega.len() != n {
+            return Err(Error::dim("disturbance.omega", n, omega.len()));
+        }
+        if phase.len() != n {
+            return Err(Error::dim("disturbance.phase", n, phase.len()));
+        }
+        check_all_finite("disturbance.amplitude", &amplitude)?;
+        check_all_finite("disturbance.omega", &omega)?;
+        check_all_finite("disturbance.phase", &phase)?;
+        Ok(Self { amplitude, omega, phase })
+    }
+}
+
+impl Disturbance for Sinusoid {
+    fn dof(&self) -> usize {
+        self.amplitude.len()
+    }
+    fn eval(&self, t: f64, out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.amplitude[i] * (self.omega[i] * t + self.phase[i]).sin();
+        }
+    }
+}
+
+/// A piecewise-linear disturbance through samples `(t_k, d_k)` (`t_k` strictly increasing), held
+/// constant before the first and after the last sample. The sample instants are kinks.
+///
+/// This is the representation of all the tabulated disturbances: the paper's integrated noise, the
+/// Wiener process and a recorded disturbance read from CSV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PiecewiseLinear {
+    n: usize,
+    t: Vec<f64>,
+    /// Row-major, `n` values per sample.
+    d: Vec<f64>,
+    /// Uniform spacing, if the samples are uniform (fast lookup).
+    uniform: Option<(f64, f64)>,
+}
+
+impl PiecewiseLinear {
+    /// From sample times and row-major values (`n` per sample). Times must be finite and strictly
+    /// increasing, values finite, at least one sample.
+    pub fn new(n: usize, t: Vec<f64>, d: Vec<f64>) -> Result<Self> {
+        if t.is_empty() {
+            return Err(Error::Data("disturbance table: no samples".into()));
+        }
+        if d.len() != n * t.len() {
+            return Err(Error::dim("disturbance table values", n * t.len(), d.len()));
+        }
+        check_all_finite("disturbance table t", &t)?;
+        check_all_finite("disturbance table d", &d)?;
+        for k in 1..t.len() {
+            if t[k] <= t[k - 1] {
+                return Err(Error::Data(format!(
+                    "disturbance table: times must increase strictly, but row {} has t = {} after t = {}",
+                    k + 1,
+                    t[k],
+                    t[k - 1]
+                )));
+            }
+        }
+        let uniform = if t.len() >= 2 {
+            let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+            let ok = t.iter().enumerate().all(|(k, &tk)| (tk - (t[0] + k as f64 * h)).abs() <= 1e-9 * h);
+            ok.then_some((t[0], h))
+        } else {
+            None
+        };
+        Ok(Self { n, t, d, uniform })
+    }
+
+    /// Parses CSV text `t,d1,...,dn` (an optional header line of non-numbers is skipped; `#` starts
+    /// a comment line). Errors name the line and the column.
+    pub fn from_csv(text: &str, n: usize) -> Result<Self> {
+        let mut t = Vec::new();
+        let mut d = Vec::new();
+        let mut seen_data = false;
+        for (lineno, line) in text.lines().enumerate() {
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            let fields: Vec<&str> = line.split(',').map(|s| s.trim()).collect();
+            let parsed: std::result::Result<Vec<f64>, _> = fields.iter().map(|f| f.parse::<f64>()).collect();
+            match parsed {
+                Err(_) if !seen_data => continue, // header
+                Err(_) => {
+                    let col = fields.iter().position(|f| f.parse::<f64>().is_err()).unwrap_or(0);
+                    return Err(Error::Data(format!(
+                        "line {}, column {}: `{}` is not a number",
+                        lineno + 1,
+                        col + 1,
+                        fields[col]
+                    )));
+                }
+                Ok(v) => {
+                    seen_data = true;
+                    if v.len() != n + 1 {
+                        return Err(Error::Data(format!(
+                            "line {}: expected {} columns (t,d1..d{n}), found {}",
+                            lineno + 1,
+                            n + 1,
+                            v.len()
+                        )));
+                    }
+                    t.push(v[0]);
+                    d.extend_from_slice(&v[1..]);
+                }
+            }
+        }
+        Self::new(n, t, d)
+    }
+
+    /// Sample times.
+    pub fn times(&self) -> &[f64] {
+        &self.t
+    }
+
+    /// Sample values, row-major.
+    pub fn values(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// Index `k` with `t_k ≤ t < t_{k+1}` (clamped to the table).
+    #[inline]
+    fn segment(&self, t: f64) -> usize {
+        let last = self.t.len() - 1;
+        if let Some((t0, h)) = self.uniform {
+            let k = ((t - t0) / h).floor();
+            let mut k = if k < 0.0 { 0 } else { (k as usize).min(last) };
+            // guard against round-off at the boundaries
+            while k > 0 && self.t[k] > t {
+                k -= 1;
+            }
+            while k < last && self.t[k + 1] <= t {
+                k += 1;
+            }
+            k
+        } else {
+            self.t.partition_point(|&tk| tk <= t).saturating_sub(1)
+        }
+    }
+}
+
+impl Disturbance for PiecewiseLinear {
+    fn dof(&self) -> usize {
+        self.n
+    }
+    fn eval(&self, t: f64, out: &mut [f64]) {
+        let n = self.n;
+        let last = self.t.len() - 1;
+        if t <= self.t[0] {
+            out.copy_from_slice(&self.d[..n]);
+            return;
+        }
+        if t >= self.t[last] {
+            out.copy_from_slice(&self.d[last * n..]);
+            return;
+        }
+        let k = self.segment(t);
+        let w = (t - self.t[k]) / (self.t[k + 1] - self.t[k]);
+        let (a, b) = (&self.d[k * n..(k + 1) * n], &self.d[(k + 1) * n..(k + 2) * n]);
+        for i in 0..n {
+            out[i] = a[i] + w * (b[i] - a[i]);
+        }
+    }
+    fn next_kink(&self, t: f64) -> Option<f64> {
+        let last = self.t.len() - 1;
+        if t >= self.t[last] {
+            return None;
+        }
+        if t < self.t[0] {
+            return Some(self.t[0]);
+        }
+        Some(self.t[self.segment(t) + 1])
+    }
+}
+
+/// How a random disturbance is built from white noise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NoiseModel {
+    /// The paper's sampled construction: `d'` is drawn from `N(0, σ²)` and held for one sample
+    /// period `h`; `d = ∫ d'` is then piecewise linear with `d(t_{k+1}) = d(t_k) + h d'_k`.
+    SampledIntegrated,
+    /// A true Wiener process with intensity `σ`: increments `d(t_{k+1}) − d(t_k) ~ N(0, σ² h)`,
+    /// linear between the samples.
+    Wiener,
+}
+
+/// Random disturbance `d(t) = ∫₀ᵗ d'(s) ds` with zero-mean normal `d'` of standard deviation `σ`
+/// (N·m), independent per joint, on `[t0, t_end]` with sample period `h` (Section IV-B). Before `t0`
+/// it is `0`; after `t_end` it is held.
+pub fn integrated_noise(
+    model: NoiseModel,
+    n: usize,
+    sigma: f64,
+    sample_period: f64,
+    t0: f64,
+    t_end: f64,
+    seed: u64,
+) -> Result<PiecewiseLinear> {
+    if !(sigma.is_finite() && sigma >= 0.0) {
+        return Err(Error::param("disturbance.sigma", sigma, "a finite number >= 0"));
+    }
+    check_positive("disturbance.sample_period", sample_period)?;
+    if !(t_end > t0) {
+        return Err(Error::param("t_end", t_end, format!("> t0 = {t0}")));
+    }
+    let steps = ((t_end - t0) / sample_period).ceil() as usize;
+    if steps > 50_000_000 {
+        return Err(Error::param(
+            "disturbance.sample_period",
+            sample_period,
+            format!("at least (t_end − t0)/5e7 = {:e} s", (t_end - t0) / 5e7),
+        ));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut t = Vec::with_capacity(steps + 1);
+    let mut d = Vec::with_capacity(n * (steps + 1));
+    let scale = match model {
+        NoiseModel::SampledIntegrated => sigma * sample_period,
+        NoiseModel::Wiener => sigma * sample_period.sqrt(),
+    };
+    let mut cur = vec![0.0; n];
+    t.push(t0);
+    d.extend_from_slice(&cur);
+    for k in 1..=steps {
+        for c in cur.iter_mut() {
+            let z: f64 = StandardNormal.sample(&mut rng);
+            *c += scale * z;
+        }
+        t.push(t0 + k as f64 * sample_period);
+        d.extend_from_slice(&cur);
+    }
+    PiecewiseLinear::new(n, t, d)
+}
+
+impl<T: Disturbance + ?Sized> Disturbance for Box<T> {
+    fn dof(&self) -> usize {
+        (**self).dof()
+    }
+    fn eval(&self, t: f64, out: &mut [f64]) {
+        (**self).eval(t, out)
+    }
+    fn next_kink(&self, t: f64) -> Option<f64> {
+        (**self).next_kink(t)
+    }
+}

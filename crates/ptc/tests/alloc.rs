@@ -1,0 +1,69 @@
+//! The control law and the dynamics do not allocate per call (counted with a global allocator).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use ptc::control::*;
+use ptc::mapping::FractionalPolynomial;
+use ptc::plant::{EulerLagrange, ForwardDynamics, TwoLinkPaper, TwoLinkPlanar};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        System.alloc(l)
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        System.dealloc(p, l)
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, s: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        System.realloc(p, l, s)
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+fn count<F: FnMut()>(mut f: F) -> usize {
+    let before = ALLOCS.load(Ordering::SeqCst);
+    f();
+    ALLOCS.load(Ordering::SeqCst) - before
+}
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+#[test]
+fn control_laws_and_dynamics_do_not_allocate() {
+    let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &[90.0 * DEG, 0.0], true).unwrap();
+    let jl = JointLimits::new(2, vec![JointLimit { joint: 1, q_min: -3.0 * DEG, q_max: 3.0 * DEG, rho: 0.5 * DEG, eta: 1e-9 }]).unwrap();
+    let mut ptc = PrescribedTime::new(TwoLinkPaper::default(), pd.plus(jl), FractionalPolynomial::paper_example(), 0.0, Switching::both(1.0, 1e-9)).unwrap();
+    let ct = ComputedTorque::diagonal(&[-1.0, -1.0], &[-2.0, -2.0], &[1.0, 0.5]).unwrap();
+    let mut fl = PrescribedTime::new(TwoLinkPlanar::paper(), ct, FractionalPolynomial::paper_example(), 0.0, Switching::time(1.0)).unwrap();
+    let p = nalgebra::DMatrix::from_diagonal_element(2, 2, -1.0);
+    let mut c1 = GainScheduledPd::new(TwoLinkPaper::default(), p.clone(), p.clone() * 2.0, &[1.0, 0.0], FractionalPolynomial::paper_example(), 0.0, Switching::time(1.0)).unwrap();
+    let mut c2 = FeedbackLinearizingPtc::new(TwoLinkPlanar::paper(), p.clone(), p * 2.0, &[1.0, 0.0], FractionalPolynomial::paper_example(), 0.0, Switching::state(1e-3)).unwrap();
+    let mut plant = TwoLinkPlanar::paper();
+    let mut fd = ForwardDynamics::new(2);
+    let mut u = [0.0; 2];
+    let mut qdd = [0.0; 2];
+    let mut m = nalgebra::DMatrix::zeros(2, 2);
+    let n = count(|| {
+        for k in 0..10_000 {
+            let t = k as f64 * 0.003;
+            let q = [0.01 * k as f64, 0.001];
+            let v = [0.2, -0.1];
+            ptc.torque(t, &q, &v, &mut u);
+            ptc.torque_frozen(t, &q, &v, &mut u);
+            fl.torque(t, &q, &v, &mut u);
+            c1.torque(t, &q, &v, &mut u);
+            c2.torque(t, &q, &v, &mut u);
+            plant.mass_matrix(&q, &mut m);
+            plant.coriolis_matrix(&q, &v, &mut m);
+            assert!(fd.acceleration(&mut plant, &q, &v, &u, &mut qdd));
+        }
+    });
+    assert_eq!(n, 0, "{n} allocations in 10 000 control-loop iterations");
+}
