@@ -4,6 +4,37 @@
 //! time `[0, ∞)`; its inverse `μ = κ⁻¹ ∈ M(τ)` maps back. Class `K1` adds `κ̇(0) = 1` and `κ̈ ≥ 0`.
 //! Every function here gives `κ, κ̇, κ̈` in closed form and `μ, μ̇, μ̈` in closed form where one
 //! exists, otherwise by a safeguarded root-finder.
+//!
+//! Domain conventions shared by every type here: `κ(t) = +∞` (and so are `κ̇`, `κ̈`) for
+//! `t ≥ τ`; `t < 0` or NaN is outside the domain and gives NaN; `μ(+∞) = τ`; `s < 0` or NaN gives
+//! NaN. The PTC only calls `κ` on `[0, τ)`.
+//!
+//! Accuracy of the numerical inverses: `|μ(κ(t)) − t| ≲ 1e-13 τ`, and `κ(μ(s))` matches `s` to
+//! about `1e-13` relative wherever that is representable, i.e. up to the unavoidable
+//! `κ̇(μ(s)) · ulp(τ)` that comes from rounding `μ(s)` to a double near `τ`.
+
+mod check;
+mod exponential;
+mod fractional;
+mod inverse;
+mod logarithmic;
+mod mean;
+mod scaled;
+mod sum;
+mod tangent;
+
+pub use check::check_k1;
+pub use exponential::Exponential;
+pub use fractional::FractionalPolynomial;
+pub use logarithmic::Logarithmic;
+pub use mean::MeanOfM;
+pub use scaled::Scaled;
+pub use sum::Sum;
+pub use tangent::Tangent;
+
+use std::sync::Arc;
+
+use crate::error::{Error, Result};
 
 /// The value of `κ` and its first two derivatives at one time (one evaluation, shared work).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,6 +90,135 @@ pub trait TimeScale: Send + Sync + std::fmt::Debug {
             m,
             md,
             mdd: -e.kdd * md * md * md,
+        }
+    }
+}
+
+macro_rules! forward_time_scale {
+    ($($ptr:ident),*) => {$(
+        /// Forwards to the pointee, so boxed and shared time-scale functions compose
+        /// (e.g. in [`Sum`], [`MeanOfM`] and [`Scaled`]).
+        impl<T: TimeScale + ?Sized> TimeScale for $ptr<T> {
+            fn tau(&self) -> f64 {
+                (**self).tau()
+            }
+            fn eval(&self, t: f64) -> KappaEval {
+                (**self).eval(t)
+            }
+            fn mu(&self, s: f64) -> f64 {
+                (**self).mu(s)
+            }
+            fn kappa(&self, t: f64) -> f64 {
+                (**self).kappa(t)
+            }
+            fn kappa_dot(&self, t: f64) -> f64 {
+                (**self).kappa_dot(t)
+            }
+            fn kappa_ddot(&self, t: f64) -> f64 {
+                (**self).kappa_ddot(t)
+            }
+            fn mu_eval(&self, s: f64) -> MuEval {
+                (**self).mu_eval(s)
+            }
+        }
+    )*};
+}
+forward_time_scale!(Box, Arc);
+
+impl KappaEval {
+    /// All three values NaN (argument outside the domain, `t < 0` or NaN).
+    pub(crate) const NAN: Self = Self {
+        k: f64::NAN,
+        kd: f64::NAN,
+        kdd: f64::NAN,
+    };
+    /// All three values `+∞` (`t ≥ τ`, Definition 1.1: `κ(t) → ∞` as `t → τ⁻`).
+    pub(crate) const INF: Self = Self {
+        k: f64::INFINITY,
+        kd: f64::INFINITY,
+        kdd: f64::INFINITY,
+    };
+    /// The out-of-domain value for `t`, if `t ∉ [0, τ)`.
+    #[inline]
+    pub(crate) fn outside(t: f64, tau: f64) -> Option<Self> {
+        if t.is_nan() || t < 0.0 {
+            Some(Self::NAN)
+        } else if t >= tau {
+            Some(Self::INF)
+        } else {
+            None
+        }
+    }
+}
+
+/// Validates the horizon `τ` (field `tau`).
+pub(crate) fn check_tau(tau: f64) -> Result<f64> {
+    if tau.is_finite() && tau > 0.0 {
+        Ok(tau)
+    } else {
+        Err(Error::param("tau", tau, "a finite number > 0 (s)"))
+    }
+}
+
+/// Validates a strictly positive finite coefficient named `field`.
+pub(crate) fn check_coef(field: impl Into<String>, x: f64) -> Result<f64> {
+    if x.is_finite() && x > 0.0 {
+        Ok(x)
+    } else {
+        Err(Error::param(field, x, "a finite number > 0"))
+    }
+}
+
+/// Handles `s ∉ [0, ∞)` for `μ`: NaN for `s < 0` or NaN, `τ` for `s = +∞`.
+#[inline]
+pub(crate) fn mu_outside(s: f64, tau: f64) -> Option<f64> {
+    if s.is_nan() || s < 0.0 {
+        Some(f64::NAN)
+    } else if s == f64::INFINITY {
+        Some(tau)
+    } else {
+        None
+    }
+}
+
+/// Accumulates `κ̈` contributions of power-law terms `p · t^{b−2}`, where `t^{b−2}` may overflow
+/// (`b < 2` at or near `t = 0`): the infinite term of smallest exponent `b` dominates.
+pub(crate) struct KddAcc {
+    sum: f64,
+    inf_b: f64,
+    inf_sign: f64,
+}
+
+impl KddAcc {
+    pub(crate) fn new() -> Self {
+        Self {
+            sum: 0.0,
+            inf_b: f64::INFINITY,
+            inf_sign: 0.0,
+        }
+    }
+    /// Adds `coef · p` where `p = base^{b−2}` (coef finite, sign of `coef` gives the sign of ∞).
+    #[inline]
+    pub(crate) fn add_singular(&mut self, b: f64, coef: f64, p: f64) {
+        if p.is_infinite() {
+            if b < self.inf_b {
+                self.inf_b = b;
+                self.inf_sign = coef.signum();
+            }
+        } else {
+            self.sum += coef * p;
+        }
+    }
+    #[inline]
+    pub(crate) fn add(&mut self, x: f64) {
+        self.sum += x;
+    }
+    #[inline]
+    pub(crate) fn value(&self) -> f64 {
+        if self.inf_sign != 0.0 {
+            self.inf_sign * f64::INFINITY
+        } else {
+            self.sum
         }
     }
 }

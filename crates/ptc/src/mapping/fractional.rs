@@ -1,0 +1,114 @@
+//! The fractional-polynomial time-scale function of eq. 29.
+
+use super::inverse::invert_kappa;
+use super::{check_coef, check_tau, mu_outside, KappaEval, KddAcc, TimeScale};
+use crate::error::{Error, Result};
+
+/// Fractional-polynomial time-scale function (eq. 29):
+/// `κ(t) = Σ_i a_i t^{b_i} / (τ − t)^{c_i}` with all `a_i, b_i, c_i > 0`, a class `K(τ)` function.
+///
+/// It is of class `K1` (Definition 1.2) e.g. for one term with `b = 1` and `a = τ^c`
+/// ([`FractionalPolynomial::paper_example`]). At `t = 0` the derivatives are the exact limits:
+/// a `b < 1` term gives `κ̇(0) = +∞`, a `b = 1` term contributes `a/τ^c`, `b > 1` contributes 0;
+/// `κ̈(0)` is `−∞` if the smallest `b` with `b < 2, b ≠ 1` is below 1, `+∞` if it is in `(1, 2)`.
+///
+/// `μ = κ⁻¹` is in closed form for a single term with `b = c`
+/// (`κ = a (t/(τ−t))^b`, `μ(s) = τ r/(1+r)`, `r = (s/a)^{1/b}`; for `b = c = 1`,
+/// `μ(s) = τ s/(a + s)`), otherwise it is found by a safeguarded Newton iteration.
+/// `t ≥ τ` gives `+∞`, `t < 0` gives NaN.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FractionalPolynomial {
+    tau: f64,
+    terms: Box<[(f64, f64, f64)]>,
+}
+
+impl FractionalPolynomial {
+    /// Builds eq. 29 from `τ > 0` and the terms `(a_i, b_i, c_i)`, each `> 0` and finite, at least
+    /// one term. Errors name the field, e.g. `terms[0].a`.
+    pub fn new(tau: f64, terms: &[(f64, f64, f64)]) -> Result<Self> {
+        let tau = check_tau(tau)?;
+        if terms.is_empty() {
+            return Err(Error::param("terms", "[]", "at least one term (a, b, c)"));
+        }
+        for (i, &(a, b, c)) in terms.iter().enumerate() {
+            check_coef(format!("terms[{i}].a"), a)?;
+            check_coef(format!("terms[{i}].b"), b)?;
+            check_coef(format!("terms[{i}].c"), c)?;
+        }
+        Ok(Self {
+            tau,
+            terms: terms.into(),
+        })
+    }
+
+    /// The paper's example (Section IV-A/B): eq. 29 with `n = 1`, `a = 20`, `b = c = 1`,
+    /// `τ = 20 s`, i.e. `κ(t) = 20t/(20 − t)`, `κ̇(0) = 1` (class `K1`).
+    pub fn paper_example() -> Self {
+        Self {
+            tau: 20.0,
+            terms: Box::new([(20.0, 1.0, 1.0)]),
+        }
+    }
+
+    /// The terms `(a_i, b_i, c_i)` of eq. 29.
+    pub fn terms(&self) -> &[(f64, f64, f64)] {
+        &self.terms
+    }
+
+    #[inline]
+    fn k_kd(&self, t: f64) -> (f64, f64) {
+        let e = self.eval(t);
+        (e.k, e.kd)
+    }
+}
+
+impl TimeScale for FractionalPolynomial {
+    fn tau(&self) -> f64 {
+        self.tau
+    }
+
+    /// `κ, κ̇, κ̈` of eq. 29 in closed form: with `g = (τ−t)^{−c}`,
+    /// `κ̇_i = a t^{b−1}(b g + t g')`, `κ̈_i = a [b(b−1) t^{b−2} g + t^{b−1}(2b g' + t g'')]`.
+    fn eval(&self, t: f64) -> KappaEval {
+        if let Some(e) = KappaEval::outside(t, self.tau) {
+            return e;
+        }
+        let h = self.tau - t;
+        let (mut k, mut kd) = (0.0, 0.0);
+        let mut kdd = KddAcc::new();
+        for &(a, b, c) in self.terms.iter() {
+            let g = h.powf(-c);
+            let gp = c * g / h;
+            let gpp = (c + 1.0) * gp / h;
+            let tb1 = t.powf(b - 1.0);
+            k += a * t.powf(b) * g;
+            kd += a * tb1 * (b * g + t * gp);
+            kdd.add(a * tb1 * (2.0 * b * gp + t * gpp));
+            if b != 1.0 {
+                kdd.add_singular(b, a * b * (b - 1.0) * g, t.powf(b - 2.0));
+            }
+        }
+        KappaEval {
+            k,
+            kd,
+            kdd: kdd.value(),
+        }
+    }
+
+    fn mu(&self, s: f64) -> f64 {
+        if let Some(m) = mu_outside(s, self.tau) {
+            return m;
+        }
+        if let [(a, b, c)] = *self.terms {
+            if b == c {
+                let r = (s / a).powf(1.0 / b);
+                return if r <= 1.0 {
+                    self.tau * r / (1.0 + r)
+                } else {
+                    self.tau - self.tau / (1.0 + r)
+                };
+            }
+        }
+        invert_kappa(self.tau, s, |t| self.k_kd(t))
+    }
+}

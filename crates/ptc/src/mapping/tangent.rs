@@ -1,0 +1,104 @@
+//! The tangent time-scale function of eq. 30p.
+
+use std::f64::consts::FRAC_PI_2;
+
+use super::inverse::invert_kappa;
+use super::{check_coef, check_tau, mu_outside, KappaEval, KddAcc, TimeScale};
+use crate::error::{Error, Result};
+
+/// Tangent time-scale function (eq. 30p): `κ(t) = Σ_i a_i tan^{b_i}(π t/(2τ))`, `a_i, b_i > 0`,
+/// a class `K(τ)` function.
+///
+/// With `ω = π/(2τ)`, `T = tan(ωt)`: `κ̇_i = a b ω T^{b−1}(1+T²)`,
+/// `κ̈_i = a b ω² (1+T²)[(b−1)(1+T²)T^{b−2} + 2T^b]`. For `t > τ/2`, `T = 1/tan(ω(τ−t))` keeps full
+/// accuracy near `τ`. `κ̇(0) = Σ_{b_i=1} a_i ω` (`+∞` if some `b < 1`), so one term with `b = 1`,
+/// `a = 2τ/π` is of class `K1`; other choices need [`super::Scaled`] (or are not `K1` at all:
+/// `b < 1` has `κ̇(0) = ∞` and `κ̈ < 0` near 0; `b > 1` alone has `κ̇(0) = 0`).
+///
+/// `μ` is in closed form for one term, `μ(s) = (2τ/π) atan((s/a)^{1/b})`, otherwise it is found by
+/// a safeguarded Newton iteration. `t ≥ τ` gives `+∞`, `t < 0` gives NaN, `μ(+∞) = τ`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tangent {
+    tau: f64,
+    terms: Box<[(f64, f64)]>,
+}
+
+impl Tangent {
+    /// Builds eq. 30p from `τ > 0` and the terms `(a_i, b_i)`, each `> 0` and finite, at least one.
+    /// Errors name the field, e.g. `terms[0].b`.
+    pub fn new(tau: f64, terms: &[(f64, f64)]) -> Result<Self> {
+        let tau = check_tau(tau)?;
+        if terms.is_empty() {
+            return Err(Error::param("terms", "[]", "at least one term (a, b)"));
+        }
+        for (i, &(a, b)) in terms.iter().enumerate() {
+            check_coef(format!("terms[{i}].a"), a)?;
+            check_coef(format!("terms[{i}].b"), b)?;
+        }
+        Ok(Self {
+            tau,
+            terms: terms.into(),
+        })
+    }
+
+    /// The terms `(a_i, b_i)` of eq. 30p.
+    pub fn terms(&self) -> &[(f64, f64)] {
+        &self.terms
+    }
+}
+
+impl TimeScale for Tangent {
+    fn tau(&self) -> f64 {
+        self.tau
+    }
+
+    /// Closed-form `κ, κ̇, κ̈` of eq. 30p.
+    fn eval(&self, t: f64) -> KappaEval {
+        if let Some(e) = KappaEval::outside(t, self.tau) {
+            return e;
+        }
+        let w = FRAC_PI_2 / self.tau;
+        let tt = if t <= 0.5 * self.tau {
+            (w * t).tan()
+        } else {
+            1.0 / (w * (self.tau - t)).tan()
+        };
+        let sec2 = 1.0 + tt * tt;
+        let (mut k, mut kd) = (0.0, 0.0);
+        let mut kdd = KddAcc::new();
+        for &(a, b) in self.terms.iter() {
+            let tb = tt.powf(b);
+            k += a * tb;
+            kd += a * b * w * tt.powf(b - 1.0) * sec2;
+            let c = a * b * w * w * sec2;
+            kdd.add(c * 2.0 * tb);
+            if b != 1.0 {
+                kdd.add_singular(b, c * (b - 1.0) * sec2, tt.powf(b - 2.0));
+            }
+        }
+        KappaEval {
+            k,
+            kd,
+            kdd: kdd.value(),
+        }
+    }
+
+    fn mu(&self, s: f64) -> f64 {
+        if let Some(m) = mu_outside(s, self.tau) {
+            return m;
+        }
+        if let [(a, b)] = *self.terms {
+            let x = (s / a).powf(1.0 / b);
+            let c = self.tau / FRAC_PI_2;
+            return if x <= 1.0 {
+                c * x.atan()
+            } else {
+                self.tau - c * (1.0 / x).atan()
+            };
+        }
+        invert_kappa(self.tau, s, |t| {
+            let e = self.eval(t);
+            (e.k, e.kd)
+        })
+    }
+}
