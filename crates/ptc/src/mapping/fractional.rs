@@ -1,7 +1,7 @@
 //! The fractional-polynomial time-scale function of eq. 29.
 
 use super::inverse::invert_kappa;
-use super::{check_coef, check_tau, mu_outside, KappaEval, KddAcc, TimeScale};
+use super::{below_tau, check_coef, check_tau, mu_outside, KappaEval, KddAcc, TimeScale};
 use crate::error::{Error, Result};
 
 /// Fractional-polynomial time-scale function (eq. 29):
@@ -105,7 +105,7 @@ impl TimeScale for FractionalPolynomial {
                 return if r <= 1.0 {
                     self.tau * r / (1.0 + r)
                 } else {
-                    self.tau - self.tau / (1.0 + r)
+                    below_tau(self.tau - self.tau / (1.0 + r), self.tau)
                 };
             }
         }

@@ -102,7 +102,7 @@ pub(crate) fn invert_kappa(tau: f64, s: f64, eval: impl Fn(f64) -> (f64, f64)) -
     if x.is_nan() {
         return f64::NAN;
     }
-    t_of_x(tau, x).0.min(tau)
+    super::below_tau(t_of_x(tau, x).0, tau)
 }
 
 /// Bracket in `y = ln s`.

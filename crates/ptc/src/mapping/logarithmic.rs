@@ -1,6 +1,6 @@
 //! The logarithmic time-scale function of eq. 30.
 
-use super::{check_coef, check_tau, mu_outside, KappaEval, MuEval, TimeScale};
+use super::{below_tau, check_coef, check_tau, mu_outside, KappaEval, MuEval, TimeScale};
 use crate::error::{Error, Result};
 
 /// `κ(t) = −A ln(1 − t/τ)` with `κ̇ = A/(τ−t)`, `κ̈ = A/(τ−t)²` (shared by eqs. 30 and A-7).
@@ -37,7 +37,7 @@ pub(crate) fn log_mu_eval(tau: f64, gain: f64, s: f64) -> MuEval {
     let u = -s / gain;
     let md = tau / gain * u.exp();
     MuEval {
-        m: -tau * u.exp_m1(),
+        m: below_tau(-tau * u.exp_m1(), tau),
         md,
         mdd: -md / gain,
     }

@@ -2,7 +2,7 @@
 
 use super::inverse::invert_mu;
 use super::sum::common_tau;
-use super::{mu_outside, KappaEval, MuEval, TimeScale};
+use super::{below_tau, mu_outside, KappaEval, MuEval, TimeScale};
 use crate::error::Result;
 
 /// The mean `μ = (1/n) Σ_i μ_i` of class `M(τ)` functions with a common `τ`, itself of class
@@ -64,7 +64,7 @@ impl TimeScale for MeanOfM {
             return m;
         }
         let sum: f64 = self.members.iter().map(|m| m.mu(s)).sum();
-        sum / self.members.len() as f64
+        below_tau(sum / self.members.len() as f64, self.tau)
     }
 
     /// Means of the members' `μ_i, μ̇_i, μ̈_i`.
@@ -82,7 +82,11 @@ impl TimeScale for MeanOfM {
         }
         let n = self.members.len() as f64;
         MuEval {
-            m: acc.m / n,
+            m: if s == f64::INFINITY {
+                self.tau
+            } else {
+                below_tau(acc.m / n, self.tau)
+            },
             md: acc.md / n,
             mdd: acc.mdd / n,
         }

@@ -6,8 +6,8 @@
 //! exists, otherwise by a safeguarded root-finder.
 //!
 //! Domain conventions shared by every type here: `κ(t) = +∞` (and so are `κ̇`, `κ̈`) for
-//! `t ≥ τ`; `t < 0` or NaN is outside the domain and gives NaN; `μ(+∞) = τ`; `s < 0` or NaN gives
-//! NaN. The PTC only calls `κ` on `[0, τ)`.
+//! `t ≥ τ`; `t < 0` or NaN is outside the domain and gives NaN; `μ(+∞) = τ`, while `μ(s) < τ`
+//! for every finite `s` (at worst the largest double below `τ`); `s < 0` or NaN gives NaN. The PTC only calls `κ` on `[0, τ)`.
 //!
 //! Accuracy of the numerical inverses: `|μ(κ(t)) − t| ≲ 1e-13 τ`, and `κ(μ(s))` matches `s` to
 //! about `1e-13` relative wherever that is representable, i.e. up to the unavoidable
@@ -178,6 +178,17 @@ pub(crate) fn mu_outside(s: f64, tau: f64) -> Option<f64> {
         Some(tau)
     } else {
         None
+    }
+}
+
+/// Clamps `μ(s)` for finite `s` into `[0, τ)`: where the exact `μ(s)` lies within half an ulp of
+/// `τ` the rounded value would be `τ` itself (where `κ = ∞`); return the largest double below `τ`.
+#[inline]
+pub(crate) fn below_tau(m: f64, tau: f64) -> f64 {
+    if m >= tau {
+        f64::from_bits(tau.to_bits() - 1)
+    } else {
+        m
     }
 }
 

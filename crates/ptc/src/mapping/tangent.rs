@@ -3,7 +3,7 @@
 use std::f64::consts::FRAC_PI_2;
 
 use super::inverse::invert_kappa;
-use super::{check_coef, check_tau, mu_outside, KappaEval, KddAcc, TimeScale};
+use super::{below_tau, check_coef, check_tau, mu_outside, KappaEval, KddAcc, TimeScale};
 use crate::error::{Error, Result};
 
 /// Tangent time-scale function (eq. 30p): `κ(t) = Σ_i a_i tan^{b_i}(π t/(2τ))`, `a_i, b_i > 0`,
@@ -93,7 +93,7 @@ impl TimeScale for Tangent {
             return if x <= 1.0 {
                 c * x.atan()
             } else {
-                self.tau - c * (1.0 / x).atan()
+                below_tau(self.tau - c * (1.0 / x).atan(), self.tau)
             };
         }
         invert_kappa(self.tau, s, |t| {
