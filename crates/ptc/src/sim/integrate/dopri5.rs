@@ -1,3 +1,372 @@
-//! placeholder
-/// Dormand–Prince 5(4).
-pub struct Dopri5;
+//! Dormand–Prince 5(4) with FSAL, PI step-size control and Shampine's 4th-order dense output.
+//!
+//! Tableau: J. R. Dormand and P. J. Prince, "A family of embedded Runge–Kutta formulae",
+//! *J. Comput. Appl. Math.* 6 (1980) 19–26; error coefficients, dense-output coefficients `d`
+//! (L. F. Shampine, "Some practical Runge–Kutta formulas", *Math. Comp.* 46 (1986) 135–150),
+//! PI controller and initial step as in Hairer's code `DOPRI5` (Hairer, Nørsett & Wanner,
+//! *Solving ODEs I*, 2nd ed., Springer 1993, Sec. II.4–II.6, Table 5.2 and the code's `CONTD5`).
+
+use super::common::{all_finite, err_norm, h_min, hinit, validate};
+use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
+
+const C2: f64 = 0.2;
+const C3: f64 = 0.3;
+const C4: f64 = 0.8;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 0.2;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// Safety factor of the step-size controller (`DOPRI5`'s `SAFE`).
+const SAFE: f64 = 0.9;
+/// Smallest ratio `h_new/h` (`DOPRI5`'s `FAC1`).
+const FAC_MIN: f64 = 0.2;
+/// Largest ratio `h_new/h` (`DOPRI5`'s `FAC2`).
+const FAC_MAX: f64 = 10.0;
+/// PI (Lund-stabilisation) exponent of the previous error (`DOPRI5`'s `BETA`).
+const BETA: f64 = 0.04;
+/// Exponent of the current error, `1/5 − 0.75·β`.
+const EXPO1: f64 = 0.2 - BETA * 0.75;
+/// Consecutive attempts with a non-finite right-hand side before giving up.
+const MAX_NONFINITE: u32 = 8;
+
+/// Adaptive Dormand–Prince 5(4) (`DOPRI5` of Hairer, Nørsett & Wanner), non-stiff.
+///
+/// Local extrapolation (the 5th-order solution is propagated), FSAL (six right-hand-side
+/// evaluations per step), error norm `sqrt(1/n Σ (errᵢ/(atol + rtol·max(|y0ᵢ|,|y1ᵢ|)))²)`, PI
+/// step-size control with Hairer's defaults (safety 0.9, `h_new/h ∈ [0.2, 10]`, β = 0.04),
+/// Hairer's automatic initial step and the 4th-order continuous extension for
+/// [`Stepper::interpolate`].
+///
+/// The first stage of a step is the last of the previous one (FSAL): if the right-hand side is
+/// switched discontinuously at the current time (a different system, a jump), call
+/// [`Stepper::reset`] first; a kink (continuous right-hand side) needs no reset, only a step
+/// boundary, which the `t_limit` argument of [`Stepper::step`] provides.
+///
+/// Until the first [`Stepper::reset`] the state is `t = 0`, `y = 0`.
+#[derive(Debug, Clone)]
+pub struct Dopri5 {
+    n: usize,
+    tol: Tolerances,
+    h_max: f64,
+    h_init: Option<f64>,
+    t: f64,
+    t_prev: f64,
+    y: Vec<f64>,
+    /// Stages `k1..k7`; `k[0] = F(t, y)` when `k1_valid`.
+    k: [Vec<f64>; 7],
+    k1_valid: bool,
+    ynew: Vec<f64>,
+    ytmp: Vec<f64>,
+    /// Dense-output coefficients (`DOPRI5`'s `RCONT1..RCONT5`) of the last step.
+    rcont: [Vec<f64>; 5],
+    /// Proposed size of the next step (0 before the first step after a reset).
+    h: f64,
+    facold: f64,
+    stats: SolverStats,
+}
+
+impl Dopri5 {
+    /// A stepper for systems of dimension `dim` with tolerances `tol`.
+    ///
+    /// # Errors
+    /// [`crate::Error::InvalidParameter`] naming `dim`, `rtol` or `atol` if `dim = 0` or a
+    /// tolerance is not a finite number `> 0`.
+    pub fn new(dim: usize, tol: Tolerances) -> crate::Result<Self> {
+        validate(dim, &tol)?;
+        let v = || vec![0.0; dim];
+        Ok(Self {
+            n: dim,
+            tol,
+            h_max: f64::INFINITY,
+            h_init: None,
+            t: 0.0,
+            t_prev: 0.0,
+            y: v(),
+            k: [v(), v(), v(), v(), v(), v(), v()],
+            k1_valid: false,
+            ynew: v(),
+            ytmp: v(),
+            rcont: [v(), v(), v(), v(), v()],
+            h: 0.0,
+            facold: 1e-4,
+            stats: SolverStats::default(),
+        })
+    }
+
+    /// Sets the largest step size (s); `f64::INFINITY` (the default) means no limit.
+    ///
+    /// # Panics
+    /// If `h_max` is not `> 0` (NaN included).
+    pub fn with_max_step(mut self, h_max: f64) -> Self {
+        assert!(h_max > 0.0, "Dopri5::with_max_step: h_max = {h_max} must be > 0");
+        self.h_max = h_max;
+        self
+    }
+
+    /// Sets the first step size after each reset (s) instead of Hairer's automatic choice.
+    ///
+    /// # Panics
+    /// If `h0` is not a finite number `> 0`.
+    pub fn with_initial_step(mut self, h0: f64) -> Self {
+        assert!(
+            h0.is_finite() && h0 > 0.0,
+            "Dopri5::with_initial_step: h0 = {h0} must be a finite number > 0"
+        );
+        self.h_init = Some(h0);
+        self
+    }
+
+    /// The tolerances.
+    pub fn tolerances(&self) -> Tolerances {
+        self.tol
+    }
+
+    /// The step size the controller proposes for the next step (0 before the first step).
+    pub fn proposed_step(&self) -> f64 {
+        self.h
+    }
+
+    /// Evaluates `F(t, y)` into `k[dst]`; `y` is `ytmp` (or `ynew` for the last stage).
+    #[inline]
+    fn eval(&mut self, sys: &mut dyn OdeSystem, t: f64, dst: usize, from_ynew: bool) -> bool {
+        let src = if from_ynew { &self.ynew } else { &self.ytmp };
+        sys.rhs(t, src, &mut self.k[dst]);
+        self.stats.rhs_evaluations += 1;
+        all_finite(&self.k[dst])
+    }
+
+    /// One attempt of size `h` from `(t, y)` ending at `t_new`; fills `ynew`, `k[1..7]` and
+    /// returns the error norm (non-finite if a stage was).
+    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+        let (t, n) = (self.t, self.n);
+        macro_rules! stage {
+            ($dst:expr, $c:expr, $($a:expr => $j:expr),+) => {{
+                for i in 0..n {
+                    self.ytmp[i] = self.y[i] + h * (0.0 $(+ $a * self.k[$j][i])+);
+                }
+                if !self.eval(sys, t + $c * h, $dst, false) {
+                    return f64::NAN;
+                }
+            }};
+        }
+        stage!(1, C2, A21 => 0);
+        stage!(2, C3, A31 => 0, A32 => 1);
+        stage!(3, C4, A41 => 0, A42 => 1, A43 => 2);
+        stage!(4, C5, A51 => 0, A52 => 1, A53 => 2, A54 => 3);
+        // Stage 6 is evaluated at t + h; written as `t_new` so that it is exactly `t_limit`.
+        for i in 0..n {
+            self.ytmp[i] = self.y[i]
+                + h * (A61 * self.k[0][i]
+                    + A62 * self.k[1][i]
+                    + A63 * self.k[2][i]
+                    + A64 * self.k[3][i]
+                    + A65 * self.k[4][i]);
+        }
+        if !self.eval(sys, t_new, 5, false) {
+            return f64::NAN;
+        }
+        for i in 0..n {
+            self.ynew[i] = self.y[i]
+                + h * (A71 * self.k[0][i]
+                    + A73 * self.k[2][i]
+                    + A74 * self.k[3][i]
+                    + A75 * self.k[4][i]
+                    + A76 * self.k[5][i]);
+        }
+        if !self.eval(sys, t_new, 6, true) {
+            return f64::NAN;
+        }
+        let k = &self.k;
+        err_norm(n, &self.tol, &self.y, &self.ynew, |i| {
+            h * (E1 * k[0][i]
+                + E3 * k[2][i]
+                + E4 * k[3][i]
+                + E5 * k[4][i]
+                + E6 * k[5][i]
+                + E7 * k[6][i])
+        })
+    }
+}
+
+impl Stepper for Dopri5 {
+    fn reset(&mut self, sys: &mut dyn OdeSystem, t0: f64, y0: &[f64]) {
+        assert_eq!(y0.len(), self.n, "Dopri5::reset: y0 has the wrong length");
+        assert_eq!(sys.dim(), self.n, "Dopri5::reset: system has the wrong dimension");
+        self.t = t0;
+        self.t_prev = t0;
+        self.y.copy_from_slice(y0);
+        self.k1_valid = false;
+        self.h = 0.0;
+        self.facold = 1e-4;
+    }
+
+    fn step(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
+        let t = self.t;
+        if !(t_limit > t) {
+            return Err(StepError::StepSizeTooSmall { t, h: t_limit - t });
+        }
+        if !self.k1_valid {
+            sys.rhs(t, &self.y, &mut self.k[0]);
+            self.stats.rhs_evaluations += 1;
+            if !all_finite(&self.k[0]) {
+                return Err(StepError::NonFinite { t });
+            }
+            self.k1_valid = true;
+        }
+        if self.h <= 0.0 {
+            let hm = self.h_max.min(t_limit - t);
+            self.h = match self.h_init {
+                Some(h0) => h0.min(self.h_max),
+                None => {
+                    let [k1, _, _, _, _, _, f1] = &mut self.k;
+                    hinit(
+                        sys,
+                        t,
+                        &self.y,
+                        k1,
+                        &self.tol,
+                        hm,
+                        5,
+                        &mut self.ytmp,
+                        f1,
+                        &mut self.stats,
+                    )
+                }
+            };
+        }
+        let mut h = self.h.min(self.h_max);
+        let mut reject = false;
+        let mut nonfinite = 0u32;
+        let mut last_was_nonfinite = false;
+        loop {
+            if !(h >= h_min(t)) {
+                return Err(if last_was_nonfinite {
+                    StepError::NonFinite { t }
+                } else {
+                    StepError::StepSizeTooSmall { t, h }
+                });
+            }
+            // End exactly on t_limit when the step would reach it (or leave a sliver < 1 %).
+            let (hs, t_new, clipped) = if t + 1.01 * h >= t_limit {
+                (t_limit - t, t_limit, true)
+            } else {
+                (h, t + h, false)
+            };
+            let err = self.attempt(sys, hs, t_new);
+            if !err.is_finite() {
+                nonfinite += 1;
+                self.stats.rejected += 1;
+                if nonfinite >= MAX_NONFINITE {
+                    return Err(StepError::NonFinite { t });
+                }
+                last_was_nonfinite = true;
+                reject = true;
+                h = 0.1 * hs;
+                continue;
+            }
+            last_was_nonfinite = false;
+            let fac11 = err.powf(EXPO1);
+            if err <= 1.0 {
+                let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                let mut hnew = (hs / fac).min(self.h_max);
+                self.facold = err.max(1e-4);
+                if reject {
+                    hnew = hnew.min(hs);
+                }
+                if clipped && hs < h {
+                    // A stop shortened this step: do not let it shrink the following ones.
+                    hnew = hnew.max(h);
+                }
+                // Dense output of [t, t_new] (DOPRI5's CONTD5 coefficients).
+                let k = &self.k;
+                let [r1, r2, r3, r4, r5] = &mut self.rcont;
+                for i in 0..self.n {
+                    let y0 = self.y[i];
+                    let ydiff = self.ynew[i] - y0;
+                    let bspl = hs * k[0][i] - ydiff;
+                    r1[i] = y0;
+                    r2[i] = ydiff;
+                    r3[i] = bspl;
+                    r4[i] = ydiff - hs * k[6][i] - bspl;
+                    r5[i] = hs
+                        * (D1 * k[0][i]
+                            + D3 * k[2][i]
+                            + D4 * k[3][i]
+                            + D5 * k[4][i]
+                            + D6 * k[5][i]
+                            + D7 * k[6][i]);
+                }
+                std::mem::swap(&mut self.y, &mut self.ynew);
+                self.k.swap(0, 6);
+                self.t_prev = t;
+                self.t = t_new;
+                self.h = hnew;
+                self.stats.steps += 1;
+                return Ok(());
+            }
+            reject = true;
+            self.stats.rejected += 1;
+            h = hs / (1.0 / FAC_MIN).min(fac11 / SAFE);
+        }
+    }
+
+    fn t(&self) -> f64 {
+        self.t
+    }
+
+    fn t_prev(&self) -> f64 {
+        self.t_prev
+    }
+
+    fn y(&self) -> &[f64] {
+        &self.y
+    }
+
+    fn interpolate(&self, t: f64, out: &mut [f64]) {
+        let span = self.t - self.t_prev;
+        if span == 0.0 {
+            out.copy_from_slice(&self.y);
+            return;
+        }
+        let s = (t - self.t_prev) / span;
+        let s1 = 1.0 - s;
+        let [r1, r2, r3, r4, r5] = &self.rcont;
+        for i in 0..self.n {
+            out[i] = r1[i] + s * (r2[i] + s1 * (r3[i] + s * (r4[i] + s1 * r5[i])));
+        }
+    }
+
+    fn stats(&self) -> SolverStats {
+        self.stats
+    }
+}

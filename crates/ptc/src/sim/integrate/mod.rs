@@ -14,6 +14,7 @@
 
 use nalgebra::DMatrix;
 
+mod common;
 mod dopri5;
 mod rk4;
 mod rosenbrock;

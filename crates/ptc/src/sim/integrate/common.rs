@@ -1,0 +1,188 @@
+//! Helpers shared by the steppers: validation, the weighted RMS error norm, Hairer's initial step
+//! size, and a small in-place LU factorisation.
+
+use super::{OdeSystem, SolverStats, Tolerances};
+use crate::error::{check_positive, Error};
+
+/// Validates the dimension and the tolerances of an adaptive method.
+pub(crate) fn validate(dim: usize, tol: &Tolerances) -> crate::Result<()> {
+    if dim == 0 {
+        return Err(Error::param("dim", dim, "an integer >= 1"));
+    }
+    check_positive("rtol", tol.rtol)?;
+    check_positive("atol", tol.atol)?;
+    Ok(())
+}
+
+/// Smallest admissible step size at time `t`.
+#[inline]
+pub(crate) fn h_min(t: f64) -> f64 {
+    1e-14 * t.abs().max(1.0)
+}
+
+/// `true` if every entry is finite.
+#[inline]
+pub(crate) fn all_finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// Hairer's weighted RMS norm `sqrt(1/n Σ (eᵢ / (atol + rtol·max(|y0ᵢ|, |y1ᵢ|)))²)` of the error
+/// estimate `e` (given component-wise by the closure).
+#[inline]
+pub(crate) fn err_norm(
+    n: usize,
+    tol: &Tolerances,
+    y0: &[f64],
+    y1: &[f64],
+    e: impl Fn(usize) -> f64,
+) -> f64 {
+    let mut s = 0.0;
+    for i in 0..n {
+        let sk = tol.atol + tol.rtol * y0[i].abs().max(y1[i].abs());
+        let r = e(i) / sk;
+        s += r * r;
+    }
+    (s / n as f64).sqrt()
+}
+
+/// Hairer's automatic initial step size (subroutine `HINIT` of `DOPRI5`, Hairer, Nørsett & Wanner,
+/// *Solving ODEs I*, 2nd ed., Sec. II.4): an explicit Euler step of size `h₀ = 0.01·‖y‖/‖f‖`
+/// estimates the second derivative, and `h = min(100·h₀, (0.01/max(‖f'‖, ‖f‖))^(1/order), h_max)`.
+/// `f0 = F(t, y)`; `ytmp` and `f1` are work vectors. Costs one right-hand-side evaluation.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn hinit(
+    sys: &mut dyn OdeSystem,
+    t: f64,
+    y: &[f64],
+    f0: &[f64],
+    tol: &Tolerances,
+    h_max: f64,
+    order: i32,
+    ytmp: &mut [f64],
+    f1: &mut [f64],
+    stats: &mut SolverStats,
+) -> f64 {
+    let n = y.len();
+    let (mut dnf, mut dny) = (0.0, 0.0);
+    for i in 0..n {
+        let sk = tol.atol + tol.rtol * y[i].abs();
+        dnf += (f0[i] / sk).powi(2);
+        dny += (y[i] / sk).powi(2);
+    }
+    let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+        1e-6
+    } else {
+        (dny / dnf).sqrt() * 0.01
+    };
+    h = h.min(h_max);
+    for i in 0..n {
+        ytmp[i] = y[i] + h * f0[i];
+    }
+    sys.rhs(t + h, ytmp, f1);
+    stats.rhs_evaluations += 1;
+    let mut der2 = 0.0;
+    for i in 0..n {
+        let sk = tol.atol + tol.rtol * y[i].abs();
+        der2 += ((f1[i] - f0[i]) / sk).powi(2);
+    }
+    let der2 = der2.sqrt() / h;
+    // `f64::max` ignores a NaN operand, so a non-finite trial evaluation falls back to ‖f‖.
+    let der12 = der2.abs().max(dnf.sqrt());
+    let h1 = if der12 <= 1e-15 || !der12.is_finite() {
+        (h * 1e-3).max(1e-6)
+    } else {
+        (0.01 / der12).powf(1.0 / order as f64)
+    };
+    (100.0 * h).min(h1).min(h_max)
+}
+
+/// In-place LU factorisation with partial pivoting of the row-major `n×n` matrix `a`
+/// (`P·A = L·U`, unit lower `L` below the diagonal, `U` on and above it; `piv[k]` is the row
+/// swapped with row `k` at elimination step `k`, LAPACK style). Returns `false` if a pivot is zero
+/// or non-finite.
+///
+/// Written here instead of using `nalgebra::LU` because `LU::new` takes its matrix by value and
+/// builds a fresh permutation sequence, which would allocate on every step; the iteration matrices
+/// of the closed loops are small (4–14 states), so a plain Doolittle elimination on preallocated
+/// storage is both allocation-free and fast.
+pub(crate) fn lu_factor(n: usize, a: &mut [f64], piv: &mut [usize]) -> bool {
+    for k in 0..n {
+        let mut p = k;
+        let mut amax = a[k * n + k].abs();
+        for i in (k + 1)..n {
+            let v = a[i * n + k].abs();
+            if v > amax {
+                amax = v;
+                p = i;
+            }
+        }
+        if amax == 0.0 || !amax.is_finite() {
+            return false;
+        }
+        piv[k] = p;
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+        }
+        let akk = a[k * n + k];
+        for i in (k + 1)..n {
+            let l = a[i * n + k] / akk;
+            a[i * n + k] = l;
+            if l != 0.0 {
+                for j in (k + 1)..n {
+                    a[i * n + j] -= l * a[k * n + j];
+                }
+            }
+        }
+    }
+    true
+}
+
+/// Solves `A·x = b` in place (`b` becomes `x`) with the factors from [`lu_factor`].
+pub(crate) fn lu_solve(n: usize, lu: &[f64], piv: &[usize], b: &mut [f64]) {
+    for k in 0..n {
+        b.swap(k, piv[k]);
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for j in 0..i {
+            s -= lu[i * n + j] * b[j];
+        }
+        b[i] = s;
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for j in (i + 1)..n {
+            s -= lu[i * n + j] * b[j];
+        }
+        b[i] = s / lu[i * n + i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lu_solves_permuted_system() {
+        // A needs pivoting (zero in the top-left corner).
+        let a0 = [0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 4.0];
+        let mut a = a0;
+        let mut piv = [0usize; 3];
+        assert!(lu_factor(3, &mut a, &mut piv));
+        let x = [1.0, -2.0, 0.5];
+        let mut b = [0.0; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                b[i] += a0[i * 3 + j] * x[j];
+            }
+        }
+        lu_solve(3, &a, &piv, &mut b);
+        for i in 0..3 {
+            assert!((b[i] - x[i]).abs() < 1e-14);
+        }
+        let mut s = [1.0, 2.0, 2.0, 4.0];
+        assert!(!lu_factor(2, &mut s, &mut piv[..2]));
+    }
+}
