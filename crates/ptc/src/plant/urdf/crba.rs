@@ -1,0 +1,38 @@
+//! Composite-rigid-body algorithm: the joint-space inertia matrix `M(q)`.
+
+use nalgebra::DMatrix;
+
+use super::data::RobotData;
+use super::kinematics::update_kinematics;
+use super::model::RobotModel;
+
+/// Writes `M(q)` (full symmetric `n × n`) into `m` by the composite-rigid-body algorithm.
+///
+/// # Panics
+/// If `q.len() != dof` or `m` is not `n × n`.
+pub fn crba(model: &RobotModel, data: &mut RobotData, q: &[f64], m: &mut DMatrix<f64>) {
+    let n = model.dof();
+    assert!(
+        m.nrows() == n && m.ncols() == n,
+        "`m` is {}x{}, expected {n}x{n}",
+        m.nrows(),
+        m.ncols()
+    );
+    update_kinematics(model, data, q);
+    m.fill(0.0);
+    data.ycrb.copy_from_slice(&data.y);
+    for i in (0..n).rev() {
+        let f = data.ycrb[i].apply(&data.s[i]);
+        let mut j = Some(i);
+        while let Some(k) = j {
+            let mij = data.s[k].dot(&f);
+            m[(i, k)] = mij;
+            m[(k, i)] = mij;
+            j = model.bodies[k].parent;
+        }
+        if let Some(p) = model.bodies[i].parent {
+            let yi = data.ycrb[i];
+            data.ycrb[p].add_assign(&yi);
+        }
+    }
+}

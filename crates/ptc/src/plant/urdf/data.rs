@@ -1,0 +1,62 @@
+//! [`RobotData`]: the mutable workspace of the rigid-body algorithms.
+
+use nalgebra::{Matrix3, Matrix6, Vector3};
+
+use super::model::RobotModel;
+use super::spatial::{Force, Motion, SpatialInertia};
+
+/// Pre-allocated scratch space for the algorithms on one [`RobotModel`] (the Pinocchio `Data`).
+///
+/// All quantities are expressed in the world frame at the world origin. Create it once with
+/// [`RobotData::new`]; the algorithms then never allocate.
+#[derive(Debug, Clone)]
+pub struct RobotData {
+    /// World rotation of each body frame.
+    pub(crate) rot: Vec<Matrix3<f64>>,
+    /// World position of each body frame origin.
+    pub(crate) pos: Vec<Vector3<f64>>,
+    /// Joint motion subspace (one column per joint) in the world frame.
+    pub(crate) s: Vec<Motion>,
+    /// Body spatial inertia in the world frame.
+    pub(crate) y: Vec<SpatialInertia>,
+    /// Composite (subtree) inertia.
+    pub(crate) ycrb: Vec<SpatialInertia>,
+    /// Spatial velocities, accelerations and forces.
+    pub(crate) v: Vec<Motion>,
+    pub(crate) a: Vec<Motion>,
+    pub(crate) f: Vec<Force>,
+    /// Coriolis matrix workspace: `v × S`, `B` (6×6) and `dF/dv` columns.
+    pub(crate) dj: Vec<Motion>,
+    pub(crate) b: Vec<Matrix6<f64>>,
+    pub(crate) dfdv: Vec<Force>,
+    /// Configuration at which `rot`, `pos`, `s`, `y` were computed.
+    pub(crate) kin_q: Vec<f64>,
+    pub(crate) kin_valid: bool,
+}
+
+impl RobotData {
+    /// Allocates the workspace for `model`.
+    pub fn new(model: &RobotModel) -> Self {
+        let n = model.dof();
+        RobotData {
+            rot: vec![Matrix3::identity(); n],
+            pos: vec![Vector3::zeros(); n],
+            s: vec![Motion::ZERO; n],
+            y: vec![SpatialInertia::ZERO; n],
+            ycrb: vec![SpatialInertia::ZERO; n],
+            v: vec![Motion::ZERO; n],
+            a: vec![Motion::ZERO; n],
+            f: vec![Force::ZERO; n],
+            dj: vec![Motion::ZERO; n],
+            b: vec![Matrix6::zeros(); n],
+            dfdv: vec![Force::ZERO; n],
+            kin_q: vec![0.0; n],
+            kin_valid: false,
+        }
+    }
+
+    /// Number of degrees of freedom this workspace was made for.
+    pub fn dof(&self) -> usize {
+        self.s.len()
+    }
+}

@@ -1,0 +1,640 @@
+//! [`RobotModel`]: the immutable description of a fixed-base manipulator parsed from URDF.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+use super::spatial::skew;
+use crate::error::{Error, Result};
+
+/// Kind of a URDF joint supported by the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointType {
+    /// Rotation about the axis, within `[lower, upper]`.
+    Revolute,
+    /// Unlimited rotation about the axis.
+    Continuous,
+    /// Translation along the axis, within `[lower, upper]`.
+    Prismatic,
+    /// No motion; the child link is merged into its parent body.
+    Fixed,
+}
+
+impl JointType {
+    /// `true` for joints that add a degree of freedom.
+    pub fn is_moving(self) -> bool {
+        !matches!(self, JointType::Fixed)
+    }
+
+    /// The URDF spelling (`revolute`, `continuous`, `prismatic`, `fixed`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JointType::Revolute => "revolute",
+            JointType::Continuous => "continuous",
+            JointType::Prismatic => "prismatic",
+            JointType::Fixed => "fixed",
+        }
+    }
+}
+
+impl std::fmt::Display for JointType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Joint limits. Continuous joints have `lower = −∞`, `upper = +∞`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLimits {
+    /// Lower position limit (rad or m).
+    pub lower: f64,
+    /// Upper position limit (rad or m).
+    pub upper: f64,
+    /// Maximum effort (N·m or N); `0` when the URDF gives none.
+    pub effort: f64,
+    /// Maximum velocity (rad/s or m/s); `0` when the URDF gives none.
+    pub velocity: f64,
+}
+
+/// One URDF joint as parsed (after any [`RobotModel::lock_joints`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointInfo {
+    /// Joint name.
+    pub name: String,
+    /// Joint type.
+    pub joint_type: JointType,
+    /// Parent link name.
+    pub parent: String,
+    /// Child link name.
+    pub child: String,
+    /// Pose of the joint frame (= child link frame at zero position) in the parent link frame.
+    pub origin: Isometry3<f64>,
+    /// Unit joint axis in the joint frame.
+    pub axis: Vector3<f64>,
+    /// Position, velocity and effort limits.
+    pub limits: JointLimits,
+}
+
+/// One URDF link's inertial data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkInfo {
+    /// Link name.
+    pub name: String,
+    /// Mass in kg.
+    pub mass: f64,
+    /// Centre of mass in the link frame.
+    pub com: Vector3<f64>,
+    /// Rotational inertia about the centre of mass, in the link frame axes.
+    pub inertia: Matrix3<f64>,
+}
+
+/// Kind of motion of a body's joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Motion1 {
+    Revolute,
+    Prismatic,
+}
+
+/// A moving body: the links rigidly attached (through fixed joints) to the child of one moving joint.
+#[derive(Debug, Clone)]
+pub(crate) struct Body {
+    /// Parent body (`None` = the fixed base).
+    pub parent: Option<usize>,
+    /// One past the last body of this body's subtree (bodies are in depth-first order).
+    pub subtree_end: usize,
+    pub kind: Motion1,
+    /// Placement of the joint frame in the parent body frame: rotation and translation.
+    pub rot_pl: Matrix3<f64>,
+    pub trans_pl: Vector3<f64>,
+    /// Joint axis in the parent body frame (`rot_pl * axis`).
+    pub axis_parent: Vector3<f64>,
+    /// `rot_pl [a]` and `rot_pl [a]²` (Rodrigues' formula terms).
+    pub rk: Matrix3<f64>,
+    pub rk2: Matrix3<f64>,
+    /// Mass, centre of mass and inertia about it, in the body frame (fixed children merged).
+    pub mass: f64,
+    pub com: Vector3<f64>,
+    pub inertia_com: Matrix3<f64>,
+}
+
+/// Where a URDF link sits: on which body (`None` = the base) and its pose in that body's frame.
+#[derive(Debug, Clone)]
+pub(crate) struct LinkFrame {
+    pub body: Option<usize>,
+    pub rot: Matrix3<f64>,
+    pub trans: Vector3<f64>,
+}
+
+/// An immutable fixed-base manipulator model (kinematic tree) built from a URDF.
+///
+/// Moving joints (revolute, continuous, prismatic) are numbered in depth-first order from the root
+/// link, children in the order their joints appear in the file; fixed joints are merged into their
+/// parent body (inertias combined). Floating and planar joints are rejected.
+#[derive(Debug, Clone)]
+pub struct RobotModel {
+    name: String,
+    root: String,
+    links: Vec<LinkInfo>,
+    joints: Vec<JointInfo>,
+    /// Indices into `joints` of the moving joints, in dof order.
+    moving: Vec<usize>,
+    pub(crate) bodies: Vec<Body>,
+    pub(crate) link_frames: Vec<LinkFrame>,
+    gravity: Vector3<f64>,
+}
+
+fn pose_to_iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    let r = Rotation3::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]);
+    Isometry3::from_parts(
+        Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
+        UnitQuaternion::from_rotation_matrix(&r),
+    )
+}
+
+fn err<T>(msg: String) -> Result<T> {
+    Err(Error::Model(msg))
+}
+
+fn check_link(link: &urdf_rs::Link) -> Result<LinkInfo> {
+    let name = &link.name;
+    let inr = &link.inertial;
+    let mass = inr.mass.value;
+    if !mass.is_finite() || mass < 0.0 {
+        return err(format!(
+            "link `{name}`: mass {mass} must be finite and >= 0"
+        ));
+    }
+    let i = &inr.inertia;
+    let vals = [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz];
+    if vals.iter().any(|x| !x.is_finite()) {
+        return err(format!("link `{name}`: inertia has a non-finite entry"));
+    }
+    let ilocal = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, //
+        i.ixy, i.iyy, i.iyz, //
+        i.ixz, i.iyz, i.izz,
+    );
+    let zero_inertia = vals.iter().all(|&x| x == 0.0);
+    if mass == 0.0 {
+        if !zero_inertia {
+            return err(format!(
+                "link `{name}`: zero mass with a non-zero inertia matrix"
+            ));
+        }
+    } else {
+        // Symmetric by construction; positive definite iff its Cholesky factorisation exists.
+        let ok = ilocal.cholesky().is_some();
+        if !ok {
+            let ev = ilocal.symmetric_eigenvalues();
+            return err(format!(
+                "link `{name}`: inertia matrix is not positive definite (eigenvalues {:.3e}, {:.3e}, {:.3e})",
+                ev[0], ev[1], ev[2]
+            ));
+        }
+    }
+    let r = Rotation3::from_euler_angles(inr.origin.rpy[0], inr.origin.rpy[1], inr.origin.rpy[2]);
+    let rm = *r.matrix();
+    Ok(LinkInfo {
+        name: name.clone(),
+        mass,
+        com: Vector3::new(inr.origin.xyz[0], inr.origin.xyz[1], inr.origin.xyz[2]),
+        inertia: rm * ilocal * rm.transpose(),
+    })
+}
+
+fn check_joint(j: &urdf_rs::Joint) -> Result<JointInfo> {
+    let name = &j.name;
+    let joint_type = match j.joint_type {
+        urdf_rs::JointType::Revolute => JointType::Revolute,
+        urdf_rs::JointType::Continuous => JointType::Continuous,
+        urdf_rs::JointType::Prismatic => JointType::Prismatic,
+        urdf_rs::JointType::Fixed => JointType::Fixed,
+        ref other => {
+            let t = format!("{other:?}").to_lowercase();
+            return err(format!(
+                "joint `{name}`: type `{t}` is not supported (fixed-base manipulators with revolute, continuous, prismatic and fixed joints only)"
+            ));
+        }
+    };
+    let origin = pose_to_iso(&j.origin);
+    if origin.translation.vector.iter().any(|x| !x.is_finite())
+        || origin.rotation.coords.iter().any(|x| !x.is_finite())
+    {
+        return err(format!("joint `{name}`: origin has a non-finite entry"));
+    }
+    let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
+    let na = a.norm();
+    let axis = if joint_type.is_moving() {
+        if !na.is_finite() || na < 1e-12 {
+            return err(format!("joint `{name}`: axis has zero length"));
+        }
+        a / na
+    } else if na.is_finite() && na > 1e-12 {
+        a / na
+    } else {
+        Vector3::x()
+    };
+    let l = &j.limit;
+    let limits = match joint_type {
+        JointType::Continuous => JointLimits {
+            lower: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+            effort: l.effort,
+            velocity: l.velocity,
+        },
+        _ => JointLimits {
+            lower: l.lower,
+            upper: l.upper,
+            effort: l.effort,
+            velocity: l.velocity,
+        },
+    };
+    if matches!(joint_type, JointType::Revolute | JointType::Prismatic)
+        && (limits.lower.is_nan() || limits.upper.is_nan() || limits.lower > limits.upper)
+    {
+        return err(format!(
+            "joint `{name}`: lower limit {} is above upper limit {}",
+            limits.lower, limits.upper
+        ));
+    }
+    Ok(JointInfo {
+        name: name.clone(),
+        joint_type,
+        parent: j.parent.link.clone(),
+        child: j.child.link.clone(),
+        origin,
+        axis,
+        limits,
+    })
+}
+
+impl RobotModel {
+    /// Parses a URDF file. Meshes and other geometry are ignored.
+    pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::Model(format!("cannot read `{}`: {e}", path.display())))?;
+        Self::from_urdf_str(&text)
+    }
+
+    /// Parses a URDF document held in a string.
+    pub fn from_urdf_str(text: &str) -> Result<Self> {
+        let robot = urdf_rs::read_from_string(text)
+            .map_err(|e| Error::Model(format!("malformed URDF: {e}")))?;
+        Self::from_urdf(&robot)
+    }
+
+    /// Builds the model from an already parsed [`urdf_rs::Robot`].
+    pub fn from_urdf(robot: &urdf_rs::Robot) -> Result<Self> {
+        let links = robot
+            .links
+            .iter()
+            .map(check_link)
+            .collect::<Result<Vec<_>>>()?;
+        let joints = robot
+            .joints
+            .iter()
+            .map(check_joint)
+            .collect::<Result<Vec<_>>>()?;
+        Self::build(robot.name.clone(), links, joints, Vector3::new(0.0, 0.0, -9.81))
+    }
+
+    fn build(
+        name: String,
+        links: Vec<LinkInfo>,
+        joints: Vec<JointInfo>,
+        gravity: Vector3<f64>,
+    ) -> Result<Self> {
+        if links.is_empty() {
+            return err(format!("robot `{name}` has no links"));
+        }
+        let mut link_idx: HashMap<&str, usize> = HashMap::new();
+        for (k, l) in links.iter().enumerate() {
+            if link_idx.insert(l.name.as_str(), k).is_some() {
+                return err(format!("link `{}` is defined twice", l.name));
+            }
+        }
+        let mut joint_names: HashMap<&str, usize> = HashMap::new();
+        let mut parent_joint: Vec<Option<usize>> = vec![None; links.len()];
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); links.len()];
+        for (k, j) in joints.iter().enumerate() {
+            if joint_names.insert(j.name.as_str(), k).is_some() {
+                return err(format!("joint `{}` is defined twice", j.name));
+            }
+            let Some(&p) = link_idx.get(j.parent.as_str()) else {
+                return err(format!(
+                    "joint `{}`: parent link `{}` does not exist",
+                    j.name, j.parent
+                ));
+            };
+            let Some(&c) = link_idx.get(j.child.as_str()) else {
+                return err(format!(
+                    "joint `{}`: child link `{}` does not exist",
+                    j.name, j.child
+                ));
+            };
+            if p == c {
+                return err(format!(
+                    "joint `{}`: link `{}` is its own parent (kinematic loop)",
+                    j.name, j.parent
+                ));
+            }
+            if let Some(other) = parent_joint[c] {
+                return err(format!(
+                    "link `{}` has two parent joints `{}` and `{}` (kinematic loop or multiple parents)",
+                    j.child, joints[other].name, j.name
+                ));
+            }
+            parent_joint[c] = Some(k);
+            children[p].push(k);
+        }
+        let roots: Vec<usize> = (0..links.len())
+            .filter(|&k| parent_joint[k].is_none())
+            .collect();
+        if roots.is_empty() {
+            return err("no root link: the joints form a kinematic loop".to_string());
+        }
+        if roots.len() > 1 {
+            let names: Vec<String> = roots
+                .iter()
+                .map(|&k| format!("`{}`", links[k].name))
+                .collect();
+            return err(format!(
+                "several root links {}: the model must be a single connected tree",
+                names.join(", ")
+            ));
+        }
+        let root = roots[0];
+
+        // Depth-first traversal, fixed joints merged into their parent body.
+        let mut bodies: Vec<Body> = Vec::new();
+        let mut moving: Vec<usize> = Vec::new();
+        let mut link_frames: Vec<Option<LinkFrame>> = vec![None; links.len()];
+        // Accumulated spatial inertia per body in the body frame: (m, m c, I about origin).
+        let mut acc: Vec<(f64, Vector3<f64>, Matrix3<f64>)> = Vec::new();
+
+        struct Ctx<'a> {
+            links: &'a [LinkInfo],
+            joints: &'a [JointInfo],
+            children: &'a [Vec<usize>],
+            bodies: &'a mut Vec<Body>,
+            moving: &'a mut Vec<usize>,
+            link_frames: &'a mut Vec<Option<LinkFrame>>,
+            acc: &'a mut Vec<(f64, Vector3<f64>, Matrix3<f64>)>,
+        }
+        fn visit(ctx: &mut Ctx<'_>, link: usize, body: Option<usize>, x: Isometry3<f64>) {
+            let rot = *x.rotation.to_rotation_matrix().matrix();
+            let trans = x.translation.vector;
+            ctx.link_frames[link] = Some(LinkFrame { body, rot, trans });
+            if let Some(b) = body {
+                let li = &ctx.links[link];
+                if li.mass > 0.0 {
+                    let c = trans + rot * li.com;
+                    let ic = rot * li.inertia * rot.transpose();
+                    let s = super::spatial::SpatialInertia::from_com(li.mass, &c, &ic);
+                    let a = &mut ctx.acc[b];
+                    a.0 += s.m;
+                    a.1 += s.h;
+                    a.2 += s.i;
+                }
+            }
+            for &jk in &ctx.children[link] {
+                let j = &ctx.joints[jk];
+                let child = ctx
+                    .links
+                    .iter()
+                    .position(|l| l.name == j.child)
+                    .expect("child link checked");
+                if j.joint_type.is_moving() {
+                    let pl = x * j.origin;
+                    let rot_pl = *pl.rotation.to_rotation_matrix().matrix();
+                    let k = skew(&j.axis);
+                    let idx = ctx.bodies.len();
+                    ctx.bodies.push(Body {
+                        parent: body,
+                        subtree_end: idx + 1,
+                        kind: if j.joint_type == JointType::Prismatic {
+                            Motion1::Prismatic
+                        } else {
+                            Motion1::Revolute
+                        },
+                        rot_pl,
+                        trans_pl: pl.translation.vector,
+                        axis_parent: rot_pl * j.axis,
+                        rk: rot_pl * k,
+                        rk2: rot_pl * k * k,
+                        mass: 0.0,
+                        com: Vector3::zeros(),
+                        inertia_com: Matrix3::zeros(),
+                    });
+                    ctx.acc.push((0.0, Vector3::zeros(), Matrix3::zeros()));
+                    ctx.moving.push(jk);
+                    visit(ctx, child, Some(idx), Isometry3::identity());
+                    let end = ctx.bodies.len();
+                    ctx.bodies[idx].subtree_end = end;
+                } else {
+                    visit(ctx, child, body, x * j.origin);
+                }
+            }
+        }
+        let mut ctx = Ctx {
+            links: &links,
+            joints: &joints,
+            children: &children,
+            bodies: &mut bodies,
+            moving: &mut moving,
+            link_frames: &mut link_frames,
+            acc: &mut acc,
+        };
+        visit(&mut ctx, root, None, Isometry3::identity());
+
+        if let Some(k) = link_frames.iter().position(|f| f.is_none()) {
+            return err(format!(
+                "link `{}` is not reachable from the root link `{}` (kinematic loop)",
+                links[k].name, links[root].name
+            ));
+        }
+        let link_frames: Vec<LinkFrame> = link_frames.into_iter().map(|f| f.unwrap()).collect();
+
+        // Convert accumulated inertias to (mass, com, inertia about com).
+        for (b, (m, h, io)) in bodies.iter_mut().zip(acc.iter()) {
+            if *m > 0.0 {
+                let c = h / *m;
+                let cc = c.dot(&c);
+                let mut ic = *io;
+                for r in 0..3 {
+                    for k in 0..3 {
+                        let d = if r == k { cc } else { 0.0 };
+                        ic[(r, k)] -= m * (d - c[r] * c[k]);
+                    }
+                }
+                b.mass = *m;
+                b.com = c;
+                b.inertia_com = ic;
+            }
+        }
+        // A moving joint whose whole subtree is massless gives a zero row/column in M.
+        for (k, b) in bodies.iter().enumerate() {
+            let sub: f64 = bodies[k..b.subtree_end].iter().map(|d| d.mass).sum();
+            if sub <= 0.0 {
+                let j = &joints[moving[k]];
+                return err(format!(
+                    "joint `{}`: zero-mass link carries moving joint: child link `{}` and everything attached to it have zero mass and inertia, so M(q) would be singular",
+                    j.name, j.child
+                ));
+            }
+        }
+        Ok(RobotModel {
+            name,
+            root: links[root].name.clone(),
+            links,
+            joints,
+            moving,
+            bodies,
+            link_frames,
+            gravity,
+        })
+    }
+
+    /// The robot's name from the URDF.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Name of the root (base) link.
+    pub fn root_link(&self) -> &str {
+        &self.root
+    }
+
+    /// Number of degrees of freedom (moving joints).
+    pub fn dof(&self) -> usize {
+        self.moving.len()
+    }
+
+    /// Gravity acceleration vector in the world frame (default `[0, 0, −9.81]`).
+    pub fn gravity(&self) -> Vector3<f64> {
+        self.gravity
+    }
+
+    /// Sets the gravity acceleration vector in the world frame.
+    pub fn set_gravity(&mut self, g: Vector3<f64>) {
+        self.gravity = g;
+    }
+
+    /// Builder form of [`RobotModel::set_gravity`].
+    pub fn with_gravity(mut self, g: Vector3<f64>) -> Self {
+        self.gravity = g;
+        self
+    }
+
+    /// The moving joints in dof order.
+    pub fn joints(&self) -> impl ExactSizeIterator<Item = &JointInfo> + '_ {
+        self.moving.iter().map(move |&k| &self.joints[k])
+    }
+
+    /// The `i`-th moving joint (dof order). Panics if `i >= dof()`.
+    pub fn joint(&self, i: usize) -> &JointInfo {
+        &self.joints[self.moving[i]]
+    }
+
+    /// All URDF joints, including fixed ones, in file order.
+    pub fn all_joints(&self) -> &[JointInfo] {
+        &self.joints
+    }
+
+    /// Names of the moving joints in dof order.
+    pub fn joint_names(&self) -> Vec<&str> {
+        self.joints().map(|j| j.name.as_str()).collect()
+    }
+
+    /// Types of the moving joints in dof order.
+    pub fn joint_types(&self) -> Vec<JointType> {
+        self.joints().map(|j| j.joint_type).collect()
+    }
+
+    /// Unit axes (in the joint frames) of the moving joints in dof order.
+    pub fn joint_axes(&self) -> Vec<Vector3<f64>> {
+        self.joints().map(|j| j.axis).collect()
+    }
+
+    /// Limits of the moving joints in dof order.
+    pub fn joint_limits(&self) -> Vec<JointLimits> {
+        self.joints().map(|j| j.limits).collect()
+    }
+
+    /// Index (dof order) of the moving joint called `name`.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints().position(|j| j.name == name)
+    }
+
+    /// All links in file order.
+    pub fn links(&self) -> &[LinkInfo] {
+        &self.links
+    }
+
+    /// Link names in file order (the order of [`RobotModel::links`] and of forward kinematics).
+    pub fn link_names(&self) -> Vec<&str> {
+        self.links.iter().map(|l| l.name.as_str()).collect()
+    }
+
+    /// Index of the link called `name` (for forward kinematics and point Jacobians).
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|l| l.name == name)
+    }
+
+    /// Mass of the link called `name`.
+    pub fn link_mass(&self, name: &str) -> Option<f64> {
+        self.links.iter().find(|l| l.name == name).map(|l| l.mass)
+    }
+
+    /// Sum of all link masses, including the base.
+    pub fn total_mass(&self) -> f64 {
+        self.links.iter().map(|l| l.mass).sum()
+    }
+
+    /// Mass moved by the joints (all links except those rigidly attached to the base).
+    pub fn moving_mass(&self) -> f64 {
+        self.bodies.iter().map(|b| b.mass).sum()
+    }
+
+    /// Parent moving joint of each moving joint, in dof order (`None` = attached to the base).
+    pub fn parents(&self) -> Vec<Option<usize>> {
+        self.bodies.iter().map(|b| b.parent).collect()
+    }
+
+    /// A reduced model in which each listed joint is fixed at the given position (rad or m).
+    ///
+    /// The remaining moving joints keep their relative order. Errors name a joint that does not
+    /// exist, is already fixed, or whose value is outside its limits.
+    pub fn lock_joints(&self, locks: &[(&str, f64)]) -> Result<RobotModel> {
+        let mut joints = self.joints.clone();
+        for &(name, value) in locks {
+            let Some(j) = joints.iter_mut().find(|j| j.name == name) else {
+                return err(format!("joint `{name}` does not exist (cannot lock it)"));
+            };
+            if !j.joint_type.is_moving() {
+                return err(format!("joint `{name}` is already fixed (cannot lock it)"));
+            }
+            if !value.is_finite() || value < j.limits.lower || value > j.limits.upper {
+                return err(format!(
+                    "joint `{name}`: lock value {value} is outside its limits [{}, {}]",
+                    j.limits.lower, j.limits.upper
+                ));
+            }
+            let motion = match j.joint_type {
+                JointType::Prismatic => Isometry3::from_parts(
+                    Translation3::from(j.axis * value),
+                    UnitQuaternion::identity(),
+                ),
+                _ => Isometry3::from_parts(
+                    Translation3::identity(),
+                    UnitQuaternion::from_scaled_axis(j.axis * value),
+                ),
+            };
+            j.origin *= motion;
+            j.joint_type = JointType::Fixed;
+        }
+        Self::build(self.name.clone(), self.links.clone(), joints, self.gravity)
+    }
+}

@@ -1,0 +1,115 @@
+//! [`Robot`]: a shared [`RobotModel`] plus its own [`RobotData`], implementing [`EulerLagrange`].
+
+use std::path::Path;
+use std::sync::Arc;
+
+use nalgebra::{DMatrix, Isometry3, Vector3};
+
+use super::data::RobotData;
+use super::model::RobotModel;
+use super::{coriolis, crba, kinematics, rnea};
+use crate::error::{Error, Result};
+use crate::plant::EulerLagrange;
+
+/// A URDF manipulator ready for evaluation: an immutable model shared by [`Arc`] and a private
+/// workspace. Cloning shares the model and copies the workspace, so each clone can be used from its
+/// own thread. No method allocates after construction.
+///
+/// Methods panic when a slice or matrix does not have the model's dimension.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    model: Arc<RobotModel>,
+    data: RobotData,
+}
+
+impl Robot {
+    /// Wraps a model (taking ownership).
+    pub fn new(model: RobotModel) -> Self {
+        Self::from_arc(Arc::new(model))
+    }
+
+    /// Wraps a shared model.
+    pub fn from_arc(model: Arc<RobotModel>) -> Self {
+        let data = RobotData::new(&model);
+        Robot { model, data }
+    }
+
+    /// Parses a URDF file (see [`RobotModel::from_urdf_file`]).
+    pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Self> {
+        Ok(Self::new(RobotModel::from_urdf_file(path)?))
+    }
+
+    /// Parses a URDF string (see [`RobotModel::from_urdf_str`]).
+    pub fn from_urdf_str(text: &str) -> Result<Self> {
+        Ok(Self::new(RobotModel::from_urdf_str(text)?))
+    }
+
+    /// The shared model.
+    pub fn model(&self) -> &Arc<RobotModel> {
+        &self.model
+    }
+
+    /// Inverse dynamics `τ = M(q)a + C(q̇,q)q̇ + g(q)` (RNEA).
+    pub fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
+        rnea::rnea(&self.model, &mut self.data, q, qd, qdd, tau);
+    }
+
+    /// Writes the world pose of every link (order of [`RobotModel::links`]) into `out`.
+    pub fn forward_kinematics(&mut self, q: &[f64], out: &mut [Isometry3<f64>]) {
+        kinematics::forward_kinematics(&self.model, &mut self.data, q, out);
+    }
+
+    /// World pose of link number `link` (see [`RobotModel::link_index`]).
+    pub fn link_pose(&mut self, q: &[f64], link: usize) -> Isometry3<f64> {
+        kinematics::link_pose(&self.model, &mut self.data, q, link)
+    }
+
+    /// Writes the 3×n world-frame linear-velocity Jacobian of the point `point` (in the frame of
+    /// link number `link`) into `jac`; returns the point's world position.
+    pub fn point_jacobian(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        jac: &mut DMatrix<f64>,
+    ) -> Vector3<f64> {
+        kinematics::point_jacobian(&self.model, &mut self.data, q, link, point, jac)
+    }
+
+    /// Index of a link by name, as an error naming it if it does not exist.
+    pub fn link(&self, name: &str) -> Result<usize> {
+        self.model
+            .link_index(name)
+            .ok_or_else(|| Error::Model(format!("link `{name}` does not exist")))
+    }
+}
+
+impl EulerLagrange for Robot {
+    fn dof(&self) -> usize {
+        self.model.dof()
+    }
+
+    fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
+        crba::crba(&self.model, &mut self.data, q, m);
+    }
+
+    fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
+        coriolis::coriolis_matrix(&self.model, &mut self.data, q, qd, c);
+    }
+
+    fn gravity(&mut self, q: &[f64], g: &mut [f64]) {
+        rnea::gravity(&self.model, &mut self.data, q, g);
+    }
+
+    fn coriolis_times_velocity(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        rnea::coriolis_times_velocity(&self.model, &mut self.data, q, qd, out);
+    }
+
+    fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        rnea::nonlinear_effects(&self.model, &mut self.data, q, qd, out);
+    }
+
+    fn name(&self) -> &str {
+        self.model.name()
+    }
+}
