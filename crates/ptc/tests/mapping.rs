@@ -1,11 +1,11 @@
 //! Tests of the time-scale functions (Definition 1, Lemma 1, eqs. 29, 30, 30p, A-7).
 
+use proptest::prelude::*;
 use ptc::mapping::{
     check_k1, Exponential, FractionalPolynomial, KappaEval, Logarithmic, MeanOfM, Scaled, Sum,
     Tangent, TimeScale,
 };
 use ptc::Error;
-use proptest::prelude::*;
 
 const EPS: f64 = f64::EPSILON;
 
@@ -33,7 +33,10 @@ fn expo() -> impl Strategy<Value = f64> {
 }
 
 fn frac_s() -> impl Strategy<Value = Box<dyn TimeScale>> {
-    (tau_s(), prop::collection::vec((coef(), expo(), expo()), 1..4))
+    (
+        tau_s(),
+        prop::collection::vec((coef(), expo(), expo()), 1..4),
+    )
         .prop_map(|(tau, terms)| boxed(FractionalPolynomial::new(tau, &terms).unwrap()))
 }
 fn frac_closed_s() -> impl Strategy<Value = Box<dyn TimeScale>> {
@@ -115,14 +118,25 @@ fn any_family() -> impl Strategy<Value = Box<dyn TimeScale>> {
 fn check_kappa_of_mu(k: &dyn TimeScale, s: f64) -> Result<(), TestCaseError> {
     let tau = k.tau();
     let t = k.mu(s);
-    prop_assert!((0.0..=tau).contains(&t), "μ({s}) = {t} outside [0, τ={tau}]");
+    prop_assert!(
+        (0.0..=tau).contains(&t),
+        "μ({s}) = {t} outside [0, τ={tau}]"
+    );
     let d = 64.0 * ulp(t);
     let lo = (t - d).max(0.0);
     let hi = t + d;
     let slack = 1e-12 * s;
-    prop_assert!(k.kappa(lo) <= s + slack, "κ({lo}) = {} > s = {s}", k.kappa(lo));
+    prop_assert!(
+        k.kappa(lo) <= s + slack,
+        "κ({lo}) = {} > s = {s}",
+        k.kappa(lo)
+    );
     if hi < tau {
-        prop_assert!(k.kappa(hi) >= s - slack, "κ({hi}) = {} < s = {s}", k.kappa(hi));
+        prop_assert!(
+            k.kappa(hi) >= s - slack,
+            "κ({hi}) = {} < s = {s}",
+            k.kappa(hi)
+        );
     }
     if tau - t > 1e4 * EPS * tau {
         let e = k.eval(t);
@@ -202,7 +216,10 @@ fn check_kappa_fd(k: &dyn TimeScale, t: f64) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(400))]
+    // 400 cases by default; `PROPTEST_CASES` overrides.
+    #![proptest_config(ProptestConfig::with_cases(
+        std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(400)
+    ))]
 
     #[test]
     fn kappa_of_mu_is_identity(k in any_family(), u in -8.0f64..12.0) {
@@ -265,7 +282,14 @@ fn paper_example_values() {
     assert!(close(e.kdd / e.kd, 2.0, 1e-12), "{}", e.kdd / e.kd);
     assert!(close(e.kdd, 800.0, 1e-12));
     let e0 = k.eval(0.0);
-    assert_eq!(e0, KappaEval { k: 0.0, kd: 1.0, kdd: 0.1 });
+    assert_eq!(
+        e0,
+        KappaEval {
+            k: 0.0,
+            kd: 1.0,
+            kdd: 0.1
+        }
+    );
     // Closed-form inverse μ(s) = τ s/(a + s).
     for s in [0.0, 1e-9, 0.5, 20.0, 1e3, 1e12] {
         assert!(close(k.mu(s), 20.0 * s / (20.0 + s), 1e-15));
@@ -299,11 +323,17 @@ fn domain_conventions() {
         let tau = k.tau();
         for t in [tau, tau + 1.0, f64::INFINITY] {
             let e = k.eval(t);
-            assert!(e.k == f64::INFINITY && e.kd == f64::INFINITY, "{k:?} at {t}: {e:?}");
+            assert!(
+                e.k == f64::INFINITY && e.kd == f64::INFINITY,
+                "{k:?} at {t}: {e:?}"
+            );
         }
         for t in [-1e-12, -1.0, f64::NAN] {
             let e = k.eval(t);
-            assert!(e.k.is_nan() && e.kd.is_nan() && e.kdd.is_nan(), "{k:?} at {t}: {e:?}");
+            assert!(
+                e.k.is_nan() && e.kd.is_nan() && e.kdd.is_nan(),
+                "{k:?} at {t}: {e:?}"
+            );
         }
         assert_eq!(k.mu(f64::INFINITY), tau);
         assert_eq!(k.mu(0.0), 0.0);
@@ -321,19 +351,29 @@ fn exact_values_at_zero() {
     let e = k.eval(0.0);
     assert_eq!((e.k, e.kd, e.kdd), (0.0, 0.75, 1.5));
     // b = 2: κ̇(0) = 0, κ̈(0) = 2a/τ^c.
-    let e = FractionalPolynomial::new(2.0, &[(3.0, 2.0, 1.0)]).unwrap().eval(0.0);
+    let e = FractionalPolynomial::new(2.0, &[(3.0, 2.0, 1.0)])
+        .unwrap()
+        .eval(0.0);
     assert_eq!((e.kd, e.kdd), (0.0, 3.0));
     // b < 1: κ̇(0) = +∞, κ̈(0) = −∞ (dominates a b ∈ (1, 2) term's +∞).
-    let e = FractionalPolynomial::new(2.0, &[(1.0, 0.5, 1.0), (1.0, 1.5, 1.0)]).unwrap().eval(0.0);
+    let e = FractionalPolynomial::new(2.0, &[(1.0, 0.5, 1.0), (1.0, 1.5, 1.0)])
+        .unwrap()
+        .eval(0.0);
     assert_eq!((e.kd, e.kdd), (f64::INFINITY, f64::NEG_INFINITY));
     // b ∈ (1, 2): κ̈(0) = +∞.
-    let e = FractionalPolynomial::new(2.0, &[(1.0, 1.5, 1.0)]).unwrap().eval(0.0);
+    let e = FractionalPolynomial::new(2.0, &[(1.0, 1.5, 1.0)])
+        .unwrap()
+        .eval(0.0);
     assert_eq!((e.kd, e.kdd), (0.0, f64::INFINITY));
     // Tangent b = 1: κ̇(0) = aπ/(2τ), κ̈(0) = 0.
     let e = Tangent::new(2.0, &[(3.0, 1.0)]).unwrap().eval(0.0);
     assert!(close(e.kd, 3.0 * std::f64::consts::PI / 4.0, 1e-15) && e.kdd == 0.0);
     // Logarithmic: κ̇(0) = A/τ, Exponential: κ̇(0) = ‖X‖/(ατ).
-    assert!(close(Logarithmic::new(4.0, &[1.0, 2.0]).unwrap().kappa_dot(0.0), 0.75, 1e-15));
+    assert!(close(
+        Logarithmic::new(4.0, &[1.0, 2.0]).unwrap().kappa_dot(0.0),
+        0.75,
+        1e-15
+    ));
     let ex = Exponential::new(20.0, 0.25, 2.0).unwrap();
     assert!(close(ex.kappa_dot(0.0), 0.4, 1e-15));
     assert_eq!((ex.alpha(), ex.x_norm()), (0.25, 2.0));
@@ -351,17 +391,24 @@ fn exponential_closed_forms() {
         assert!(close(m.mdd, -tau * (al / x).powi(2) * e, 1e-14));
     }
     assert!(close(ex.mu(1e-12), tau * al / x * 1e-12, 1e-12)); // exp_m1 accuracy
-    // Not K1 in general; K1 after scaling, and for α = ‖X‖/τ.
+                                                               // Not K1 in general; K1 after scaling, and for α = ‖X‖/τ.
     let err = check_k1(&ex).unwrap_err().to_string();
     assert!(err.contains("κ̇(0)"), "{err}");
     let sc = Scaled::new(ex).unwrap();
     check_k1(&sc).unwrap();
-    assert!(close(sc.mu(3.0), tau * (1.0 - (-3.0f64 / tau).exp()), 1e-14));
+    assert!(close(
+        sc.mu(3.0),
+        tau * (1.0 - (-3.0f64 / tau).exp()),
+        1e-14
+    ));
     let k1 = Exponential::k1(tau, x).unwrap();
     assert!(close(k1.alpha(), 0.2, 1e-15));
     check_k1(&k1).unwrap();
     let err = Exponential::k1(3.0, 2.0).unwrap_err();
-    assert!(matches!(&err, Error::InvalidParameter { field, .. } if field == "alpha"), "{err}");
+    assert!(
+        matches!(&err, Error::InvalidParameter { field, .. } if field == "alpha"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -374,11 +421,18 @@ fn closed_form_inverses_match_root_finder() {
     ];
     for k in cases {
         let tau = k.tau();
-        let closed: Vec<f64> = [1e-6, 0.1, 1.0, 10.0, 1e3, 1e6].iter().map(|&s| k.mu(s)).collect();
+        let closed: Vec<f64> = [1e-6, 0.1, 1.0, 10.0, 1e3, 1e6]
+            .iter()
+            .map(|&s| k.mu(s))
+            .collect();
         let sum = Sum::new(vec![k]).unwrap();
         for (i, &s) in [1e-6, 0.1, 1.0, 10.0, 1e3, 1e6].iter().enumerate() {
             let r = sum.mu(s);
-            assert!((r - closed[i]).abs() <= 1e-13 * tau + 8.0 * ulp(r), "{s}: {r} vs {}", closed[i]);
+            assert!(
+                (r - closed[i]).abs() <= 1e-13 * tau + 8.0 * ulp(r),
+                "{s}: {r} vs {}",
+                closed[i]
+            );
         }
     }
 }
@@ -388,12 +442,17 @@ fn check_k1_rejections() {
     let err = check_k1(&FractionalPolynomial::new(20.0, &[(1.0, 1.0, 1.0)]).unwrap())
         .unwrap_err()
         .to_string();
-    assert!(err.contains("κ̇(0) = 0.05, must be 1 (off by -0.95"), "{err}");
+    assert!(
+        err.contains("κ̇(0) = 0.05, must be 1 (off by -0.95"),
+        "{err}"
+    );
     let err = check_k1(&FractionalPolynomial::new(20.0, &[(1.0, 2.0, 1.0)]).unwrap())
         .unwrap_err()
         .to_string();
     assert!(err.contains("κ̇(0) = 0,"), "{err}");
-    let err = check_k1(&Tangent::new(20.0, &[(1.0, 0.5)]).unwrap()).unwrap_err().to_string();
+    let err = check_k1(&Tangent::new(20.0, &[(1.0, 0.5)]).unwrap())
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("κ̇(0) = inf"), "{err}");
     let err = check_k1(&Concave { tau: 1.0 }).unwrap_err();
     assert!(matches!(err, Error::NotClassK1(_)));
@@ -404,7 +463,9 @@ fn check_k1_rejections() {
     assert!(err.contains("κ̈(") && err.contains("< 0"), "{err}");
     // Sums of K1 functions are not K1 (κ̇(0) = 2).
     let p = || boxed(FractionalPolynomial::paper_example());
-    let err = check_k1(&Sum::new(vec![p(), p()]).unwrap()).unwrap_err().to_string();
+    let err = check_k1(&Sum::new(vec![p(), p()]).unwrap())
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("κ̇(0) = 2"), "{err}");
     // ... but their M-mean is (harmonic mean of κ̇_i(0) = 1).
     check_k1(&MeanOfM::new(vec![p(), boxed(Exponential::k1(20.0, 2.0).unwrap())]).unwrap())
@@ -461,7 +522,9 @@ fn field_of(e: Error) -> String {
 
 #[test]
 fn bad_parameters_name_fields() {
-    let fp = |tau, terms: &[(f64, f64, f64)]| field_of(FractionalPolynomial::new(tau, terms).unwrap_err());
+    let fp = |tau, terms: &[(f64, f64, f64)]| {
+        field_of(FractionalPolynomial::new(tau, terms).unwrap_err())
+    };
     assert_eq!(fp(0.0, &[(1.0, 1.0, 1.0)]), "tau");
     assert_eq!(fp(-1.0, &[(1.0, 1.0, 1.0)]), "tau");
     assert_eq!(fp(f64::NAN, &[(1.0, 1.0, 1.0)]), "tau");
@@ -470,14 +533,25 @@ fn bad_parameters_name_fields() {
     assert_eq!(fp(1.0, &[(0.0, 1.0, 1.0)]), "terms[0].a");
     assert_eq!(fp(1.0, &[(1.0, 1.0, 1.0), (1.0, -1.0, 1.0)]), "terms[1].b");
     assert_eq!(fp(1.0, &[(1.0, 1.0, f64::NAN)]), "terms[0].c");
-    let msg = FractionalPolynomial::new(1.0, &[(-2.0, 1.0, 1.0)]).unwrap_err().to_string();
+    let msg = FractionalPolynomial::new(1.0, &[(-2.0, 1.0, 1.0)])
+        .unwrap_err()
+        .to_string();
     assert!(msg.contains("terms[0].a") && msg.contains("> 0"), "{msg}");
 
     assert_eq!(field_of(Logarithmic::new(0.0, &[1.0]).unwrap_err()), "tau");
-    assert_eq!(field_of(Logarithmic::new(1.0, &[1.0, f64::NAN]).unwrap_err()), "a[1]");
+    assert_eq!(
+        field_of(Logarithmic::new(1.0, &[1.0, f64::NAN]).unwrap_err()),
+        "a[1]"
+    );
     assert_eq!(field_of(Logarithmic::new(1.0, &[]).unwrap_err()), "a");
-    assert_eq!(field_of(Tangent::new(1.0, &[(1.0, 0.0)]).unwrap_err()), "terms[0].b");
-    assert_eq!(field_of(Tangent::new(-3.0, &[(1.0, 1.0)]).unwrap_err()), "tau");
+    assert_eq!(
+        field_of(Tangent::new(1.0, &[(1.0, 0.0)]).unwrap_err()),
+        "terms[0].b"
+    );
+    assert_eq!(
+        field_of(Tangent::new(-3.0, &[(1.0, 1.0)]).unwrap_err()),
+        "tau"
+    );
 
     for al in [0.0, 0.5, -0.1, 0.7, f64::NAN] {
         let e = Exponential::new(1.0, al, 1.0).unwrap_err();
@@ -485,8 +559,14 @@ fn bad_parameters_name_fields() {
         assert!(msg.contains("(0, 0.5)"), "{msg}");
         assert_eq!(field_of(e), "alpha");
     }
-    assert_eq!(field_of(Exponential::new(1.0, 0.2, 0.0).unwrap_err()), "x_norm");
-    assert_eq!(field_of(Exponential::new(0.0, 0.2, 1.0).unwrap_err()), "tau");
+    assert_eq!(
+        field_of(Exponential::new(1.0, 0.2, 0.0).unwrap_err()),
+        "x_norm"
+    );
+    assert_eq!(
+        field_of(Exponential::new(0.0, 0.2, 1.0).unwrap_err()),
+        "tau"
+    );
 
     let mismatched = || {
         vec![
@@ -498,7 +578,10 @@ fn bad_parameters_name_fields() {
     let e = Sum::new(mismatched()).unwrap_err();
     assert!(e.to_string().contains("members[0].tau = 1"), "{e}");
     assert_eq!(field_of(e), "members[2].tau");
-    assert_eq!(field_of(MeanOfM::new(mismatched()).unwrap_err()), "members[2].tau");
+    assert_eq!(
+        field_of(MeanOfM::new(mismatched()).unwrap_err()),
+        "members[2].tau"
+    );
     assert_eq!(field_of(Sum::new(vec![]).unwrap_err()), "members");
 }
 
@@ -518,7 +601,11 @@ fn extreme_inverses() {
         prev = t;
         if t > 0.0 && 5.0 - t > 1e4 * EPS * 5.0 {
             let e = k.eval(t);
-            assert!((e.k - s).abs() <= 1e-12 * s + 8.0 * EPS * 5.0 * e.kd, "κ(μ({s})) = {}", e.k);
+            assert!(
+                (e.k - s).abs() <= 1e-12 * s + 8.0 * EPS * 5.0 * e.kd,
+                "κ(μ({s})) = {}",
+                e.k
+            );
         }
     }
     let m = MeanOfM::new(vec![
@@ -529,6 +616,29 @@ fn extreme_inverses() {
     for j in 1..=14 {
         let t = 20.0 * (1.0 - 10f64.powi(-j));
         let s = m.kappa(t);
-        assert!(s.is_finite() && (m.mu(s) - t).abs() <= 1e-13 * 20.0, "{t}: {s}");
+        assert!(
+            s.is_finite() && (m.mu(s) - t).abs() <= 1e-13 * 20.0,
+            "{t}: {s}"
+        );
+    }
+}
+
+/// Regression: a saturated member (μ_i rounded to the largest double below τ) gives a far too
+/// large μ̇ and used to stop the Newton iteration of [`MeanOfM`]'s κ early.
+#[test]
+fn mean_of_m_with_saturated_member() {
+    let tau = 1.0808954574758924;
+    let m = MeanOfM::new(vec![
+        boxed(
+            FractionalPolynomial::new(tau, &[(8.83370435285207, 0.3, 0.8542298852757998)]).unwrap(),
+        ),
+        boxed(Logarithmic::new(tau, &[16.983813944316477]).unwrap()),
+        boxed(Tangent::new(tau, &[(32.596378208436505, 1.0), (1.0, 2.0)]).unwrap()),
+    ])
+    .unwrap();
+    for j in 1..=13 {
+        let t = tau * (1.0 - 10f64.powi(-j));
+        let back = m.mu(m.kappa(t));
+        assert!((back - t).abs() <= 1e-13 * tau, "t = {t}: μ(κ(t)) = {back}");
     }
 }

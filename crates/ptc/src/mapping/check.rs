@@ -27,10 +27,13 @@ pub fn check_k1(k: &dyn TimeScale) -> Result<()> {
         return fail(format!("τ = {tau}, must be finite and > 0"));
     }
     let e0 = k.eval(0.0);
-    if !(e0.k.abs() <= 1e-12) {
+    // Negated comparisons on purpose: NaN must fail every condition.
+    let k0_ok = e0.k.abs() <= 1e-12;
+    if !k0_ok {
         return fail(format!("κ(0) = {}, must be 0", e0.k));
     }
-    if !((e0.kd - 1.0).abs() <= KD0_TOL) {
+    let kd0_ok = (e0.kd - 1.0).abs() <= KD0_TOL;
+    if !kd0_ok {
         return fail(format!(
             "κ̇(0) = {}, must be 1 (off by {})",
             e0.kd,
@@ -51,17 +54,20 @@ pub fn check_k1(k: &dyn TimeScale) -> Result<()> {
         if !(e.k.is_finite() && e.k >= 0.0) {
             return fail(format!("κ({t}) = {}, must be finite and ≥ 0", e.k));
         }
-        if !(e.kd > 0.0) {
+        let kd_ok = e.kd > 0.0;
+        if !kd_ok {
             return fail(format!("κ̇({t}) = {}, must be > 0", e.kd));
         }
-        if !(e.kdd >= -1e-9 * e.kd / tau) {
+        let kdd_ok = e.kdd >= -1e-9 * e.kd / tau;
+        if !kdd_ok {
             return fail(format!("κ̈({t}) = {} < 0", e.kdd));
         }
         if let Some((tp, kp)) = prev {
             if t <= tp {
                 continue;
             }
-            if !(e.k > kp) {
+            let inc_ok = e.k > kp;
+            if !inc_ok {
                 return fail(format!(
                     "κ not increasing: κ({tp}) = {kp} ≥ κ({t}) = {}",
                     e.k

@@ -17,15 +17,16 @@ const MAX_ITER: usize = 300;
 
 /// Solves `φ(x) = 0` for a non-decreasing `φ` with `φ(lo) ≤ 0 ≤ φ(hi)` (endpoints are not
 /// evaluated), starting from `x0 ∈ (lo, hi)`. `phi` returns `(φ, φ')`. Returns NaN if `φ` is NaN.
-fn solve_increasing(
-    mut lo: f64,
-    mut hi: f64,
-    x0: f64,
-    phi: impl Fn(f64) -> (f64, f64),
-) -> f64 {
+///
+/// A Newton step below the tolerance is only accepted once a probe just beyond it confirms the
+/// sign change, so an inaccurate `φ'` (e.g. from saturated members of a [`super::MeanOfM`]) can
+/// slow the iteration down to bisection but never stop it early.
+fn solve_increasing(mut lo: f64, mut hi: f64, x0: f64, phi: impl Fn(f64) -> (f64, f64)) -> f64 {
+    let tol_at = |x: f64| 2.0 * f64::EPSILON * x.abs().max(1.0);
     let mut x = x0;
     let mut dx_old = hi - lo;
     let mut dx = dx_old;
+    let mut force_bisect = false;
     let (mut f, mut df) = phi(x);
     for _ in 0..MAX_ITER {
         if f.is_nan() {
@@ -40,19 +41,40 @@ fn solve_increasing(
             hi = x;
         }
         let newton = x - f / df;
-        let newton_ok =
-            newton.is_finite() && newton > lo && newton < hi && (2.0 * f).abs() <= (dx_old * df).abs();
+        let newton_ok = !force_bisect
+            && newton.is_finite()
+            && newton > lo
+            && newton < hi
+            && (2.0 * f).abs() <= (dx_old * df).abs();
+        force_bisect = false;
         dx_old = dx;
         if newton_ok {
             dx = x - newton;
+            let tol = tol_at(newton);
+            if dx.abs() <= tol {
+                // Probe just beyond the Newton iterate, in the step's direction.
+                let p = newton - dx.signum() * tol;
+                if p <= lo || p >= hi {
+                    return newton;
+                }
+                let (fp, dfp) = phi(p);
+                if fp.is_nan() {
+                    return f64::NAN;
+                }
+                if fp == 0.0 || (fp < 0.0) != (f < 0.0) {
+                    return newton;
+                }
+                (x, f, df) = (p, fp, dfp);
+                force_bisect = true;
+                continue;
+            }
             x = newton;
         } else {
             dx = 0.5 * (hi - lo);
             x = lo + dx;
-        }
-        let tol = 2.0 * f64::EPSILON * x.abs().max(1.0);
-        if dx.abs() <= tol || hi - lo <= tol {
-            return x;
+            if hi - lo <= tol_at(x) {
+                return x;
+            }
         }
         (f, df) = phi(x);
     }
@@ -130,10 +152,7 @@ pub(crate) fn invert_mu(tau: f64, t: f64, mu: impl Fn(f64) -> (f64, f64)) -> f64
         if gap <= 0.0 {
             return (f64::INFINITY, f64::NAN);
         }
-        (
-            (m.ln() - gap.ln()) - target,
-            s * md * tau / (m * gap),
-        )
+        ((m.ln() - gap.ln()) - target, s * md * tau / (m * gap))
     });
     if y.is_nan() {
         return f64::NAN;

@@ -16,11 +16,7 @@ pub(crate) fn log_eval(tau: f64, gain: f64, t: f64) -> KappaEval {
         -gain * (h / tau).ln()
     };
     let kd = gain / h;
-    KappaEval {
-        k,
-        kd,
-        kdd: kd / h,
-    }
+    KappaEval { k, kd, kdd: kd / h }
 }
 
 /// `μ(s) = τ(1 − e^{−s/A})`, `μ̇ = (τ/A) e^{−s/A}`, `μ̈ = −μ̇/A` (shared by eqs. 30 and A-7).
@@ -28,11 +24,7 @@ pub(crate) fn log_eval(tau: f64, gain: f64, t: f64) -> KappaEval {
 pub(crate) fn log_mu_eval(tau: f64, gain: f64, s: f64) -> MuEval {
     if let Some(m) = mu_outside(s, tau) {
         let d = if m.is_nan() { f64::NAN } else { 0.0 };
-        return MuEval {
-            m,
-            md: d,
-            mdd: -d,
-        };
+        return MuEval { m, md: d, mdd: -d };
     }
     let u = -s / gain;
     let md = tau / gain * u.exp();
