@@ -1,7 +1,7 @@
 //! The fractional-polynomial time-scale function of eq. 29.
 
 use super::inverse::invert_kappa;
-use super::{below_tau, check_coef, check_tau, mu_outside, KappaEval, KddAcc, TimeScale};
+use super::{below_tau, check_coef, check_tau, mu_outside, pw, KappaEval, KddAcc, TimeScale};
 use crate::error::{Error, Result};
 
 /// Fractional-polynomial time-scale function (eq. 29):
@@ -77,15 +77,15 @@ impl TimeScale for FractionalPolynomial {
         let (mut k, mut kd) = (0.0, 0.0);
         let mut kdd = KddAcc::new();
         for &(a, b, c) in self.terms.iter() {
-            let g = h.powf(-c);
+            let g = pw(h, -c);
             let gp = c * g / h;
             let gpp = (c + 1.0) * gp / h;
-            let tb1 = t.powf(b - 1.0);
-            k += a * t.powf(b) * g;
+            let tb1 = pw(t, b - 1.0);
+            k += a * pw(t, b) * g;
             kd += a * tb1 * (b * g + t * gp);
             kdd.add(a * tb1 * (2.0 * b * gp + t * gpp));
             if b != 1.0 {
-                kdd.add_singular(b, a * b * (b - 1.0) * g, t.powf(b - 2.0));
+                kdd.add_singular(b, a * b * (b - 1.0) * g, pw(t, b - 2.0));
             }
         }
         KappaEval {

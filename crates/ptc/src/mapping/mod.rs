@@ -181,6 +181,17 @@ pub(crate) fn mu_outside(s: f64, tau: f64) -> Option<f64> {
     }
 }
 
+/// `x^e` for `x ≥ 0`, with a fast exact path for small integer exponents (`|e| ≤ 8`), which have
+/// the same limits at `x = 0` as `powf` (`0^0 = 1`, `0^{−n} = +∞`).
+#[inline]
+pub(crate) fn pw(x: f64, e: f64) -> f64 {
+    if e.fract() == 0.0 && e.abs() <= 8.0 {
+        x.powi(e as i32)
+    } else {
+        x.powf(e)
+    }
+}
+
 /// Clamps `μ(s)` for finite `s` into `[0, τ)`: where the exact `μ(s)` lies within half an ulp of
 /// `τ` the rounded value would be `τ` itself (where `κ = ∞`); return the largest double below `τ`.
 #[inline]

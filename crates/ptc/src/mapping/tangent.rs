@@ -3,7 +3,7 @@
 use std::f64::consts::FRAC_PI_2;
 
 use super::inverse::invert_kappa;
-use super::{below_tau, check_coef, check_tau, mu_outside, KappaEval, KddAcc, TimeScale};
+use super::{below_tau, check_coef, check_tau, mu_outside, pw, KappaEval, KddAcc, TimeScale};
 use crate::error::{Error, Result};
 
 /// Tangent time-scale function (eq. 30p): `κ(t) = Σ_i a_i tan^{b_i}(π t/(2τ))`, `a_i, b_i > 0`,
@@ -67,13 +67,13 @@ impl TimeScale for Tangent {
         let (mut k, mut kd) = (0.0, 0.0);
         let mut kdd = KddAcc::new();
         for &(a, b) in self.terms.iter() {
-            let tb = tt.powf(b);
+            let tb = pw(tt, b);
             k += a * tb;
-            kd += a * b * w * tt.powf(b - 1.0) * sec2;
+            kd += a * b * w * pw(tt, b - 1.0) * sec2;
             let c = a * b * w * w * sec2;
             kdd.add(c * 2.0 * tb);
             if b != 1.0 {
-                kdd.add_singular(b, c * (b - 1.0) * sec2, tt.powf(b - 2.0));
+                kdd.add_singular(b, c * (b - 1.0) * sec2, pw(tt, b - 2.0));
             }
         }
         KappaEval {
