@@ -38,3 +38,27 @@ pub trait EulerLagrange: Send {
     /// A short human-readable name of the model.
     fn name(&self) -> &str;
 }
+
+impl<T: EulerLagrange + ?Sized> EulerLagrange for Box<T> {
+    fn dof(&self) -> usize {
+        (**self).dof()
+    }
+    fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
+        (**self).mass_matrix(q, m)
+    }
+    fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
+        (**self).coriolis_matrix(q, qd, c)
+    }
+    fn gravity(&mut self, q: &[f64], g: &mut [f64]) {
+        (**self).gravity(q, g)
+    }
+    fn coriolis_times_velocity(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        (**self).coriolis_times_velocity(q, qd, out)
+    }
+    fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        (**self).nonlinear_effects(q, qd, out)
+    }
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+}
