@@ -1,1 +1,4 @@
+#[allow(dead_code)]
+mod model_cmd;
+
 fn main() {}

@@ -86,7 +86,12 @@ fn matrix(rows: &[Vec<f64>]) -> DMatrix<f64> {
 /// `‖a − b‖ / max(‖b‖, 1)` (Frobenius / Euclidean).
 fn rel(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
-    let d: f64 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let d: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let nb: f64 = b.iter().map(|y| y * y).sum::<f64>().sqrt();
     d / nb.max(1.0)
 }
@@ -232,7 +237,11 @@ fn double_pendulum_matches_textbook() {
     let mut c = DMatrix::zeros(2, 2);
     let mut g = vec![0.0; 2];
     let mut cv = vec![0.0; 2];
-    let mut qs: Vec<(Vec<f64>, Vec<f64>)> = r.samples.iter().map(|s| (s.q.clone(), s.v.clone())).collect();
+    let mut qs: Vec<(Vec<f64>, Vec<f64>)> = r
+        .samples
+        .iter()
+        .map(|s| (s.q.clone(), s.v.clone()))
+        .collect();
     qs.push((vec![0.7, -1.9], vec![2.5, -3.0]));
     qs.push((vec![3.0, 2.0], vec![-1.0, 4.0]));
     for (q, v) in &qs {
@@ -309,7 +318,10 @@ fn point_jacobian_matches_finite_differences_of_kinematics() {
     let z = [0.0; 9];
     let l8 = robot.link_pose(&z, robot.link("panda_link8").unwrap());
     let t = l8.translation.vector;
-    assert!((t - Vector3::new(0.088, 0.0, 0.333 + 0.316 + 0.384 - 0.107)).norm() < 1e-12, "{t}");
+    assert!(
+        (t - Vector3::new(0.088, 0.0, 0.333 + 0.316 + 0.384 - 0.107)).norm() < 1e-12,
+        "{t}"
+    );
 }
 
 #[test]
@@ -323,11 +335,14 @@ fn accessors_describe_the_panda() {
     assert!(types[7..].iter().all(|&t| t == JointType::Prismatic));
     assert_eq!(model.joint_axes()[8], Vector3::new(0.0, -1.0, 0.0));
     let lim = model.joint_limits()[3];
-    assert_eq!((lim.lower, lim.upper, lim.effort, lim.velocity), (-3.0718, -0.0698, 87.0, 2.175));
+    assert_eq!(
+        (lim.lower, lim.upper, lim.effort, lim.velocity),
+        (-3.0718, -0.0698, 87.0, 2.175)
+    );
     assert_eq!(model.link_mass("panda_hand"), Some(0.73));
     let total: f64 = [
-        0.629769, 4.970684, 0.646926, 3.228604, 3.587895, 1.225946, 1.666555, 0.735522, 0.73, 0.015,
-        0.015,
+        0.629769, 4.970684, 0.646926, 3.228604, 3.587895, 1.225946, 1.666555, 0.735522, 0.73,
+        0.015, 0.015,
     ]
     .iter()
     .sum();
@@ -402,7 +417,10 @@ fn trees_with_fixed_joints_are_consistent() {
 fn locking_the_fingers_gives_the_arm_block() {
     let full = load_model("panda.urdf");
     let locked = full
-        .lock_joints(&[("panda_finger_joint1", 0.013), ("panda_finger_joint2", 0.031)])
+        .lock_joints(&[
+            ("panda_finger_joint1", 0.013),
+            ("panda_finger_joint2", 0.031),
+        ])
         .unwrap();
     assert_eq!(locked.dof(), 7);
     assert_eq!(locked.joint_names(), full.joint_names()[..7].to_vec());
@@ -489,7 +507,10 @@ fn bad_urdfs_give_errors_naming_the_element() {
     };
     let cases: Vec<(String, Vec<&str>)> = vec![
         // malformed XML
-        ("<robot name=\"x\"><link name=\"a\"></robot>".to_string(), vec!["malformed"]),
+        (
+            "<robot name=\"x\"><link name=\"a\"></robot>".to_string(),
+            vec!["malformed"],
+        ),
         // missing parent / child
         (
             chain("revolute", "1", &joint("j2", "revolute", "ghost", "l1")),
@@ -501,11 +522,15 @@ fn bad_urdfs_give_errors_naming_the_element() {
         ),
         // a link with two parents
         (
-            chain("revolute", "1", &format!("{}{}", link("l2", 1.0, 0.01), {
-                let mut s = joint("j2", "revolute", "l1", "l2");
-                s.push_str(&joint("j3", "revolute", "base", "l2"));
-                s
-            })),
+            chain(
+                "revolute",
+                "1",
+                &format!("{}{}", link("l2", 1.0, 0.01), {
+                    let mut s = joint("j2", "revolute", "l1", "l2");
+                    s.push_str(&joint("j3", "revolute", "base", "l2"));
+                    s
+                }),
+            ),
             vec!["`l2`", "two parent joints", "`j2`", "`j3`"],
         ),
         // a loop detached from the root
@@ -541,7 +566,15 @@ fn bad_urdfs_give_errors_naming_the_element() {
         ),
         // non-positive-definite inertia
         (
-            chain("revolute", "1", &format!("{}{}", link("l2", 1.0, -0.01), joint("j2", "revolute", "l1", "l2"))),
+            chain(
+                "revolute",
+                "1",
+                &format!(
+                    "{}{}",
+                    link("l2", 1.0, -0.01),
+                    joint("j2", "revolute", "l1", "l2")
+                ),
+            ),
             vec!["link `l2`", "not positive definite"],
         ),
         (
@@ -559,7 +592,15 @@ fn bad_urdfs_give_errors_naming_the_element() {
         (chain("revolute", "-1", ""), vec!["link `l1`", "mass"]),
         // massless link carrying a moving joint, with nothing massive after it
         (
-            chain("revolute", "1", &format!("{}{}", link("l2", 0.0, 0.0), joint("j2", "revolute", "l1", "l2"))),
+            chain(
+                "revolute",
+                "1",
+                &format!(
+                    "{}{}",
+                    link("l2", 0.0, 0.0),
+                    joint("j2", "revolute", "l1", "l2")
+                ),
+            ),
             vec!["joint `j2`", "zero-mass link carries moving joint", "`l2`"],
         ),
         // ... also through a fixed joint
@@ -578,8 +619,14 @@ fn bad_urdfs_give_errors_naming_the_element() {
             vec!["joint `j2`", "zero-mass link carries moving joint"],
         ),
         // unsupported joints
-        (chain("floating", "1", ""), vec!["joint `j1`", "floating", "not supported"]),
-        (chain("planar", "1", ""), vec!["joint `j1`", "planar", "not supported"]),
+        (
+            chain("floating", "1", ""),
+            vec!["joint `j1`", "floating", "not supported"],
+        ),
+        (
+            chain("planar", "1", ""),
+            vec!["joint `j1`", "planar", "not supported"],
+        ),
         // zero axis
         (
             chain("revolute", "1", "").replace("axis xyz=\"0 0 1\"", "axis xyz=\"0 0 0\""),
@@ -643,7 +690,12 @@ fn evaluation_does_not_allocate() {
         robot.inverse_dynamics(&q, &v, &v, &mut tau);
     }
     let after = allocations_on_this_thread();
-    assert_eq!(after - before, 0, "evaluation allocated {} times", after - before);
+    assert_eq!(
+        after - before,
+        0,
+        "evaluation allocated {} times",
+        after - before
+    );
     // The counter works.
     let boxed = std::hint::black_box(Box::new(1u8));
     drop(boxed);

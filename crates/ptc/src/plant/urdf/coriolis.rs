@@ -24,7 +24,11 @@ pub fn coriolis_matrix(
     c: &mut DMatrix<f64>,
 ) {
     let n = model.dof();
-    assert!(v.len() == n, "`v` has length {}, the model has {n} dof", v.len());
+    assert!(
+        v.len() == n,
+        "`v` has length {}, the model has {n} dof",
+        v.len()
+    );
     assert!(
         c.nrows() == n && c.ncols() == n,
         "`c` is {}x{}, expected {n}x{n}",

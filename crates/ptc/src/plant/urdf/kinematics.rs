@@ -18,7 +18,13 @@ fn check_len(what: &str, got: usize, n: usize) {
 pub(crate) fn update_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f64]) {
     let n = model.dof();
     check_len("q", q.len(), n);
-    if data.kin_valid && data.kin_q.iter().zip(q).all(|(a, b)| a.to_bits() == b.to_bits()) {
+    if data.kin_valid
+        && data
+            .kin_q
+            .iter()
+            .zip(q)
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+    {
         return;
     }
     for (i, body) in model.bodies.iter().enumerate() {
@@ -32,12 +38,26 @@ pub(crate) fn update_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f
                 let local = body.rot_pl + body.rk * sn + body.rk2 * (1.0 - cs);
                 let pos = pp + rp * body.trans_pl;
                 let w = rp * body.axis_parent;
-                (rp * local, pos, Motion { w, v: pos.cross(&w) })
+                (
+                    rp * local,
+                    pos,
+                    Motion {
+                        w,
+                        v: pos.cross(&w),
+                    },
+                )
             }
             Motion1::Prismatic => {
                 let pos = pp + rp * (body.trans_pl + body.axis_parent * q[i]);
                 let w = Vector3::zeros();
-                (rp * body.rot_pl, pos, Motion { w, v: rp * body.axis_parent })
+                (
+                    rp * body.rot_pl,
+                    pos,
+                    Motion {
+                        w,
+                        v: rp * body.axis_parent,
+                    },
+                )
             }
         };
         let c = pos + rot * body.com;
@@ -95,7 +115,12 @@ pub fn forward_kinematics(
 ///
 /// # Panics
 /// If `q.len() != dof` or `link` is out of range.
-pub fn link_pose(model: &RobotModel, data: &mut RobotData, q: &[f64], link: usize) -> Isometry3<f64> {
+pub fn link_pose(
+    model: &RobotModel,
+    data: &mut RobotData,
+    q: &[f64],
+    link: usize,
+) -> Isometry3<f64> {
     update_kinematics(model, data, q);
     let (r, p) = link_rt(model, data, link);
     to_iso(&r, &p)

@@ -29,9 +29,13 @@ pub mod crba;
 mod data;
 pub mod kinematics;
 mod model;
-mod robot;
 pub mod rnea;
+mod robot;
 mod spatial;
+
+/// The `nalgebra` crate used in this module's API (for crates that do not depend on it directly).
+#[doc(no_inline)]
+pub use nalgebra;
 
 pub use data::RobotData;
 pub use model::{JointInfo, JointLimits, JointType, LinkInfo, RobotModel};

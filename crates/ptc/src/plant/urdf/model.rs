@@ -297,7 +297,12 @@ impl RobotModel {
             .iter()
             .map(check_joint)
             .collect::<Result<Vec<_>>>()?;
-        Self::build(robot.name.clone(), links, joints, Vector3::new(0.0, 0.0, -9.81))
+        Self::build(
+            robot.name.clone(),
+            links,
+            joints,
+            Vector3::new(0.0, 0.0, -9.81),
+        )
     }
 
     fn build(

@@ -17,12 +17,24 @@ pub(crate) fn rnea_impl(
     tau: &mut [f64],
 ) {
     let n = model.dof();
-    assert!(tau.len() == n, "`tau` has length {}, the model has {n} dof", tau.len());
+    assert!(
+        tau.len() == n,
+        "`tau` has length {}, the model has {n} dof",
+        tau.len()
+    );
     if let Some(v) = v {
-        assert!(v.len() == n, "`v` has length {}, the model has {n} dof", v.len());
+        assert!(
+            v.len() == n,
+            "`v` has length {}, the model has {n} dof",
+            v.len()
+        );
     }
     if let Some(a) = a {
-        assert!(a.len() == n, "`a` has length {}, the model has {n} dof", a.len());
+        assert!(
+            a.len() == n,
+            "`a` has length {}, the model has {n} dof",
+            a.len()
+        );
     }
     update_kinematics(model, data, q);
     let a0 = Motion {

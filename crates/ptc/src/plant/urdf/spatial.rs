@@ -226,9 +226,16 @@ mod tests {
             &Vector3::new(0.1, -0.2, 0.3),
             &Matrix3::new(0.4, 0.01, 0.02, 0.01, 0.5, 0.03, 0.02, 0.03, 0.6),
         );
-        assert!((a.cross_motion_matrix() * b.to_vector() - a.cross_motion(&b).to_vector()).norm() < 1e-14);
-        assert!((a.cross_force_matrix() * f.to_vector() - a.cross_force(&f).to_vector()).norm() < 1e-14);
-        assert!((f.bar_cross_matrix() * a.to_vector() - a.cross_force(&f).to_vector()).norm() < 1e-14);
+        assert!(
+            (a.cross_motion_matrix() * b.to_vector() - a.cross_motion(&b).to_vector()).norm()
+                < 1e-14
+        );
+        assert!(
+            (a.cross_force_matrix() * f.to_vector() - a.cross_force(&f).to_vector()).norm() < 1e-14
+        );
+        assert!(
+            (f.bar_cross_matrix() * a.to_vector() - a.cross_force(&f).to_vector()).norm() < 1e-14
+        );
         assert!((y.to_matrix() * a.to_vector() - y.apply(&a).to_vector()).norm() < 1e-14);
         assert!((a.cross_force_matrix() + a.cross_motion_matrix().transpose()).norm() < 1e-15);
     }
