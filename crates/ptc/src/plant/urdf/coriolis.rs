@@ -36,7 +36,7 @@ pub fn coriolis_matrix(
         c.ncols()
     );
     update_kinematics(model, data, q);
-    c.fill(0.0);
+    c.as_mut_slice().fill(0.0);
     for (i, body) in model.bodies.iter().enumerate() {
         let vp = match body.parent {
             Some(p) => data.v[p],

@@ -19,7 +19,7 @@ pub fn crba(model: &RobotModel, data: &mut RobotData, q: &[f64], m: &mut DMatrix
         m.ncols()
     );
     update_kinematics(model, data, q);
-    m.fill(0.0);
+    m.as_mut_slice().fill(0.0);
     data.ycrb.copy_from_slice(&data.y);
     for i in (0..n).rev() {
         let f = data.ycrb[i].apply(&data.s[i]);

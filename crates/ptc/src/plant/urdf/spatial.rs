@@ -161,15 +161,8 @@ impl SpatialInertia {
     #[inline]
     pub(crate) fn from_com(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Self {
         let h = c * m;
-        // I_O = I_c + m (|c|² 1 − c cᵀ)
-        let mut i = *ic;
-        let cc = c.dot(c);
-        for r in 0..3 {
-            for k in 0..3 {
-                let d = if r == k { cc } else { 0.0 };
-                i[(r, k)] += m * (d - c[r] * c[k]);
-            }
-        }
+        // I_O = I_c + m (|c|² 1 − c cᵀ) = I_c + (c·h) 1 − c hᵀ
+        let i = ic + Matrix3::from_diagonal_element(c.dot(&h)) - c * h.transpose();
         SpatialInertia { m, h, i }
     }
 
