@@ -24,7 +24,11 @@ pub fn coriolis_matrix(
     c: &mut DMatrix<f64>,
 ) {
     let n = model.dof();
-    assert!(v.len() == n, "`v` has length {}, the model has {n} dof", v.len());
+    assert!(
+        v.len() == n,
+        "`v` has length {}, the model has {n} dof",
+        v.len()
+    );
     assert!(
         c.nrows() == n && c.ncols() == n,
         "`c` is {}x{}, expected {n}x{n}",
@@ -32,7 +36,7 @@ pub fn coriolis_matrix(
         c.ncols()
     );
     update_kinematics(model, data, q);
-    c.fill(0.0);
+    c.as_mut_slice().fill(0.0);
     for (i, body) in model.bodies.iter().enumerate() {
         let vp = match body.parent {
             Some(p) => data.v[p],

@@ -161,15 +161,8 @@ impl SpatialInertia {
     #[inline]
     pub(crate) fn from_com(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Self {
         let h = c * m;
-        // I_O = I_c + m (|c|² 1 − c cᵀ)
-        let mut i = *ic;
-        let cc = c.dot(c);
-        for r in 0..3 {
-            for k in 0..3 {
-                let d = if r == k { cc } else { 0.0 };
-                i[(r, k)] += m * (d - c[r] * c[k]);
-            }
-        }
+        // I_O = I_c + m (|c|² 1 − c cᵀ) = I_c + (c·h) 1 − c hᵀ
+        let i = ic + Matrix3::from_diagonal_element(c.dot(&h)) - c * h.transpose();
         SpatialInertia { m, h, i }
     }
 
@@ -226,9 +219,16 @@ mod tests {
             &Vector3::new(0.1, -0.2, 0.3),
             &Matrix3::new(0.4, 0.01, 0.02, 0.01, 0.5, 0.03, 0.02, 0.03, 0.6),
         );
-        assert!((a.cross_motion_matrix() * b.to_vector() - a.cross_motion(&b).to_vector()).norm() < 1e-14);
-        assert!((a.cross_force_matrix() * f.to_vector() - a.cross_force(&f).to_vector()).norm() < 1e-14);
-        assert!((f.bar_cross_matrix() * a.to_vector() - a.cross_force(&f).to_vector()).norm() < 1e-14);
+        assert!(
+            (a.cross_motion_matrix() * b.to_vector() - a.cross_motion(&b).to_vector()).norm()
+                < 1e-14
+        );
+        assert!(
+            (a.cross_force_matrix() * f.to_vector() - a.cross_force(&f).to_vector()).norm() < 1e-14
+        );
+        assert!(
+            (f.bar_cross_matrix() * a.to_vector() - a.cross_force(&f).to_vector()).norm() < 1e-14
+        );
         assert!((y.to_matrix() * a.to_vector() - y.apply(&a).to_vector()).norm() < 1e-14);
         assert!((a.cross_force_matrix() + a.cross_motion_matrix().transpose()).norm() < 1e-15);
     }
