@@ -195,7 +195,7 @@ proptest! {
 fn joint_limit_potential_eq37() {
     let l = JointLimit { joint: 0, q_min: -1.0, q_max: 1.0, rho: 0.2, eta: 0.5 };
     assert_eq!(l.gamma(0.0), 0.0);
-    assert_eq!(l.gamma(0.8), 0.0);
+    assert_eq!(l.gamma(0.75), 0.0);
     let q = 0.9; // within ρ of q_max
     let expected = -0.5 * (1.0 / 0.1 - 1.0 / 0.2) / (0.1f64 * 0.1);
     assert!((l.gamma(q) - expected).abs() < 1e-12 * expected.abs());

@@ -1,7 +1,7 @@
 //! Infinite-time controllers (ITCs) `u = f(q̇, q)` and the prescribed-time transform (eqs. 19, 26p).
 //!
 //! An ITC is anything implementing [`Itc`]; terms compose by addition ([`ItcSum`], or the `+`-like
-//! [`Itc::plus`]), so eq. 36 is written as `PdGravity + JointLimits`. A controller used in a loop or
+//! [`Compose::plus`]), so eq. 36 is written as `PdGravity + JointLimits`. A controller used in a loop or
 //! a simulation implements [`Controller`]: [`PrescribedTime`] (eq. 19 with the switching of eq. 26p),
 //! the closed forms [`GainScheduledPd`] (Corollary 1) and [`FeedbackLinearizingPtc`] (Corollary 2),
 //! and [`ItcController`], which runs an ITC on its own.
@@ -40,14 +40,17 @@ pub trait Itc<P: EulerLagrange + ?Sized>: Send {
         out.fill(0.0);
         self.add_torque(model, q, qd, out);
     }
-    /// The sum of this ITC and `other` (e.g. eq. 36 = PD + g + γ).
-    fn plus<B: Itc<P>>(self, other: B) -> ItcSum<Self, B>
-    where
-        Self: Sized,
-    {
+}
+
+/// Composition of ITC terms by addition: `a.plus(b)` is `f = f_a + f_b` (e.g. eq. 36 = PD + g + γ).
+pub trait Compose: Sized {
+    /// The sum of this ITC term and `other`.
+    fn plus<B>(self, other: B) -> ItcSum<Self, B> {
         ItcSum { a: self, b: other }
     }
 }
+
+impl<T> Compose for T {}
 
 /// The sum `f = f_a + f_b` of two ITC terms. The goal is `a`'s, or `b`'s if `a` has none.
 #[derive(Debug, Clone)]
