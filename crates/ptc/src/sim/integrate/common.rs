@@ -1,5 +1,7 @@
 //! Helpers shared by the steppers: validation, the weighted RMS error norm, Hairer's initial step
 //! size, and a small in-place LU factorisation.
+// Index loops over several equally long buffers read more clearly than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
 
 use super::{OdeSystem, SolverStats, Tolerances};
 use crate::error::{check_positive, Error};

@@ -5,6 +5,8 @@
 //! (L. F. Shampine, "Some practical Runge–Kutta formulas", *Math. Comp.* 46 (1986) 135–150),
 //! PI controller and initial step as in Hairer's code `DOPRI5` (Hairer, Nørsett & Wanner,
 //! *Solving ODEs I*, 2nd ed., Springer 1993, Sec. II.4–II.6, Table 5.2 and the code's `CONTD5`).
+// Index loops over several equally long buffers read more clearly than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
 
 use super::common::{all_finite, err_norm, h_min, hinit, validate};
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
@@ -128,7 +130,10 @@ impl Dopri5 {
     /// # Panics
     /// If `h_max` is not `> 0` (NaN included).
     pub fn with_max_step(mut self, h_max: f64) -> Self {
-        assert!(h_max > 0.0, "Dopri5::with_max_step: h_max = {h_max} must be > 0");
+        assert!(
+            h_max > 0.0,
+            "Dopri5::with_max_step: h_max = {h_max} must be > 0"
+        );
         self.h_max = h_max;
         self
     }
@@ -221,7 +226,11 @@ impl Dopri5 {
 impl Stepper for Dopri5 {
     fn reset(&mut self, sys: &mut dyn OdeSystem, t0: f64, y0: &[f64]) {
         assert_eq!(y0.len(), self.n, "Dopri5::reset: y0 has the wrong length");
-        assert_eq!(sys.dim(), self.n, "Dopri5::reset: system has the wrong dimension");
+        assert_eq!(
+            sys.dim(),
+            self.n,
+            "Dopri5::reset: system has the wrong dimension"
+        );
         self.t = t0;
         self.t_prev = t0;
         self.y.copy_from_slice(y0);
@@ -232,7 +241,7 @@ impl Stepper for Dopri5 {
 
     fn step(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
         let t = self.t;
-        if !(t_limit > t) {
+        if t_limit <= t || t_limit.is_nan() {
             return Err(StepError::StepSizeTooSmall { t, h: t_limit - t });
         }
         if !self.k1_valid {
@@ -269,7 +278,7 @@ impl Stepper for Dopri5 {
         let mut nonfinite = 0u32;
         let mut last_was_nonfinite = false;
         loop {
-            if !(h >= h_min(t)) {
+            if h < h_min(t) || h.is_nan() {
                 return Err(if last_was_nonfinite {
                     StepError::NonFinite { t }
                 } else {
@@ -297,7 +306,8 @@ impl Stepper for Dopri5 {
             last_was_nonfinite = false;
             let fac11 = err.powf(EXPO1);
             if err <= 1.0 {
-                let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                let fac =
+                    (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
                 let mut hnew = (hs / fac).min(self.h_max);
                 self.facold = err.max(1e-4);
                 if reject {

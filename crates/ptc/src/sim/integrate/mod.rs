@@ -21,7 +21,7 @@ mod rosenbrock;
 
 pub use dopri5::Dopri5;
 pub use rk4::Rk4;
-pub use rosenbrock::Rodas4;
+pub use rosenbrock::{Rodas4, RodasCoefficients};
 
 /// The right-hand side of an ODE `ẏ = F(t, y)`.
 pub trait OdeSystem {
@@ -32,6 +32,12 @@ pub trait OdeSystem {
     /// Writes the Jacobian `∂F/∂y` at `(t, y)` into `jac` and returns `true`, or returns `false` if
     /// the system does not provide one (the stepper then uses finite differences).
     fn jacobian(&mut self, _t: f64, _y: &[f64], _jac: &mut DMatrix<f64>) -> bool {
+        false
+    }
+    /// Writes the time derivative `∂F/∂t` at `(t, y)` into `dfdt` and returns `true`, or returns
+    /// `false` if the system does not provide it (the default; implicit steppers then use a forward
+    /// difference in `t`, which loses accuracy when `F` is a difference of large terms).
+    fn time_derivative(&mut self, _t: f64, _y: &[f64], _dfdt: &mut [f64]) -> bool {
         false
     }
 }
@@ -132,4 +138,14 @@ pub trait Stepper: Send {
     fn interpolate(&self, t: f64, out: &mut [f64]);
     /// Work done so far.
     fn stats(&self) -> SolverStats;
+
+    /// Steps until the current time reaches `t_end` exactly (the last step ends on it); does
+    /// nothing if `t_end` is not after the current time. On error the stepper is left at the last
+    /// accepted step.
+    fn advance_to(&mut self, sys: &mut dyn OdeSystem, t_end: f64) -> Result<(), StepError> {
+        while self.t() < t_end {
+            self.step(sys, t_end)?;
+        }
+        Ok(())
+    }
 }

@@ -4,6 +4,8 @@
 //! Differentialgleichungen", *Z. Math. Phys.* 46 (1901) 435–453; see Hairer, Nørsett & Wanner,
 //! *Solving ODEs I*, 2nd ed., Sec. II.1, Table 1.2 (left). Dense output: the cubic Hermite
 //! interpolant of `(y_n, f_n)` and `(y_{n+1}, f_{n+1})` (ibid., Sec. II.6, eq. 6.7), of order 3.
+// Index loops over several equally long buffers read more clearly than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
 
 use super::common::all_finite;
 use super::{OdeSystem, SolverStats, StepError, Stepper};
@@ -84,7 +86,11 @@ impl Rk4 {
 impl Stepper for Rk4 {
     fn reset(&mut self, sys: &mut dyn OdeSystem, t0: f64, y0: &[f64]) {
         assert_eq!(y0.len(), self.n, "Rk4::reset: y0 has the wrong length");
-        assert_eq!(sys.dim(), self.n, "Rk4::reset: system has the wrong dimension");
+        assert_eq!(
+            sys.dim(),
+            self.n,
+            "Rk4::reset: system has the wrong dimension"
+        );
         self.t = t0;
         self.t_prev = t0;
         self.y.copy_from_slice(y0);
@@ -94,7 +100,7 @@ impl Stepper for Rk4 {
 
     fn step(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
         let (t, n) = (self.t, self.n);
-        if !(t_limit > t) {
+        if t_limit <= t || t_limit.is_nan() {
             return Err(StepError::StepSizeTooSmall { t, h: t_limit - t });
         }
         if !self.f_valid {
@@ -124,8 +130,8 @@ impl Stepper for Rk4 {
         }
         sys.rhs(t_new, &self.ytmp, &mut self.k4);
         for i in 0..n {
-            self.ynew[i] = self.y[i]
-                + h / 6.0 * (self.f[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
+            self.ynew[i] =
+                self.y[i] + h / 6.0 * (self.f[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
         }
         sys.rhs(t_new, &self.ynew, &mut self.fnew);
         self.stats.rhs_evaluations += 4;

@@ -1,61 +1,195 @@
-//! RODAS4: an L-stable, stiffly accurate Rosenbrock method of order 4 with an embedded
-//! order-3 error estimate and a continuous extension of order 3.
+//! RODAS-type Rosenbrock methods: L-stable, stiffly accurate, order 4 with an embedded order-3
+//! error estimate and a continuous extension of order 3.
 //!
-//! Coefficients: E. Hairer and G. Wanner, *Solving ODEs II: Stiff and Differential-Algebraic
-//! Problems*, 2nd ed., Springer 1996, Sec. VI.4, Table 4.2 (page 452), in the transformed form
-//! (`a_ij`, `c_ij`, `d_i`, and the dense-output coefficients `d_ij`) of subroutine `ROCOE`
-//! (`METH = 1`) of their code `RODAS` (version of October 28, 1996); the stage equations,
-//! step-size control (with Gustafsson's predictive controller) and finite differences follow the
-//! code's core `ROSCOR`.
+//! Source: E. Hairer and G. Wanner, *Solving ODEs II: Stiff and Differential-Algebraic
+//! Problems*, 2nd ed., Springer 1996, Sec. VI.4 (method of Table 4.2, page 452) and their code
+//! `RODAS` (version of October 28, 1996): the coefficients in transformed form (`a_ij`, `c_ij`,
+//! `d_i`, and the dense-output coefficients `d_ij`) are those of its subroutine `ROCOE`, `METH = 1`
+//! (Hairer & Wanner) and `METH = 3` (G. Steinebach's "RODASP", 1993, the default here); the stage
+//! equations, step-size control (with Gustafsson's predictive controller), finite differences and
+//! dense output follow the code's core `ROSCOR` and function `CONTRO`.
+// Index loops over several equally long buffers read more clearly than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
 
 use nalgebra::DMatrix;
 
 use super::common::{all_finite, err_norm, h_min, hinit, lu_factor, lu_solve, validate};
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 
-const C2: f64 = 0.386;
-const C3: f64 = 0.21;
-const C4: f64 = 0.63;
-const D1: f64 = 0.25;
-const D2: f64 = -0.1043;
-const D3: f64 = 0.1035;
-const D4: f64 = -0.362_000_000_000_002_3e-1;
-const A21: f64 = 0.1544e1;
-const A31: f64 = 0.946_678_528_081_582_6;
-const A32: f64 = 0.255_701_169_898_328_4;
-const A41: f64 = 0.331_482_518_706_852_1e1;
-const A42: f64 = 0.289_612_401_597_220_1e1;
-const A43: f64 = 0.998_641_913_997_781_7;
-const A51: f64 = 0.122_122_450_922_664_1e1;
-const A52: f64 = 0.601_913_448_128_862_9e1;
-const A53: f64 = 0.125_370_833_293_208_7e2;
-const A54: f64 = -0.687_886_036_105_895;
-const C21: f64 = -0.56688e1;
-const C31: f64 = -0.243_009_335_683_387_5e1;
-const C32: f64 = -0.206_359_915_709_191_5;
-const C41: f64 = -0.107_352_905_815_137_5;
-const C42: f64 = -0.959_456_225_102_335_5e1;
-const C43: f64 = -0.204_702_861_480_961_6e2;
-const C51: f64 = 0.749_644_331_396_764_7e1;
-const C52: f64 = -0.102_468_043_146_435_2e2;
-const C53: f64 = -0.339_999_035_281_990_5e2;
-const C54: f64 = 0.117_089_089_320_616e2;
-const C61: f64 = 0.808_324_679_592_152_2e1;
-const C62: f64 = -0.798_113_298_806_489_3e1;
-const C63: f64 = -0.315_215_943_287_437_1e2;
-const C64: f64 = 0.163_193_054_312_313_6e2;
-const C65: f64 = -0.605_881_823_883_405_4e1;
-const GAMMA: f64 = 0.25;
-const D21: f64 = 0.101_262_350_834_458_6e2;
-const D22: f64 = -0.748_799_587_761_016_7e1;
-const D23: f64 = -0.348_009_186_155_574_7e2;
-const D24: f64 = -0.799_277_170_756_882_3e1;
-const D25: f64 = 0.102_513_772_329_566_2e1;
-const D31: f64 = -0.676_280_339_280_125_3;
-const D32: f64 = 0.608_771_465_168_001_5e1;
-const D33: f64 = 0.164_308_432_089_247_8e2;
-const D34: f64 = 0.247_672_251_141_838_6e2;
-const D35: f64 = -0.659_438_912_571_687_2e1;
+/// Coefficients of a RODAS-type method in `ROCOE`'s transformed form.
+#[derive(Debug, Clone, Copy)]
+struct Coefficients {
+    c2: f64,
+    c3: f64,
+    c4: f64,
+    d1: f64,
+    d2: f64,
+    d3: f64,
+    d4: f64,
+    a21: f64,
+    a31: f64,
+    a32: f64,
+    a41: f64,
+    a42: f64,
+    a43: f64,
+    a51: f64,
+    a52: f64,
+    a53: f64,
+    a54: f64,
+    c21: f64,
+    c31: f64,
+    c32: f64,
+    c41: f64,
+    c42: f64,
+    c43: f64,
+    c51: f64,
+    c52: f64,
+    c53: f64,
+    c54: f64,
+    c61: f64,
+    c62: f64,
+    c63: f64,
+    c64: f64,
+    c65: f64,
+    gamma: f64,
+    d21: f64,
+    d22: f64,
+    d23: f64,
+    d24: f64,
+    d25: f64,
+    d31: f64,
+    d32: f64,
+    d33: f64,
+    d34: f64,
+    d35: f64,
+}
+
+/// `ROCOE`, `METH = 1`: Hairer & Wanner's RODAS (Solving ODEs II, Table VI.4.2).
+#[allow(clippy::excessive_precision)]
+const HAIRER_WANNER: Coefficients = Coefficients {
+    c2: 0.386,
+    c3: 0.21,
+    c4: 0.63,
+    d1: 0.25,
+    d2: -0.1043,
+    d3: 0.1035,
+    d4: -0.362_000_000_000_002_3e-1,
+    a21: 0.1544e1,
+    a31: 0.946_678_528_081_582_6,
+    a32: 0.255_701_169_898_328_4,
+    a41: 0.331_482_518_706_852_1e1,
+    a42: 0.289_612_401_597_220_1e1,
+    a43: 0.998_641_913_997_781_7,
+    a51: 0.122_122_450_922_664_1e1,
+    a52: 0.601_913_448_128_862_9e1,
+    a53: 0.125_370_833_293_208_7e2,
+    a54: -0.687_886_036_105_895,
+    c21: -0.56688e1,
+    c31: -0.243_009_335_683_387_5e1,
+    c32: -0.206_359_915_709_191_5,
+    c41: -0.107_352_905_815_137_5,
+    c42: -0.959_456_225_102_335_5e1,
+    c43: -0.204_702_861_480_961_6e2,
+    c51: 0.749_644_331_396_764_7e1,
+    c52: -0.102_468_043_146_435_2e2,
+    c53: -0.339_999_035_281_990_5e2,
+    c54: 0.117_089_089_320_616e2,
+    c61: 0.808_324_679_592_152_2e1,
+    c62: -0.798_113_298_806_489_3e1,
+    c63: -0.315_215_943_287_437_1e2,
+    c64: 0.163_193_054_312_313_6e2,
+    c65: -0.605_881_823_883_405_4e1,
+    gamma: 0.25,
+    d21: 0.101_262_350_834_458_6e2,
+    d22: -0.748_799_587_761_016_7e1,
+    d23: -0.348_009_186_155_574_7e2,
+    d24: -0.799_277_170_756_882_3e1,
+    d25: 0.102_513_772_329_566_2e1,
+    d31: -0.676_280_339_280_125_3,
+    d32: 0.608_771_465_168_001_5e1,
+    d33: 0.164_308_432_089_247_8e2,
+    d34: 0.247_672_251_141_838_6e2,
+    d35: -0.659_438_912_571_687_2e1,
+};
+
+/// `ROCOE`, `METH = 3`: G. Steinebach's coefficients (1993; "RODASP", see G. Steinebach,
+/// "Order-reduction of ROW-methods for DAEs and method of lines applications", Preprint 1741,
+/// TH Darmstadt, 1995), order 4 also for linear parabolic / Prothero–Robinson-type problems.
+#[allow(clippy::excessive_precision)]
+const STEINEBACH: Coefficients = Coefficients {
+    c2: 0.75,
+    c3: 0.21,
+    c4: 0.63,
+    d1: 0.25,
+    d2: -0.5,
+    d3: -0.023504,
+    d4: -0.0362,
+    a21: 3.0,
+    a31: 1.831036793486759,
+    a32: 0.4955183967433795,
+    a41: 2.304376582692669,
+    a42: -0.05249275245743001,
+    a43: -1.176798761832782,
+    a51: -7.170454962423024,
+    a52: -4.741636671481785,
+    a53: -16.31002631330971,
+    a54: -1.062004044111401,
+    c21: -12.0,
+    c31: -8.791795173947035,
+    c32: -2.207865586973518,
+    c41: 10.81793056857153,
+    c42: 6.780270611428266,
+    c43: 19.5348594464241,
+    c51: 34.19095006749676,
+    c52: 15.49671153725963,
+    c53: 54.7476087596413,
+    c54: 14.16005392148534,
+    c61: 34.62605830930532,
+    c62: 15.30084976114473,
+    c63: 56.99955578662667,
+    c64: 18.40807009793095,
+    c65: -5.714285714285717,
+    gamma: 0.25,
+    d21: 25.09876703708589,
+    d22: 11.62013104361867,
+    d23: 28.49148307714626,
+    d24: -5.664021568594133,
+    d25: 0.0,
+    d31: 1.638054557396973,
+    d32: -0.7373619806678748,
+    d33: 8.47791821923899,
+    d34: 15.9925314877952,
+    d35: -1.882352941176471,
+};
+
+/// Which coefficient set of Hairer & Wanner's `RODAS` code a [`Rodas4`] uses. Both are L-stable,
+/// stiffly accurate Rosenbrock methods of order 4 with an embedded order-3 solution and an
+/// order-3 continuous extension, with six stages in the same transformed form.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RodasCoefficients {
+    /// `METH = 1`: the original RODAS (Hairer & Wanner, *Solving ODEs II*, Sec. VI.4,
+    /// Table 4.2). Suffers order reduction on stiff problems with smooth time-dependent forcing
+    /// (Prothero–Robinson type `ẏ = λ(y − φ(t)) + φ'(t)`, `|hλ| ≫ 1`): on the 4-state test
+    /// system with eigenvalues −2090, −41, −55 ± 38i and such forcing it takes ~17× more steps at
+    /// `rtol = 1e-8` than [`RodasCoefficients::Steinebach`].
+    HairerWanner,
+    /// `METH = 3` (the default): G. Steinebach's "RODASP" coefficients (1993; G. Steinebach,
+    /// "Order-reduction of ROW-methods for DAEs and method of lines applications", Preprint
+    /// 1741, TH Darmstadt, 1995), built to keep order 4 on linear parabolic and
+    /// Prothero–Robinson-type problems — the situation of a stiff closed loop tracking a smooth
+    /// reference.
+    #[default]
+    Steinebach,
+}
+
+impl RodasCoefficients {
+    fn table(self) -> Coefficients {
+        match self {
+            RodasCoefficients::HairerWanner => HAIRER_WANNER,
+            RodasCoefficients::Steinebach => STEINEBACH,
+        }
+    }
+}
 
 /// Safety factor (`RODAS`'s `SAFE`).
 const SAFE: f64 = 0.9;
@@ -68,7 +202,12 @@ const MAX_SINGULAR: u32 = 5;
 /// Consecutive attempts with a non-finite right-hand side before giving up.
 const MAX_NONFINITE: u32 = 8;
 
-/// Adaptive RODAS4 (Hairer & Wanner), for the stiff phase of a closed loop.
+/// Adaptive RODAS-type Rosenbrock method of order 4(3), for the stiff phase of a closed loop.
+///
+/// By default it uses Steinebach's RODASP coefficients ([`RodasCoefficients::Steinebach`]),
+/// which avoid the order reduction of the original RODAS (Hairer & Wanner,
+/// [`RodasCoefficients::HairerWanner`], selectable with [`Rodas4::with_coefficients`]) on stiff
+/// systems driven by smooth time-dependent inputs.
 ///
 /// Six stages, five new right-hand-side evaluations per attempt; per accepted point also one
 /// evaluation of `F(t, y)`, one for `∂F/∂t` (forward difference with
@@ -86,6 +225,8 @@ const MAX_NONFINITE: u32 = 8;
 #[derive(Debug, Clone)]
 pub struct Rodas4 {
     n: usize,
+    coef: Coefficients,
+    coef_kind: RodasCoefficients,
     tol: Tolerances,
     h_max: f64,
     h_init: Option<f64>,
@@ -130,6 +271,8 @@ impl Rodas4 {
         let v = || vec![0.0; dim];
         Ok(Self {
             n: dim,
+            coef: STEINEBACH,
+            coef_kind: RodasCoefficients::Steinebach,
             tol,
             h_max: f64::INFINITY,
             h_init: None,
@@ -160,7 +303,10 @@ impl Rodas4 {
     /// # Panics
     /// If `h_max` is not `> 0` (NaN included).
     pub fn with_max_step(mut self, h_max: f64) -> Self {
-        assert!(h_max > 0.0, "Rodas4::with_max_step: h_max = {h_max} must be > 0");
+        assert!(
+            h_max > 0.0,
+            "Rodas4::with_max_step: h_max = {h_max} must be > 0"
+        );
         self.h_max = h_max;
         self
     }
@@ -177,6 +323,18 @@ impl Rodas4 {
         );
         self.h_init = Some(h0);
         self
+    }
+
+    /// Selects the coefficient set (default [`RodasCoefficients::Steinebach`]).
+    pub fn with_coefficients(mut self, c: RodasCoefficients) -> Self {
+        self.coef = c.table();
+        self.coef_kind = c;
+        self
+    }
+
+    /// The coefficient set in use.
+    pub fn coefficients(&self) -> RodasCoefficients {
+        self.coef_kind
     }
 
     /// The tolerances.
@@ -215,6 +373,9 @@ impl Rodas4 {
         self.stats.jacobian_evaluations += 1;
         if !self.jac.iter().all(|x| x.is_finite()) {
             return false;
+        }
+        if sys.time_derivative(t, &self.y, &mut self.fx) {
+            return all_finite(&self.fx);
         }
         // Forward difference in t, not crossing t_limit (a kink may sit there).
         let delt = (f64::EPSILON * t.abs().max(1e-5))
@@ -271,28 +432,34 @@ impl Rodas4 {
     /// fills `ynew` and `ak`, returns the error norm (NaN if a stage was non-finite).
     fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
         let t = self.t;
+        let k = self.coef;
         let ih = 1.0 / h;
-        self.solve_stage(0, h * D1, &[], true);
-        self.stage_point(&[A21]);
-        if !self.eval(sys, t + C2 * h, false) {
+        self.solve_stage(0, h * k.d1, &[], true);
+        self.stage_point(&[k.a21]);
+        if !self.eval(sys, t + k.c2 * h, false) {
             return f64::NAN;
         }
-        self.solve_stage(1, h * D2, &[C21 * ih], false);
-        self.stage_point(&[A31, A32]);
-        if !self.eval(sys, t + C3 * h, false) {
+        self.solve_stage(1, h * k.d2, &[k.c21 * ih], false);
+        self.stage_point(&[k.a31, k.a32]);
+        if !self.eval(sys, t + k.c3 * h, false) {
             return f64::NAN;
         }
-        self.solve_stage(2, h * D3, &[C31 * ih, C32 * ih], false);
-        self.stage_point(&[A41, A42, A43]);
-        if !self.eval(sys, t + C4 * h, false) {
+        self.solve_stage(2, h * k.d3, &[k.c31 * ih, k.c32 * ih], false);
+        self.stage_point(&[k.a41, k.a42, k.a43]);
+        if !self.eval(sys, t + k.c4 * h, false) {
             return f64::NAN;
         }
-        self.solve_stage(3, h * D4, &[C41 * ih, C42 * ih, C43 * ih], false);
-        self.stage_point(&[A51, A52, A53, A54]);
+        self.solve_stage(3, h * k.d4, &[k.c41 * ih, k.c42 * ih, k.c43 * ih], false);
+        self.stage_point(&[k.a51, k.a52, k.a53, k.a54]);
         if !self.eval(sys, t_new, false) {
             return f64::NAN;
         }
-        self.solve_stage(4, 0.0, &[C51 * ih, C52 * ih, C53 * ih, C54 * ih], false);
+        self.solve_stage(
+            4,
+            0.0,
+            &[k.c51 * ih, k.c52 * ih, k.c53 * ih, k.c54 * ih],
+            false,
+        );
         // Embedded (3rd-order) solution, then the new one.
         for i in 0..self.n {
             self.ynew[i] = self.ytmp[i] + self.ak[4][i];
@@ -303,7 +470,7 @@ impl Rodas4 {
         self.solve_stage(
             5,
             0.0,
-            &[C61 * ih, C62 * ih, C63 * ih, C64 * ih, C65 * ih],
+            &[k.c61 * ih, k.c62 * ih, k.c63 * ih, k.c64 * ih, k.c65 * ih],
             false,
         );
         for i in 0..self.n {
@@ -320,7 +487,11 @@ impl Rodas4 {
 impl Stepper for Rodas4 {
     fn reset(&mut self, sys: &mut dyn OdeSystem, t0: f64, y0: &[f64]) {
         assert_eq!(y0.len(), self.n, "Rodas4::reset: y0 has the wrong length");
-        assert_eq!(sys.dim(), self.n, "Rodas4::reset: system has the wrong dimension");
+        assert_eq!(
+            sys.dim(),
+            self.n,
+            "Rodas4::reset: system has the wrong dimension"
+        );
         self.t = t0;
         self.t_prev = t0;
         self.y.copy_from_slice(y0);
@@ -333,7 +504,7 @@ impl Stepper for Rodas4 {
 
     fn step(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
         let (t, n) = (self.t, self.n);
-        if !(t_limit > t) {
+        if t_limit <= t || t_limit.is_nan() {
             return Err(StepError::StepSizeTooSmall { t, h: t_limit - t });
         }
         if !self.jac_valid {
@@ -369,7 +540,7 @@ impl Stepper for Rodas4 {
         let mut nonfinite = 0u32;
         let mut last_was_nonfinite = false;
         loop {
-            if !(h >= h_min(t)) {
+            if h < h_min(t) || h.is_nan() {
                 return Err(if last_was_nonfinite {
                     StepError::NonFinite { t }
                 } else {
@@ -382,7 +553,7 @@ impl Stepper for Rodas4 {
                 (h, t + h, false)
             };
             // Iteration matrix I/(hγ) − J, factored in place.
-            let fac = 1.0 / (hs * GAMMA);
+            let fac = 1.0 / (hs * self.coef.gamma);
             for i in 0..n {
                 for j in 0..n {
                     self.e[i * n + j] = -self.jac[(i, j)];
@@ -412,8 +583,7 @@ impl Stepper for Rodas4 {
                 continue;
             }
             last_was_nonfinite = false;
-            let mut fac =
-                (err.powf(0.25) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+            let mut fac = (err.powf(0.25) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
             if err <= 1.0 {
                 self.accepted_since_reset += 1;
                 if self.accepted_since_reset > 1 {
@@ -433,19 +603,20 @@ impl Stepper for Rodas4 {
                     hnew = hnew.max(h);
                 }
                 let ak = &self.ak;
+                let k = &self.coef;
                 let [c0, c2, c3] = &mut self.cont;
                 for i in 0..n {
                     c0[i] = self.y[i];
-                    c2[i] = D21 * ak[0][i]
-                        + D22 * ak[1][i]
-                        + D23 * ak[2][i]
-                        + D24 * ak[3][i]
-                        + D25 * ak[4][i];
-                    c3[i] = D31 * ak[0][i]
-                        + D32 * ak[1][i]
-                        + D33 * ak[2][i]
-                        + D34 * ak[3][i]
-                        + D35 * ak[4][i];
+                    c2[i] = k.d21 * ak[0][i]
+                        + k.d22 * ak[1][i]
+                        + k.d23 * ak[2][i]
+                        + k.d24 * ak[3][i]
+                        + k.d25 * ak[4][i];
+                    c3[i] = k.d31 * ak[0][i]
+                        + k.d32 * ak[1][i]
+                        + k.d33 * ak[2][i]
+                        + k.d34 * ak[3][i]
+                        + k.d35 * ak[4][i];
                 }
                 std::mem::swap(&mut self.y, &mut self.ynew);
                 self.t_prev = t;

@@ -1,0 +1,835 @@
+//! Tests of the integrators in `ptc::sim::integrate`: accuracy against exact solutions, observed
+//! orders, dense output, exact stops, stiff problems, failure modes, parameter validation and the
+//! absence of heap allocation per step.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use nalgebra::{DMatrix, Matrix2, Matrix4, Vector4};
+use ptc::sim::integrate::{
+    Dopri5, OdeSystem, Rk4, Rodas4, RodasCoefficients, StepError, Stepper, Tolerances,
+};
+use ptc::Error;
+
+// ---------------------------------------------------------------------------------------------
+// Allocation counter (per thread, so that tests running in parallel do not disturb each other).
+
+struct CountingAlloc;
+
+thread_local! {
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn bump() {
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+unsafe impl GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        bump();
+        System.alloc(layout)
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        bump();
+        System.alloc_zeroed(layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        bump();
+        System.realloc(ptr, layout, new_size)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAlloc = CountingAlloc;
+
+fn allocations() -> u64 {
+    ALLOCS.with(|c| c.get())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Test systems.
+
+/// A system given by a closure, counting its evaluations.
+struct FnSys<F> {
+    n: usize,
+    f: F,
+    calls: u64,
+}
+
+fn sys<F: FnMut(f64, &[f64], &mut [f64])>(n: usize, f: F) -> FnSys<F> {
+    FnSys { n, f, calls: 0 }
+}
+
+impl<F: FnMut(f64, &[f64], &mut [f64])> OdeSystem for FnSys<F> {
+    fn dim(&self) -> usize {
+        self.n
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.calls += 1;
+        (self.f)(t, y, dy)
+    }
+}
+
+/// `ẏ = λy`.
+fn linear(lambda: f64) -> FnSys<impl FnMut(f64, &[f64], &mut [f64])> {
+    sys(1, move |_, y, dy| dy[0] = lambda * y[0])
+}
+
+const OMEGA: f64 = 2.0;
+
+/// Harmonic oscillator `ẍ = −ω²x`, exact solution `(cos ωt, −ω sin ωt)` from `(1, 0)`.
+fn oscillator() -> FnSys<impl FnMut(f64, &[f64], &mut [f64])> {
+    sys(2, |_, y, dy| {
+        dy[0] = y[1];
+        dy[1] = -OMEGA * OMEGA * y[0];
+    })
+}
+
+fn oscillator_exact(t: f64) -> [f64; 2] {
+    [(OMEGA * t).cos(), -OMEGA * (OMEGA * t).sin()]
+}
+
+fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Integrates from `(t0, y0)` to `t_end`, returns the final state.
+fn run(st: &mut dyn Stepper, s: &mut dyn OdeSystem, t0: f64, y0: &[f64], t_end: f64) -> Vec<f64> {
+    st.reset(s, t0, y0);
+    st.advance_to(s, t_end).expect("integration failed");
+    assert_eq!(st.t(), t_end);
+    st.y().to_vec()
+}
+
+fn tol(rtol: f64, atol: f64) -> Tolerances {
+    Tolerances { rtol, atol }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Exact solutions of simple problems.
+
+#[test]
+fn all_methods_solve_linear_scalar_and_oscillator() {
+    let t = tol(1e-10, 1e-12);
+    let steppers: Vec<(Box<dyn Stepper>, f64)> = vec![
+        (Box::new(Dopri5::new(1, t).unwrap()), 1e-8),
+        (Box::new(Rodas4::new(1, t).unwrap()), 1e-8),
+        (Box::new(Rk4::new(1, 1e-3).unwrap()), 1e-11),
+    ];
+    for (mut st, bound) in steppers {
+        for &lambda in &[-1.5, 0.7] {
+            let mut s = linear(lambda);
+            let y = run(st.as_mut(), &mut s, 0.0, &[1.0], 3.0);
+            let exact = (lambda * 3.0).exp();
+            let e = (y[0] - exact).abs() / exact;
+            assert!(e < bound, "λ = {lambda}: relative error {e:e} ≥ {bound:e}");
+        }
+    }
+    let steppers: Vec<(Box<dyn Stepper>, f64)> = vec![
+        (Box::new(Dopri5::new(2, t).unwrap()), 1e-7),
+        (Box::new(Rodas4::new(2, t).unwrap()), 1e-7),
+        (Box::new(Rk4::new(2, 1e-3).unwrap()), 1e-9),
+    ];
+    for (mut st, bound) in steppers {
+        let mut s = oscillator();
+        let y = run(st.as_mut(), &mut s, 0.0, &[1.0, 0.0], 10.0);
+        let e = max_abs_diff(&y, &oscillator_exact(10.0));
+        assert!(e < bound, "oscillator error {e:e} ≥ {bound:e}");
+        assert_eq!(
+            st.stats().rhs_evaluations,
+            s.calls,
+            "rhs evaluations miscounted"
+        );
+    }
+}
+
+#[test]
+fn rk4_observed_order_is_four() {
+    let mut errs_lin = Vec::new();
+    let mut errs_osc = Vec::new();
+    for k in 0..4 {
+        let h = 0.1 / f64::from(1 << k);
+        let mut st = Rk4::new(1, h).unwrap();
+        let y = run(&mut st, &mut linear(-1.0), 0.0, &[1.0], 2.0);
+        errs_lin.push((y[0] - (-2.0f64).exp()).abs());
+        let mut st = Rk4::new(2, h).unwrap();
+        let y = run(&mut st, &mut oscillator(), 0.0, &[1.0, 0.0], 2.0);
+        errs_osc.push(max_abs_diff(&y, &oscillator_exact(2.0)));
+        assert_eq!(st.stats().steps, (2.0 / h).round() as u64);
+    }
+    for errs in [&errs_lin, &errs_osc] {
+        for w in errs.windows(2) {
+            let p = (w[0] / w[1]).log2();
+            assert!(
+                (3.8..4.2).contains(&p),
+                "observed order {p} (errors {errs:?})"
+            );
+        }
+    }
+}
+
+#[test]
+fn rk4_counts_four_evaluations_per_step() {
+    let mut s = oscillator();
+    let mut st = Rk4::new(2, 0.01).unwrap();
+    run(&mut st, &mut s, 0.0, &[1.0, 0.0], 1.0);
+    assert_eq!(st.stats().steps, 100);
+    assert_eq!(st.stats().rhs_evaluations, 1 + 4 * 100);
+    assert_eq!(s.calls, st.stats().rhs_evaluations);
+}
+
+#[test]
+fn adaptive_global_error_scales_with_tolerance() {
+    for name in ["dopri5", "rodas4"] {
+        let mut errs = Vec::new();
+        let tols = [1e-4, 1e-6, 1e-8, 1e-10];
+        for &tl in &tols {
+            let mut st: Box<dyn Stepper> = match name {
+                "dopri5" => Box::new(Dopri5::new(2, tol(tl, tl)).unwrap()),
+                _ => Box::new(Rodas4::new(2, tol(tl, tl)).unwrap()),
+            };
+            let y = run(st.as_mut(), &mut oscillator(), 0.0, &[1.0, 0.0], 5.0);
+            errs.push(max_abs_diff(&y, &oscillator_exact(5.0)));
+        }
+        println!("{name}: errors {errs:?}");
+        for (i, w) in errs.windows(2).enumerate() {
+            // 100× tighter tolerance: at least 15× smaller error.
+            assert!(w[1] < w[0] / 15.0, "{name}: errors {errs:?} at step {i}");
+        }
+        for (e, tl) in errs.iter().zip(tols) {
+            assert!(*e < 1000.0 * tl, "{name}: error {e:e} at tol {tl:e}");
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Dense output.
+
+fn check_dense(st: &mut dyn Stepper, bound: f64) {
+    let mut s = oscillator();
+    st.reset(&mut s, 0.0, &[1.0, 0.0]);
+    let mut out = [0.0; 2];
+    let mut worst: f64 = 0.0;
+    let mut y_prev = [1.0, 0.0];
+    while st.t() < 6.0 {
+        st.step(&mut s, 6.0).unwrap();
+        let (a, b) = (st.t_prev(), st.t());
+        // Ends of the step reproduce the nodes.
+        st.interpolate(a, &mut out);
+        assert!(max_abs_diff(&out, &y_prev) < 1e-13);
+        st.interpolate(b, &mut out);
+        assert!(max_abs_diff(&out, st.y()) < 1e-13);
+        for k in 1..8 {
+            let tq = a + (b - a) * f64::from(k) / 8.0;
+            st.interpolate(tq, &mut out);
+            worst = worst.max(max_abs_diff(&out, &oscillator_exact(tq)));
+        }
+        y_prev.copy_from_slice(st.y());
+    }
+    assert!(worst < bound, "dense output error {worst:e} ≥ {bound:e}");
+}
+
+#[test]
+fn dense_output_is_accurate_inside_steps() {
+    check_dense(&mut Dopri5::new(2, tol(1e-8, 1e-10)).unwrap(), 2e-7);
+    check_dense(&mut Rodas4::new(2, tol(1e-8, 1e-10)).unwrap(), 2e-7);
+    check_dense(
+        &mut Rodas4::new(2, tol(1e-8, 1e-10))
+            .unwrap()
+            .with_coefficients(RodasCoefficients::HairerWanner),
+        2e-7,
+    );
+    check_dense(&mut Rk4::new(2, 0.01).unwrap(), 1e-7);
+    // Interpolating right after a reset returns the initial state.
+    let mut st = Dopri5::new(2, Tolerances::default()).unwrap();
+    st.reset(&mut oscillator(), 1.0, &[0.3, 0.4]);
+    let mut out = [0.0; 2];
+    st.interpolate(1.0, &mut out);
+    assert_eq!(out, [0.3, 0.4]);
+    assert_eq!(st.t_prev(), st.t());
+}
+
+#[test]
+fn rk4_dense_output_converges_with_order_four() {
+    let mut errs = Vec::new();
+    for h in [0.1, 0.05, 0.025] {
+        let mut s = oscillator();
+        let mut st = Rk4::new(2, h).unwrap();
+        st.reset(&mut s, 0.0, &[1.0, 0.0]);
+        let mut worst: f64 = 0.0;
+        let mut out = [0.0; 2];
+        while st.t() < 2.0 - 1e-12 {
+            st.step(&mut s, 2.0).unwrap();
+            let tq = 0.5 * (st.t_prev() + st.t());
+            st.interpolate(tq, &mut out);
+            worst = worst.max(max_abs_diff(&out, &oscillator_exact(tq)));
+        }
+        errs.push(worst);
+    }
+    for w in errs.windows(2) {
+        let p = (w[0] / w[1]).log2();
+        assert!((3.5..4.5).contains(&p), "dense order {p}, errors {errs:?}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Stops.
+
+fn check_stops(st: &mut dyn Stepper, name: &str) {
+    let stops = [
+        0.1,
+        0.1 + 1e-12,
+        0.37,
+        0.37 + 1e-9,
+        1.0,
+        2.5,
+        2.5 + 1e-6,
+        7.0,
+        7.0 + 1e-14,
+        10.0,
+    ];
+    let mut s = oscillator();
+    st.reset(&mut s, 0.0, &[1.0, 0.0]);
+    st.advance_to(&mut s, 10.0).unwrap();
+    let free = st.stats().steps;
+    st.reset(&mut s, 0.0, &[1.0, 0.0]);
+    for &stop in &stops {
+        loop {
+            st.step(&mut s, stop).unwrap();
+            assert!(st.t() <= stop, "{name}: step crossed the stop {stop}");
+            assert!(st.t_prev() < st.t());
+            if st.t() == stop {
+                break;
+            }
+        }
+        assert_eq!(st.t(), stop);
+    }
+    let stopped = st.stats().steps - free;
+    println!(
+        "{name}: {free} free steps, {stopped} with {} stops",
+        stops.len()
+    );
+    // The stops add a step each but must not permanently shrink the step size.
+    assert!(
+        stopped <= free + 2 * stops.len() as u64,
+        "{name}: {stopped} steps with stops vs {free} without"
+    );
+    let e = max_abs_diff(st.y(), &oscillator_exact(10.0));
+    assert!(e < 1e-5, "{name}: error {e:e} after stops");
+    // A limit not after the current time is an error, not a hang or a backward step.
+    assert!(st.step(&mut s, 10.0).is_err());
+    assert_eq!(st.t(), 10.0);
+}
+
+#[test]
+fn steps_end_exactly_on_stops() {
+    check_stops(&mut Dopri5::new(2, tol(1e-7, 1e-9)).unwrap(), "dopri5");
+    check_stops(&mut Rodas4::new(2, tol(1e-7, 1e-9)).unwrap(), "rodas4");
+    check_stops(&mut Rk4::new(2, 0.01).unwrap(), "rk4");
+}
+
+#[test]
+fn a_kink_on_a_step_boundary_is_integrated_exactly() {
+    // ẏ = |t − 1|: y = t − t²/2 before the kink, 1/2 + (t − 1)²/2 after it; each piece is a
+    // polynomial of degree 2, integrated exactly by all three methods once t = 1 is a boundary.
+    let exact = |t: f64| {
+        if t < 1.0 {
+            t - t * t / 2.0
+        } else {
+            0.5 + (t - 1.0).powi(2) / 2.0
+        }
+    };
+    // Rodas4 uses a forward difference for ∂F/∂t, accurate to ~1e-8 only.
+    let steppers: Vec<(Box<dyn Stepper>, f64)> = vec![
+        (Box::new(Dopri5::new(1, tol(1e-6, 1e-9)).unwrap()), 1e-13),
+        (Box::new(Rodas4::new(1, tol(1e-6, 1e-9)).unwrap()), 1e-8),
+        (Box::new(Rk4::new(1, 0.3).unwrap()), 1e-13),
+    ];
+    for (mut st, bound) in steppers {
+        let mut s = sys(1, |t, _, dy| dy[0] = (t - 1.0).abs());
+        st.reset(&mut s, 0.0, &[0.0]);
+        st.advance_to(&mut s, 1.0).unwrap();
+        let e1 = (st.y()[0] - 0.5).abs();
+        st.advance_to(&mut s, 2.5).unwrap();
+        let e2 = (st.y()[0] - exact(2.5)).abs();
+        let mut out = [0.0];
+        let tq = 0.5 * (st.t_prev() + st.t());
+        st.interpolate(tq, &mut out);
+        let e3 = (out[0] - exact(tq)).abs();
+        println!("kink: errors {e1:e} {e2:e} {e3:e}");
+        assert!(
+            e1 < bound && e2 < bound && e3 < bound,
+            "{e1:e} {e2:e} {e3:e}"
+        );
+    }
+}
+
+#[test]
+fn max_and_initial_step_are_honoured() {
+    let mut s = oscillator();
+    let mut st = Dopri5::new(2, tol(1e-3, 1e-3))
+        .unwrap()
+        .with_max_step(0.01)
+        .with_initial_step(1e-4);
+    st.reset(&mut s, 0.0, &[1.0, 0.0]);
+    st.step(&mut s, 1.0).unwrap();
+    assert!((st.t() - 1e-4).abs() < 1e-18);
+    st.advance_to(&mut s, 1.0).unwrap();
+    assert!(st.stats().steps >= 100);
+    let mut st = Rodas4::new(2, tol(1e-3, 1e-3))
+        .unwrap()
+        .with_max_step(0.01)
+        .with_initial_step(1e-4);
+    st.reset(&mut s, 0.0, &[1.0, 0.0]);
+    st.step(&mut s, 1.0).unwrap();
+    assert!((st.t() - 1e-4).abs() < 1e-18);
+    st.advance_to(&mut s, 1.0).unwrap();
+    assert!(st.stats().steps >= 100);
+}
+
+#[test]
+fn reset_keeps_statistics() {
+    let mut s = oscillator();
+    let mut st = Dopri5::new(2, Tolerances::default()).unwrap();
+    run(&mut st, &mut s, 0.0, &[1.0, 0.0], 1.0);
+    let a = st.stats();
+    st.reset(&mut s, 0.0, &[1.0, 0.0]);
+    assert_eq!(st.stats(), a);
+    run(&mut st, &mut s, 0.0, &[1.0, 0.0], 1.0);
+    assert_eq!(st.stats().steps, 2 * a.steps);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Stiff problems.
+
+/// A 4×4 real matrix with eigenvalues −2090, −41, −55 ± 38i (`V·D·V⁻¹`, `D` in real block form),
+/// its eigenvector matrix and block-diagonal part.
+fn stiff_matrix() -> (Matrix4<f64>, Matrix4<f64>, Matrix4<f64>) {
+    let v = Matrix4::new(
+        1.0, 0.2, -0.3, 0.1, //
+        0.1, 1.0, 0.25, -0.2, //
+        -0.2, 0.3, 1.0, 0.15, //
+        0.3, -0.1, 0.2, 1.0,
+    );
+    let mut d = Matrix4::zeros();
+    d[(0, 0)] = -2090.0;
+    d[(1, 1)] = -41.0;
+    d.fixed_view_mut::<2, 2>(2, 2)
+        .copy_from(&Matrix2::new(-55.0, 38.0, -38.0, -55.0));
+    let a = v * d * v.try_inverse().unwrap();
+    (a, v, d)
+}
+
+/// `exp(A·t)` through the eigen-decomposition `A = V·D·V⁻¹`, with `exp(D·t)` in closed form.
+fn stiff_expm(t: f64) -> Matrix4<f64> {
+    let (_, v, _) = stiff_matrix();
+    let mut e = Matrix4::zeros();
+    e[(0, 0)] = (-2090.0 * t).exp();
+    e[(1, 1)] = (-41.0 * t).exp();
+    let r = (-55.0 * t).exp();
+    let (s, c) = (38.0 * t).sin_cos();
+    e.fixed_view_mut::<2, 2>(2, 2)
+        .copy_from(&Matrix2::new(r * c, r * s, -r * s, r * c));
+    v * e * v.try_inverse().unwrap()
+}
+
+/// Smooth non-autonomous forcing: the solution of `ẏ = A(y − g) + ġ` is `g + exp(At)(y0 − g(0))`.
+fn g(t: f64) -> Vector4<f64> {
+    Vector4::new(
+        t.sin(),
+        (2.0 * t).cos(),
+        1.0 + 0.5 * (0.5 * t).sin(),
+        (-0.1 * t).exp(),
+    )
+}
+
+fn g_dot(t: f64) -> Vector4<f64> {
+    Vector4::new(
+        t.cos(),
+        -2.0 * (2.0 * t).sin(),
+        0.25 * (0.5 * t).cos(),
+        -0.1 * (-0.1 * t).exp(),
+    )
+}
+
+struct StiffLinear {
+    a: Matrix4<f64>,
+    forced: bool,
+    analytic_jacobian: bool,
+}
+
+impl OdeSystem for StiffLinear {
+    fn dim(&self) -> usize {
+        4
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let y = Vector4::from_column_slice(y);
+        let f = if self.forced {
+            self.a * (y - g(t)) + g_dot(t)
+        } else {
+            self.a * y
+        };
+        dy.copy_from_slice(f.as_slice());
+    }
+    fn jacobian(&mut self, _t: f64, _y: &[f64], jac: &mut DMatrix<f64>) -> bool {
+        if self.analytic_jacobian {
+            jac.copy_from(&self.a);
+        }
+        self.analytic_jacobian
+    }
+}
+
+const Y0: [f64; 4] = [1.0, -0.5, 2.0, 0.3];
+
+fn stiff_exact(t: f64, forced: bool) -> Vector4<f64> {
+    let y0 = Vector4::from_column_slice(&Y0);
+    if forced {
+        g(t) + stiff_expm(t) * (y0 - g(0.0))
+    } else {
+        stiff_expm(t) * y0
+    }
+}
+
+#[test]
+fn stiff_matrix_has_the_requested_eigenvalues() {
+    let (a, _, _) = stiff_matrix();
+    let mut ev: Vec<(f64, f64)> = a
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| (z.re, z.im))
+        .collect();
+    ev.sort_by(|p, q| p.partial_cmp(q).unwrap());
+    let want = [(-2090.0, 0.0), (-55.0, -38.0), (-55.0, 38.0), (-41.0, 0.0)];
+    for (e, w) in ev.iter().zip(want) {
+        assert!(
+            (e.0 - w.0).abs() < 1e-8 && (e.1 - w.1).abs() < 1e-8,
+            "{ev:?}"
+        );
+    }
+    // The closed-form exponential agrees with a Taylor series at a small time.
+    let t = 1e-4;
+    let mut term = Matrix4::identity();
+    let mut sum = Matrix4::identity();
+    for k in 1..30 {
+        term = term * a * t / f64::from(k);
+        sum += term;
+    }
+    assert!((sum - stiff_expm(t)).abs().max() < 1e-13);
+}
+
+/// Integrates the stiff linear system over 30 s through a list of output times; returns the
+/// worst absolute error and the stats.
+fn stiff_run(
+    st: &mut dyn Stepper,
+    forced: bool,
+    analytic: bool,
+) -> (f64, ptc::sim::integrate::SolverStats) {
+    let (a, _, _) = stiff_matrix();
+    let mut s = StiffLinear {
+        a,
+        forced,
+        analytic_jacobian: analytic,
+    };
+    let before = st.stats();
+    st.reset(&mut s, 0.0, &Y0);
+    let mut worst: f64 = 0.0;
+    let mut out = [0.0; 4];
+    for &tq in &[1e-4, 1e-3, 0.01, 0.05, 0.1, 0.5, 1.0, 3.0, 10.0, 20.0, 30.0] {
+        st.advance_to(&mut s, tq).unwrap();
+        worst = worst.max(max_abs_diff(st.y(), stiff_exact(tq, forced).as_slice()));
+    }
+    // Dense output inside the last step.
+    let tq = 0.5 * (st.t_prev() + st.t());
+    st.interpolate(tq, &mut out);
+    worst = worst.max(max_abs_diff(&out, stiff_exact(tq, forced).as_slice()));
+    let mut stats = st.stats();
+    stats.steps -= before.steps;
+    stats.rejected -= before.rejected;
+    stats.rhs_evaluations -= before.rhs_evaluations;
+    (worst, stats)
+}
+
+#[test]
+fn stiff_linear_system_dopri5_vs_rodas4() {
+    let tl = tol(1e-8, 1e-10);
+    for forced in [false, true] {
+        let mut dp = Dopri5::new(4, tl).unwrap();
+        let (e_dp, s_dp) = stiff_run(&mut dp, forced, false);
+        let mut ro = Rodas4::new(4, tl).unwrap();
+        let (e_ro, s_ro) = stiff_run(&mut ro, forced, true);
+        let mut ro_fd = Rodas4::new(4, tl).unwrap();
+        let (e_fd, s_fd) = stiff_run(&mut ro_fd, forced, false);
+        println!(
+            "forced = {forced}: dopri5 {} steps ({} rejected, {} rhs), error {e_dp:e}; \
+             rodas4 {} steps ({} rejected, {} rhs), error {e_ro:e}; \
+             rodas4 with FD Jacobian {} steps ({} rhs), error {e_fd:e}",
+            s_dp.steps,
+            s_dp.rejected,
+            s_dp.rhs_evaluations,
+            s_ro.steps,
+            s_ro.rejected,
+            s_ro.rhs_evaluations,
+            s_fd.steps,
+            s_fd.rhs_evaluations
+        );
+        assert!(e_dp < 1e-6, "dopri5 error {e_dp:e}");
+        assert!(e_ro < 1e-6, "rodas4 error {e_ro:e}");
+        assert!(e_fd < 1e-6, "rodas4 (FD Jacobian) error {e_fd:e}");
+        let mut hw = Rodas4::new(4, tl)
+            .unwrap()
+            .with_coefficients(RodasCoefficients::HairerWanner);
+        let (e_hw, s_hw) = stiff_run(&mut hw, forced, true);
+        println!(
+            "forced = {forced}: rodas4 with Hairer-Wanner coefficients {} steps, error {e_hw:e}",
+            s_hw.steps
+        );
+        assert!(e_hw < 1e-6, "rodas4 (Hairer-Wanner) error {e_hw:e}");
+        assert!(
+            s_ro.steps * 10 <= s_dp.steps,
+            "rodas4 {} steps vs dopri5 {}",
+            s_ro.steps,
+            s_dp.steps
+        );
+    }
+}
+
+/// Robertson's chemical kinetics (Hairer & Wanner, *Solving ODEs II*, Sec. IV.1, eq. 1.4).
+struct Robertson;
+
+impl OdeSystem for Robertson {
+    fn dim(&self) -> usize {
+        3
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = -0.04 * y[0] + 1e4 * y[1] * y[2];
+        dy[2] = 3e7 * y[1] * y[1];
+        dy[1] = -dy[0] - dy[2];
+    }
+    fn jacobian(&mut self, _t: f64, y: &[f64], jac: &mut DMatrix<f64>) -> bool {
+        jac[(0, 0)] = -0.04;
+        jac[(0, 1)] = 1e4 * y[2];
+        jac[(0, 2)] = 1e4 * y[1];
+        jac[(2, 0)] = 0.0;
+        jac[(2, 1)] = 6e7 * y[1];
+        jac[(2, 2)] = 0.0;
+        for j in 0..3 {
+            jac[(1, j)] = -jac[(0, j)] - jac[(2, j)];
+        }
+        true
+    }
+}
+
+#[test]
+fn robertson_against_tight_references() {
+    let y0 = [1.0, 0.0, 0.0];
+    let t_end = 40.0;
+    // Tight Rodas4 reference, cross-checked against a tight (and slow: the problem is stiff)
+    // Dopri5 solution.
+    let mut reference = Rodas4::new(3, tol(1e-12, 1e-18)).unwrap();
+    let y_ref = run(&mut reference, &mut Robertson, 0.0, &y0, t_end);
+    let mut dp = Dopri5::new(3, tol(1e-11, 1e-17)).unwrap();
+    let y_dp = run(&mut dp, &mut Robertson, 0.0, &y0, t_end);
+    println!(
+        "robertson: rodas4 ref {y_ref:?} ({} steps), dopri5 ref {y_dp:?} ({} steps)",
+        reference.stats().steps,
+        dp.stats().steps
+    );
+    for i in 0..3 {
+        assert!(
+            (y_ref[i] - y_dp[i]).abs() <= 1e-8 * y_ref[i].abs(),
+            "references disagree: {y_ref:?} vs {y_dp:?}"
+        );
+    }
+    let mut st = Rodas4::new(3, tol(1e-6, 1e-12)).unwrap();
+    let y = run(&mut st, &mut Robertson, 0.0, &y0, t_end);
+    println!("robertson rtol 1e-6: {y:?}, {:?}", st.stats());
+    for i in 0..3 {
+        let e = (y[i] - y_ref[i]).abs() / y_ref[i].abs();
+        assert!(e < 1e-4, "component {i}: relative error {e:e}");
+    }
+    assert!(st.stats().steps < 200);
+    // The original Hairer-Wanner coefficients as well.
+    let mut hw = Rodas4::new(3, tol(1e-6, 1e-12))
+        .unwrap()
+        .with_coefficients(RodasCoefficients::HairerWanner);
+    assert_eq!(hw.coefficients(), RodasCoefficients::HairerWanner);
+    let y = run(&mut hw, &mut Robertson, 0.0, &y0, t_end);
+    for i in 0..3 {
+        let e = (y[i] - y_ref[i]).abs() / y_ref[i].abs();
+        assert!(
+            e < 1e-4,
+            "Hairer-Wanner, component {i}: relative error {e:e}"
+        );
+    }
+}
+
+#[test]
+fn van_der_pol_stiff_with_finite_difference_jacobian() {
+    const MU: f64 = 1000.0;
+    let vdp = || {
+        sys(2, |_, y, dy| {
+            dy[0] = y[1];
+            dy[1] = MU * (1.0 - y[0] * y[0]) * y[1] - y[0];
+        })
+    };
+    let y0 = [2.0, 0.0];
+    let outputs = [100.0, 500.0, 1000.0, 2000.0, 3000.0];
+    let mut reference = Rodas4::new(2, tol(1e-11, 1e-11)).unwrap();
+    let mut st = Rodas4::new(2, tol(1e-7, 1e-7)).unwrap();
+    let mut s_ref = vdp();
+    let mut s = vdp();
+    reference.reset(&mut s_ref, 0.0, &y0);
+    st.reset(&mut s, 0.0, &y0);
+    for &tq in &outputs {
+        reference.advance_to(&mut s_ref, tq).unwrap();
+        st.advance_to(&mut s, tq).unwrap();
+        let e = (st.y()[0] - reference.y()[0]).abs();
+        println!(
+            "vdp t = {tq}: y1 = {} (ref {}), error {e:e}",
+            st.y()[0],
+            reference.y()[0]
+        );
+        assert!(e < 1e-3, "t = {tq}: error {e:e}");
+    }
+    let stats = st.stats();
+    println!("vdp: {stats:?}; reference {:?}", reference.stats());
+    assert_eq!(stats.rhs_evaluations, s.calls);
+    assert!(stats.steps < 5000);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Failure modes.
+
+#[test]
+fn non_finite_rhs_is_reported() {
+    let steppers: Vec<Box<dyn Stepper>> = vec![
+        Box::new(Dopri5::new(1, Tolerances::default()).unwrap()),
+        Box::new(Rodas4::new(1, Tolerances::default()).unwrap()),
+        Box::new(Rk4::new(1, 0.01).unwrap()),
+    ];
+    for mut st in steppers {
+        // NaN everywhere.
+        let mut s = sys(1, |_, _, dy| dy[0] = f64::NAN);
+        st.reset(&mut s, 0.0, &[1.0]);
+        assert!(matches!(
+            st.step(&mut s, 1.0),
+            Err(StepError::NonFinite { .. })
+        ));
+        // NaN past t = 0.5: the steppers may shrink the step a few times, but must end with
+        // NonFinite before t = 0.5 rather than hang.
+        let mut s = sys(1, |t, y, dy| dy[0] = if t > 0.5 { f64::NAN } else { -y[0] });
+        st.reset(&mut s, 0.0, &[1.0]);
+        let mut result = Ok(());
+        for _ in 0..100_000 {
+            result = st.step(&mut s, 1.0);
+            if result.is_err() {
+                break;
+            }
+        }
+        match result {
+            Err(StepError::NonFinite { t }) => assert!(t <= 0.5),
+            other => panic!("expected NonFinite, got {other:?} at t = {}", st.t()),
+        }
+        assert!(st.t() <= 0.5);
+    }
+}
+
+#[test]
+fn finite_time_blow_up_is_an_error_not_a_hang() {
+    // ẏ = y², y(0) = 1: y = 1/(1 − t) blows up at t = 1.
+    let steppers: Vec<Box<dyn Stepper>> = vec![
+        Box::new(Dopri5::new(1, Tolerances::default()).unwrap()),
+        Box::new(Rodas4::new(1, Tolerances::default()).unwrap()),
+        Box::new(Rk4::new(1, 0.01).unwrap()),
+    ];
+    for mut st in steppers {
+        let mut s = sys(1, |_, y, dy| dy[0] = y[0] * y[0]);
+        st.reset(&mut s, 0.0, &[1.0]);
+        let mut result = Ok(());
+        let mut n = 0;
+        while st.t() < 2.0 && n < 1_000_000 {
+            result = st.step(&mut s, 2.0);
+            n += 1;
+            if result.is_err() {
+                break;
+            }
+        }
+        println!("blow-up: {result:?} after {n} steps at t = {}", st.t());
+        assert!(result.is_err(), "no error, t = {}", st.t());
+    }
+}
+
+#[test]
+fn invalid_parameters_are_rejected_naming_the_field() {
+    let field = |e: Error| match e {
+        Error::InvalidParameter { field, .. } => field,
+        other => panic!("unexpected error {other:?}"),
+    };
+    for (rtol, atol, name) in [
+        (0.0, 1e-9, "rtol"),
+        (-1e-6, 1e-9, "rtol"),
+        (f64::NAN, 1e-9, "rtol"),
+        (f64::INFINITY, 1e-9, "rtol"),
+        (1e-6, 0.0, "atol"),
+        (1e-6, f64::NAN, "atol"),
+        (1e-6, -1.0, "atol"),
+    ] {
+        let t = tol(rtol, atol);
+        assert_eq!(field(Dopri5::new(2, t).unwrap_err()), name);
+        assert_eq!(field(Rodas4::new(2, t).unwrap_err()), name);
+    }
+    assert_eq!(
+        field(Dopri5::new(0, Tolerances::default()).unwrap_err()),
+        "dim"
+    );
+    for h in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+        assert_eq!(field(Rk4::new(2, h).unwrap_err()), "h");
+    }
+    let msg = Dopri5::new(2, tol(-1.0, 1.0)).unwrap_err().to_string();
+    assert!(msg.contains("rtol") && msg.contains("> 0"), "{msg}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// No heap allocation per step.
+
+#[test]
+fn step_interpolate_and_reset_do_not_allocate() {
+    let (a, _, _) = stiff_matrix();
+    let mut s = StiffLinear {
+        a,
+        forced: true,
+        analytic_jacobian: false,
+    };
+    let mut steppers: Vec<Box<dyn Stepper>> = vec![
+        Box::new(Dopri5::new(4, Tolerances::default()).unwrap()),
+        Box::new(Rodas4::new(4, Tolerances::default()).unwrap()),
+        Box::new(Rk4::new(4, 1e-3).unwrap()),
+    ];
+    let mut out = [0.0; 4];
+    for st in steppers.iter_mut() {
+        let before = allocations();
+        for round in 0..3 {
+            st.reset(&mut s, 0.0, &Y0);
+            for k in 1..=50 {
+                let stop = 0.01 * f64::from(k) + f64::from(round);
+                st.reset(&mut s, st.t(), &Y0);
+                while st.t() < stop {
+                    st.step(&mut s, stop).unwrap();
+                    st.interpolate(0.5 * (st.t_prev() + st.t()), &mut out);
+                }
+            }
+        }
+        let _ = st.stats();
+        assert_eq!(
+            allocations() - before,
+            0,
+            "heap allocations during stepping"
+        );
+    }
+}
