@@ -9,7 +9,12 @@ use std::path::Path;
 /// Fig. 2 of the paper for a two-joint scenario: `figure.png` and `figure.svg` in `out`, with the
 /// nominal cases and the first `monte_carlo.figure_runs` disturbed runs. Scenarios with other
 /// numbers of joints plot their first two joints.
-pub fn write_fig2(sc: &Scenario, cases: &[CaseRun], t_switch: Option<f64>, out: &Path) -> Result<()> {
+pub fn write_fig2(
+    sc: &Scenario,
+    cases: &[CaseRun],
+    t_switch: Option<f64>,
+    out: &Path,
+) -> Result<()> {
     let keep = sc.monte_carlo.figure_runs;
     let mut fc = Vec::new();
     for c in cases {

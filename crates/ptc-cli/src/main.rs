@@ -113,7 +113,14 @@ fn main() -> std::process::ExitCode {
 fn real_main() -> Result<std::process::ExitCode> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scenario, out, runs, seed, threads, quiet } => {
+        Command::Run {
+            scenario,
+            out,
+            runs,
+            seed,
+            threads,
+            quiet,
+        } => {
             let mut sc = load_scenario(scenario.as_deref())?;
             if let Some(r) = runs {
                 sc.monte_carlo.runs = r;
@@ -147,12 +154,18 @@ fn real_main() -> Result<std::process::ExitCode> {
             }
             Ok(std::process::ExitCode::SUCCESS)
         }
-        Command::Scenario { action: ScenarioAction::Show { name } } => {
+        Command::Scenario {
+            action: ScenarioAction::Show { name },
+        } => {
             match scenario::BUILTIN.iter().find(|(n, _)| *n == name) {
                 Some((_, text)) => print!("{text}"),
                 None => bail!(
                     "no built-in scenario `{name}`; the built-ins are: {}",
-                    scenario::BUILTIN.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+                    scenario::BUILTIN
+                        .iter()
+                        .map(|(n, _)| *n)
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             }
             Ok(std::process::ExitCode::SUCCESS)

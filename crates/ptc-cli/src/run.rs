@@ -30,7 +30,15 @@ pub struct CaseRun {
 impl CaseRun {
     /// File stem, e.g. `ptc-nominal`, `itc-disturbed`.
     pub fn name(&self) -> String {
-        format!("{}-{}", self.controller, if self.disturbed { "disturbed" } else { "nominal" })
+        format!(
+            "{}-{}",
+            self.controller,
+            if self.disturbed {
+                "disturbed"
+            } else {
+                "nominal"
+            }
+        )
     }
 }
 
@@ -38,11 +46,23 @@ impl CaseRun {
 pub fn run_case(sc: &Scenario, ptc: bool, disturbed: bool, seed: u64) -> Result<(Solution, f64)> {
     let mut plant = sc.build_plant()?;
     let mut ctrl = sc.build_controller(ptc)?;
-    let dist: Box<dyn ptc::sim::disturbance::Disturbance> =
-        if disturbed { sc.build_disturbance(seed)? } else { Box::new(ptc::sim::disturbance::NoDisturbance { n: sc.initial.q.len() }) };
+    let dist: Box<dyn ptc::sim::disturbance::Disturbance> = if disturbed {
+        sc.build_disturbance(seed)?
+    } else {
+        Box::new(ptc::sim::disturbance::NoDisturbance {
+            n: sc.initial.q.len(),
+        })
+    };
     let opts = sc.sim_options()?;
     let start = Instant::now();
-    let sol = simulate(&mut plant, &mut ctrl, &dist, &sc.initial.q, &sc.initial.dq, &opts)?;
+    let sol = simulate(
+        &mut plant,
+        &mut ctrl,
+        &dist,
+        &sc.initial.q,
+        &sc.initial.dq,
+        &opts,
+    )?;
     Ok((sol, start.elapsed().as_secs_f64()))
 }
 
@@ -54,18 +74,25 @@ pub fn error_at(traj: &Trajectory, goal: &[f64], t: f64) -> Option<f64> {
         return None;
     }
     let k = traj.t.partition_point(|&x| x < t).min(traj.len() - 1);
-    let err = |k: usize| traj.q_at(k).iter().zip(goal).map(|(q, g)| (q - g).powi(2)).sum::<f64>().sqrt();
+    let err = |k: usize| {
+        traj.q_at(k)
+            .iter()
+            .zip(goal)
+            .map(|(q, g)| (q - g).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
     if (traj.t[k] - t).abs() <= 1e-12 * t.abs().max(1.0) || k == 0 {
         return Some(err(k));
     }
     let (t0, t1) = (traj.t[k - 1], traj.t[k]);
     let w = (t - t0) / (t1 - t0);
-    let n = traj.n;
-    let mut s = 0.0;
-    for i in 0..n {
-        let q = traj.q_at(k - 1)[i] * (1.0 - w) + traj.q_at(k)[i] * w;
-        s += (q - goal[i]).powi(2);
-    }
+    let (qa, qb) = (traj.q_at(k - 1), traj.q_at(k));
+    let s: f64 = goal
+        .iter()
+        .enumerate()
+        .map(|(i, g)| (qa[i] * (1.0 - w) + qb[i] * w - g).powi(2))
+        .sum();
     Some(s.sqrt())
 }
 
@@ -131,8 +158,6 @@ pub struct RunOptions {
 
 /// What a run produced (for tests and the report).
 pub struct RunOutput {
-    /// All cases (nominal, then Monte Carlo in index order).
-    pub cases: Vec<CaseRun>,
     /// Failures, as messages.
     pub failures: Vec<String>,
 }
@@ -146,16 +171,30 @@ fn percentiles(mut v: Vec<f64>, failed: usize) -> Percentiles {
         let idx = ((p * (v.len() - 1) as f64).round() as usize).min(v.len() - 1);
         Some(v[idx])
     };
-    Percentiles { p50: q(0.5), p95: q(0.95), max: v.last().copied(), failed_runs: failed }
+    Percentiles {
+        p50: q(0.5),
+        p95: q(0.95),
+        max: v.last().copied(),
+        failed_runs: failed,
+    }
 }
 
 /// Runs a scenario and writes its outputs into `opts.out`.
 pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     let start = Instant::now();
-    std::fs::create_dir_all(&opts.out).with_context(|| format!("cannot create output directory {}", opts.out.display()))?;
+    std::fs::create_dir_all(&opts.out)
+        .with_context(|| format!("cannot create output directory {}", opts.out.display()))?;
     let controllers: Vec<bool> = sc.cases.controllers.iter().map(|c| c == "ptc").collect();
     let random = sc.disturbance_is_random();
-    let runs = if sc.cases.disturbed { if random { sc.monte_carlo.runs.max(1) } else { 1 } } else { 0 };
+    let runs = if sc.cases.disturbed {
+        if random {
+            sc.monte_carlo.runs.max(1)
+        } else {
+            1
+        }
+    } else {
+        0
+    };
     // jobs: (ptc?, disturbed?, index)
     let mut jobs: Vec<(bool, bool, Option<usize>)> = Vec::new();
     if sc.cases.nominal {
@@ -171,9 +210,11 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     let bar = if !opts.quiet && std::io::stderr().is_terminal() {
         let b = ProgressBar::new(jobs.len() as u64);
         b.set_style(
-            ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {pos}/{len} runs ({elapsed}, eta {eta})")
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
+            ProgressStyle::with_template(
+                "{spinner} {msg} [{bar:40}] {pos}/{len} runs ({elapsed}, eta {eta})",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
         );
         b.set_message(sc.name.clone());
         b
@@ -211,8 +252,16 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     let goal = sc.itc.goal.clone();
     let t0p = sc.ptc_t0();
     let tau = sc.ptc.tau;
-    let t_sw_nominal = cases.iter().find(|c| c.controller == "ptc").and_then(|c| c.solution.t_switch);
-    let t_switch_time = sc.ptc.switching.epsilon.map(|e| t0p + tau - e).or(t_sw_nominal);
+    let t_sw_nominal = cases
+        .iter()
+        .find(|c| c.controller == "ptc")
+        .and_then(|c| c.solution.t_switch);
+    let t_switch_time = sc
+        .ptc
+        .switching
+        .epsilon
+        .map(|e| t0p + tau - e)
+        .or(t_sw_nominal);
     let mut failures = Vec::new();
     let mut summaries = Vec::new();
     for c in &cases {
@@ -221,7 +270,12 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
         if written && sc.output.csv {
             let path = opts.out.join(format!("{}.csv", c.name()));
             write_csv(&path, &c.solution.trajectory)?;
-            csv = Some(path.file_name().unwrap_or_default().to_string_lossy().into_owned());
+            csv = Some(
+                path.file_name()
+                    .unwrap_or_default()
+                    .to_string_lossy()
+                    .into_owned(),
+            );
         }
         if let Status::Failed { t, reason } = &c.solution.status {
             failures.push(format!(
@@ -241,7 +295,13 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
             seed: c.seed,
             error_at_switch: t_switch_time.and_then(|t| error_at(tr, &goal, t)),
             error_at_tau: error_at(tr, &goal, t0p + tau),
-            error_at_end: tr.t.last().and_then(|&t| if t >= sc.simulation.t_end { error_at(tr, &goal, t) } else { None }),
+            error_at_end: tr.t.last().and_then(|&t| {
+                if t >= sc.simulation.t_end {
+                    error_at(tr, &goal, t)
+                } else {
+                    None
+                }
+            }),
             t_switch: c.solution.t_switch,
             max_abs_torque: c.solution.max_abs_torque.clone(),
             steps: c.solution.stats.steps,
@@ -257,12 +317,21 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     }
     let mc = (runs > 0).then(|| {
         let stat = |ctrl: &str| -> Option<Percentiles> {
-            let v: Vec<&CaseRun> = cases.iter().filter(|c| c.controller == ctrl && c.index.is_some()).collect();
+            let v: Vec<&CaseRun> = cases
+                .iter()
+                .filter(|c| c.controller == ctrl && c.index.is_some())
+                .collect();
             if v.is_empty() {
                 return None;
             }
-            let errs: Vec<f64> = v.iter().filter_map(|c| error_at(&c.solution.trajectory, &goal, t0p + tau)).collect();
-            let failed = v.iter().filter(|c| c.solution.status != Status::Completed).count();
+            let errs: Vec<f64> = v
+                .iter()
+                .filter_map(|c| error_at(&c.solution.trajectory, &goal, t0p + tau))
+                .collect();
+            let failed = v
+                .iter()
+                .filter(|c| c.solution.status != Status::Completed)
+                .count();
             Some(percentiles(errs, failed))
         };
         McSummary {
@@ -296,7 +365,7 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     if !opts.quiet {
         print_report(sc, &summary, &opts.out);
     }
-    Ok(RunOutput { cases, failures })
+    Ok(RunOutput { failures })
 }
 
 /// Keeps only the samples at the switching time, `τ` and the end (Monte Carlo runs not drawn).
@@ -306,7 +375,10 @@ fn thin(tr: &Trajectory, sc: &Scenario) -> Trajectory {
     if let Some(e) = sc.ptc.switching.epsilon {
         keep.push(t0p + sc.ptc.tau - e);
     }
-    let mut out = Trajectory { n: tr.n, ..Default::default() };
+    let mut out = Trajectory {
+        n: tr.n,
+        ..Default::default()
+    };
     let last = tr.len().saturating_sub(1);
     for k in 0..tr.len() {
         if k == 0 || k == last || keep.iter().any(|&t| (tr.t[k] - t).abs() <= 1e-9) {
@@ -322,7 +394,8 @@ fn thin(tr: &Trajectory, sc: &Scenario) -> Trajectory {
 
 /// Writes `t,q1..qn,dq1..dqn,u1..un,d1..dn`.
 pub fn write_csv(path: &Path, tr: &Trajectory) -> Result<()> {
-    let f = std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let f =
+        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
     let mut w = std::io::BufWriter::new(f);
     let n = tr.n;
     let mut header = vec!["t".to_string()];
@@ -334,12 +407,19 @@ pub fn write_csv(path: &Path, tr: &Trajectory) -> Result<()> {
     writeln!(w, "{}", header.join(","))?;
     for k in 0..tr.len() {
         write!(w, "{}", tr.t[k])?;
-        for v in tr.q_at(k).iter().chain(tr.qd_at(k)).chain(tr.u_at(k)).chain(tr.d_at(k)) {
+        for v in tr
+            .q_at(k)
+            .iter()
+            .chain(tr.qd_at(k))
+            .chain(tr.u_at(k))
+            .chain(tr.d_at(k))
+        {
             write!(w, ",{v}")?;
         }
         writeln!(w)?;
     }
-    w.flush().with_context(|| format!("cannot write {}", path.display()))?;
+    w.flush()
+        .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
 }
 
@@ -348,8 +428,16 @@ fn fmt_opt(x: Option<f64>) -> String {
 }
 
 fn print_report(sc: &Scenario, s: &Summary, out: &Path) {
-    println!("scenario {}: τ = {} s, switching at {}", sc.name, s.tau, fmt_opt(s.t_switch));
-    println!("{:<16} {:>14} {:>14} {:>14} {:>8} {:>9}  status", "case", "‖e‖ at t_s", "‖e‖ at τ", "‖e‖ at end", "steps", "wall ms");
+    println!(
+        "scenario {}: τ = {} s, switching at {}",
+        sc.name,
+        s.tau,
+        fmt_opt(s.t_switch)
+    );
+    println!(
+        "{:<16} {:>14} {:>14} {:>14} {:>8} {:>9}  status",
+        "case", "‖e‖ at t_s", "‖e‖ at τ", "‖e‖ at end", "steps", "wall ms"
+    );
     for c in &s.cases {
         println!(
             "{:<16} {:>14} {:>14} {:>14} {:>8} {:>9.2}  {}",
@@ -363,7 +451,10 @@ fn print_report(sc: &Scenario, s: &Summary, out: &Path) {
         );
     }
     if let Some(mc) = &s.monte_carlo {
-        println!("Monte Carlo: {} disturbed runs per controller in {:.2} s (all cases)", mc.runs, mc.wall_seconds);
+        println!(
+            "Monte Carlo: {} disturbed runs per controller in {:.2} s (all cases)",
+            mc.runs, mc.wall_seconds
+        );
         for (name, p) in [("itc", &mc.itc), ("ptc", &mc.ptc)] {
             if let Some(p) = p {
                 println!(

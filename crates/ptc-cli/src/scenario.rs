@@ -3,7 +3,8 @@
 use anyhow::{bail, Context, Result};
 use nalgebra::DMatrix;
 use ptc::control::{
-    ComputedTorque, Controller, Itc, ItcController, JointLimit, JointLimits, PdGravity, PrescribedTime, Switching,
+    ComputedTorque, Controller, Itc, ItcController, JointLimit, JointLimits, PdGravity,
+    PrescribedTime, Switching,
 };
 use ptc::mapping::{Exponential, FractionalPolynomial, Logarithmic, Scaled, Tangent, TimeScale};
 use ptc::plant::{AnyPlant, EulerLagrange, TwoLinkPaper, TwoLinkParams, TwoLinkPlanar};
@@ -149,7 +150,10 @@ impl GainSpec {
             GainSpec::Scalar(k) => DMatrix::from_diagonal_element(n, n, *k),
             GainSpec::Diagonal(v) => {
                 if v.len() != n {
-                    bail!("`{field}` has {} entries, expected {n} (one per joint)", v.len());
+                    bail!(
+                        "`{field}` has {} entries, expected {n} (one per joint)",
+                        v.len()
+                    );
                 }
                 DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(v))
             }
@@ -395,7 +399,11 @@ pub struct CasesSpec {
 
 impl Default for CasesSpec {
     fn default() -> Self {
-        Self { controllers: default_controllers(), nominal: true, disturbed: true }
+        Self {
+            controllers: default_controllers(),
+            nominal: true,
+            disturbed: true,
+        }
     }
 }
 
@@ -423,7 +431,11 @@ pub struct MonteCarloSpec {
 
 impl Default for MonteCarloSpec {
     fn default() -> Self {
-        Self { runs: default_runs(), seed: default_seed(), figure_runs: default_fig_runs() }
+        Self {
+            runs: default_runs(),
+            seed: default_seed(),
+            figure_runs: default_fig_runs(),
+        }
     }
 }
 
@@ -451,25 +463,34 @@ pub struct OutputSpec {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        Self { figure: true, csv: true }
+        Self {
+            figure: true,
+            csv: true,
+        }
     }
 }
 
 /// The built-in scenarios: name, TOML text.
-pub const BUILTIN: &[(&str, &str)] = &[("paper-fig2", include_str!("../../../scenarios/paper-fig2.toml"))];
+pub const BUILTIN: &[(&str, &str)] = &[(
+    "paper-fig2",
+    include_str!("../../../scenarios/paper-fig2.toml"),
+)];
 
 impl Scenario {
     /// Parses TOML text; `origin` names the file in errors.
     pub fn from_toml(text: &str, origin: &str, base_dir: &Path) -> Result<Self> {
-        let mut s: Scenario = toml::from_str(text).with_context(|| format!("in scenario file {origin}"))?;
+        let mut s: Scenario =
+            toml::from_str(text).with_context(|| format!("in scenario file {origin}"))?;
         s.base_dir = base_dir.to_path_buf();
-        s.validate().with_context(|| format!("in scenario file {origin}"))?;
+        s.validate()
+            .with_context(|| format!("in scenario file {origin}"))?;
         Ok(s)
     }
 
     /// Reads a scenario file.
     pub fn from_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read scenario file {}", path.display()))?;
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read scenario file {}", path.display()))?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Self::from_toml(&text, &path.display().to_string(), &base)
     }
@@ -480,7 +501,11 @@ impl Scenario {
             Some((_, text)) => Self::from_toml(text, &format!("builtin:{name}"), Path::new(".")),
             None => bail!(
                 "no built-in scenario `{name}`; the built-ins are: {}",
-                BUILTIN.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+                BUILTIN
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
         }
     }
@@ -492,14 +517,23 @@ impl Scenario {
         if let Some(nom) = &self.nominal {
             let m = build_plant(nom, &self.base_dir).context("in [nominal]")?;
             if m.dof() != n {
-                bail!("in [nominal]: {} degrees of freedom, but [plant] has {n}", m.dof());
+                bail!(
+                    "in [nominal]: {} degrees of freedom, but [plant] has {n}",
+                    m.dof()
+                );
             }
         }
         if self.initial.q.len() != n {
-            bail!("in [initial]: `q` has {} entries, expected {n}", self.initial.q.len());
+            bail!(
+                "in [initial]: `q` has {} entries, expected {n}",
+                self.initial.q.len()
+            );
         }
         if self.initial.dq.len() != n {
-            bail!("in [initial]: `dq` has {} entries, expected {n}", self.initial.dq.len());
+            bail!(
+                "in [initial]: `dq` has {} entries, expected {n}",
+                self.initial.dq.len()
+            );
         }
         for c in &self.cases.controllers {
             if c != "itc" && c != "ptc" {
@@ -511,7 +545,10 @@ impl Scenario {
         self.sim_options().context("in [simulation]")?;
         self.build_disturbance(0).context("in [disturbance]")?;
         if self.monte_carlo.runs > 1_000_000 {
-            bail!("in [monte_carlo]: `runs` = {} must be at most 1000000", self.monte_carlo.runs);
+            bail!(
+                "in [monte_carlo]: `runs` = {} must be at most 1000000",
+                self.monte_carlo.runs
+            );
         }
         Ok(())
     }
@@ -547,9 +584,18 @@ impl Scenario {
             let mut v = Vec::new();
             for (k, l) in s.joint_limits.iter().enumerate() {
                 if l.joint == 0 || l.joint > n {
-                    bail!("`joint_limits[{k}].joint` = {} must be a joint number in 1..={n}", l.joint);
+                    bail!(
+                        "`joint_limits[{k}].joint` = {} must be a joint number in 1..={n}",
+                        l.joint
+                    );
                 }
-                v.push(JointLimit { joint: l.joint - 1, q_min: l.q_min, q_max: l.q_max, rho: l.rho, eta: l.eta });
+                v.push(JointLimit {
+                    joint: l.joint - 1,
+                    q_min: l.q_min,
+                    q_max: l.q_max,
+                    rho: l.rho,
+                    eta: l.eta,
+                });
             }
             terms.push(Box::new(JointLimits::new(n, v)?));
         }
@@ -569,9 +615,15 @@ impl Scenario {
                 let t: Vec<_> = terms.iter().map(|t| (t.a, t.b)).collect();
                 Box::new(Tangent::new(tau, &t)?)
             }
-            MappingSpec::Exponential { alpha, x_norm } => Box::new(Exponential::new(tau, *alpha, *x_norm)?),
+            MappingSpec::Exponential { alpha, x_norm } => {
+                Box::new(Exponential::new(tau, *alpha, *x_norm)?)
+            }
         };
-        Ok(if self.ptc.scale_to_k1 { Box::new(Scaled::new(k)?) } else { k })
+        Ok(if self.ptc.scale_to_k1 {
+            Box::new(Scaled::new(k)?)
+        } else {
+            k
+        })
     }
 
     /// The PTC's start time.
@@ -581,7 +633,10 @@ impl Scenario {
 
     /// The switching rule.
     pub fn switching(&self) -> Switching {
-        Switching { epsilon: self.ptc.switching.epsilon, sigma: self.ptc.switching.sigma }
+        Switching {
+            epsilon: self.ptc.switching.epsilon,
+            sigma: self.ptc.switching.sigma,
+        }
     }
 
     /// The ITC alone (`ptc = false`) or the PTC built on it.
@@ -591,7 +646,10 @@ impl Scenario {
         let itc = self.build_itc(n).context("in [itc]")?;
         if ptc {
             let kappa = self.build_mapping().context("in [ptc.mapping]")?;
-            Ok(Box::new(PrescribedTime::new(model, itc, kappa, self.ptc_t0(), self.switching()).context("in [ptc]")?))
+            Ok(Box::new(
+                PrescribedTime::new(model, itc, kappa, self.ptc_t0(), self.switching())
+                    .context("in [ptc]")?,
+            ))
         } else {
             Ok(Box::new(ItcController::new(model, itc)?))
         }
@@ -603,7 +661,10 @@ impl Scenario {
         let (t0, t_end) = (self.simulation.t0, self.simulation.t_end);
         Ok(match &self.disturbance {
             DisturbanceSpec::None => Box::new(NoDisturbance { n }),
-            DisturbanceSpec::IntegratedNoise { sigma, sample_period } => Box::new(disturbance::integrated_noise(
+            DisturbanceSpec::IntegratedNoise {
+                sigma,
+                sample_period,
+            } => Box::new(disturbance::integrated_noise(
                 NoiseModel::SampledIntegrated,
                 n,
                 *sigma,
@@ -612,21 +673,42 @@ impl Scenario {
                 t_end,
                 seed,
             )?),
-            DisturbanceSpec::Wiener { sigma, sample_period } => {
-                Box::new(disturbance::integrated_noise(NoiseModel::Wiener, n, *sigma, *sample_period, t0, t_end, seed)?)
-            }
+            DisturbanceSpec::Wiener {
+                sigma,
+                sample_period,
+            } => Box::new(disturbance::integrated_noise(
+                NoiseModel::Wiener,
+                n,
+                *sigma,
+                *sample_period,
+                t0,
+                t_end,
+                seed,
+            )?),
             DisturbanceSpec::Constant { value } => {
                 if value.len() != n {
                     bail!("`value` has {} entries, expected {n}", value.len());
                 }
                 Box::new(disturbance::Constant::new(value.clone())?)
             }
-            DisturbanceSpec::Sinusoid { amplitude, omega, phase } => {
+            DisturbanceSpec::Sinusoid {
+                amplitude,
+                omega,
+                phase,
+            } => {
                 if amplitude.len() != n {
                     bail!("`amplitude` has {} entries, expected {n}", amplitude.len());
                 }
-                let phase = if phase.is_empty() { vec![0.0; n] } else { phase.clone() };
-                Box::new(disturbance::Sinusoid::new(amplitude.clone(), omega.clone(), phase)?)
+                let phase = if phase.is_empty() {
+                    vec![0.0; n]
+                } else {
+                    phase.clone()
+                };
+                Box::new(disturbance::Sinusoid::new(
+                    amplitude.clone(),
+                    omega.clone(),
+                    phase,
+                )?)
             }
             DisturbanceSpec::Csv { file } => {
                 let path = self.base_dir.join(file);
@@ -642,7 +724,10 @@ impl Scenario {
 
     /// Whether the disturbance is random (seeded).
     pub fn disturbance_is_random(&self) -> bool {
-        matches!(self.disturbance, DisturbanceSpec::IntegratedNoise { .. } | DisturbanceSpec::Wiener { .. })
+        matches!(
+            self.disturbance,
+            DisturbanceSpec::IntegratedNoise { .. } | DisturbanceSpec::Wiener { .. }
+        )
     }
 
     /// Simulation options, with `t0 + τ − ε` and `t0 + τ` on the output grid.
@@ -653,9 +738,13 @@ impl Scenario {
             "dopri5" => Method::Dopri5,
             "rodas4" => Method::Rodas4,
             "rk4" => Method::Rk4 {
-                h: s.h.ok_or_else(|| anyhow::anyhow!("`h` (the fixed step, s) is required with method = \"rk4\""))?,
+                h: s.h.ok_or_else(|| {
+                    anyhow::anyhow!("`h` (the fixed step, s) is required with method = \"rk4\"")
+                })?,
             },
-            m => bail!("`method` = \"{m}\" is not one of \"auto\", \"dopri5\", \"rodas4\", \"rk4\""),
+            m => {
+                bail!("`method` = \"{m}\" is not one of \"auto\", \"dopri5\", \"rodas4\", \"rk4\"")
+            }
         };
         let t0p = self.ptc_t0();
         let mut extra = vec![t0p + self.ptc.tau];
@@ -666,7 +755,10 @@ impl Scenario {
             t0: s.t0,
             t_end: s.t_end,
             method,
-            tol: Tolerances { rtol: s.rtol, atol: s.atol },
+            tol: Tolerances {
+                rtol: s.rtol,
+                atol: s.atol,
+            },
             output_dt: s.output_dt,
             max_step: s.max_step,
             extra_outputs: extra,
@@ -675,41 +767,49 @@ impl Scenario {
         o.validate()?;
         Ok(o)
     }
-
-    /// The scenario as TOML.
-    pub fn to_toml(&self) -> Result<String> {
-        Ok(toml::to_string_pretty(self)?)
-    }
 }
 
 fn build_plant(spec: &PlantSpec, base: &Path) -> Result<AnyPlant> {
     Ok(match spec {
         PlantSpec::TwoLinkPaper { g0 } => AnyPlant::Paper(TwoLinkPaper::new(*g0)?),
-        PlantSpec::TwoLinkPlanar { l1, l2, lc1, lc2, m1, m2, i1, i2, g0 } => {
-            AnyPlant::Planar(TwoLinkPlanar::new(TwoLinkParams {
-                l1: *l1,
-                l2: *l2,
-                lc1: *lc1,
-                lc2: *lc2,
-                m1: *m1,
-                m2: *m2,
-                i1: *i1,
-                i2: *i2,
-                g0: *g0,
-            })?)
-        }
-        PlantSpec::Urdf { file, lock, gravity } => {
+        PlantSpec::TwoLinkPlanar {
+            l1,
+            l2,
+            lc1,
+            lc2,
+            m1,
+            m2,
+            i1,
+            i2,
+            g0,
+        } => AnyPlant::Planar(TwoLinkPlanar::new(TwoLinkParams {
+            l1: *l1,
+            l2: *l2,
+            lc1: *lc1,
+            lc2: *lc2,
+            m1: *m1,
+            m2: *m2,
+            i1: *i1,
+            i2: *i2,
+            g0: *g0,
+        })?),
+        PlantSpec::Urdf {
+            file,
+            lock,
+            gravity,
+        } => {
             let model = crate::robots::load(file, base)?;
             let mut model = if lock.is_empty() {
                 model
             } else {
-                let l: Vec<(&str, f64)> = lock.iter().map(|l| (l.joint.as_str(), l.value)).collect();
+                let l: Vec<(&str, f64)> =
+                    lock.iter().map(|l| (l.joint.as_str(), l.value)).collect();
                 model.lock_joints(&l)?
             };
             if let Some(g) = gravity {
                 model.set_gravity(nalgebra::Vector3::new(g[0], g[1], g[2]));
             }
-            AnyPlant::Robot(ptc::plant::urdf::Robot::new(model))
+            AnyPlant::Robot(Box::new(ptc::plant::urdf::Robot::new(model)))
         }
     })
 }

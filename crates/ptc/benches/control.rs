@@ -12,7 +12,13 @@ fn bench(c: &mut Criterion) {
     let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &[90.0 * DEG, 0.0], true).unwrap();
     let jl = JointLimits::new(
         2,
-        vec![JointLimit { joint: 1, q_min: -3.0 * DEG, q_max: 3.0 * DEG, rho: 0.5 * DEG, eta: 1e-9 }],
+        vec![JointLimit {
+            joint: 1,
+            q_min: -3.0 * DEG,
+            q_max: 3.0 * DEG,
+            rho: 0.5 * DEG,
+            eta: 1e-9,
+        }],
     )
     .unwrap();
     let mut ptc = PrescribedTime::new(
@@ -31,7 +37,12 @@ fn bench(c: &mut Criterion) {
             if t > 18.0 {
                 t = 0.0;
             }
-            ptc.torque(black_box(t), black_box(&[0.7, 2.7 * DEG]), black_box(&[0.3, -0.01]), &mut u);
+            ptc.torque(
+                black_box(t),
+                black_box(&[0.7, 2.7 * DEG]),
+                black_box(&[0.3, -0.01]),
+                &mut u,
+            );
             black_box(u);
         })
     });

@@ -38,13 +38,55 @@ const DEG: f64 = std::f64::consts::PI / 180.0;
 #[test]
 fn control_laws_and_dynamics_do_not_allocate() {
     let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &[90.0 * DEG, 0.0], true).unwrap();
-    let jl = JointLimits::new(2, vec![JointLimit { joint: 1, q_min: -3.0 * DEG, q_max: 3.0 * DEG, rho: 0.5 * DEG, eta: 1e-9 }]).unwrap();
-    let mut ptc = PrescribedTime::new(TwoLinkPaper::default(), pd.plus(jl), FractionalPolynomial::paper_example(), 0.0, Switching::both(1.0, 1e-9)).unwrap();
+    let jl = JointLimits::new(
+        2,
+        vec![JointLimit {
+            joint: 1,
+            q_min: -3.0 * DEG,
+            q_max: 3.0 * DEG,
+            rho: 0.5 * DEG,
+            eta: 1e-9,
+        }],
+    )
+    .unwrap();
+    let mut ptc = PrescribedTime::new(
+        TwoLinkPaper::default(),
+        pd.plus(jl),
+        FractionalPolynomial::paper_example(),
+        0.0,
+        Switching::both(1.0, 1e-9),
+    )
+    .unwrap();
     let ct = ComputedTorque::diagonal(&[-1.0, -1.0], &[-2.0, -2.0], &[1.0, 0.5]).unwrap();
-    let mut fl = PrescribedTime::new(TwoLinkPlanar::paper(), ct, FractionalPolynomial::paper_example(), 0.0, Switching::time(1.0)).unwrap();
+    let mut fl = PrescribedTime::new(
+        TwoLinkPlanar::paper(),
+        ct,
+        FractionalPolynomial::paper_example(),
+        0.0,
+        Switching::time(1.0),
+    )
+    .unwrap();
     let p = nalgebra::DMatrix::from_diagonal_element(2, 2, -1.0);
-    let mut c1 = GainScheduledPd::new(TwoLinkPaper::default(), p.clone(), p.clone() * 2.0, &[1.0, 0.0], FractionalPolynomial::paper_example(), 0.0, Switching::time(1.0)).unwrap();
-    let mut c2 = FeedbackLinearizingPtc::new(TwoLinkPlanar::paper(), p.clone(), p * 2.0, &[1.0, 0.0], FractionalPolynomial::paper_example(), 0.0, Switching::state(1e-3)).unwrap();
+    let mut c1 = GainScheduledPd::new(
+        TwoLinkPaper::default(),
+        p.clone(),
+        p.clone() * 2.0,
+        &[1.0, 0.0],
+        FractionalPolynomial::paper_example(),
+        0.0,
+        Switching::time(1.0),
+    )
+    .unwrap();
+    let mut c2 = FeedbackLinearizingPtc::new(
+        TwoLinkPlanar::paper(),
+        p.clone(),
+        p * 2.0,
+        &[1.0, 0.0],
+        FractionalPolynomial::paper_example(),
+        0.0,
+        Switching::state(1e-3),
+    )
+    .unwrap();
     let mut plant = TwoLinkPlanar::paper();
     let mut fd = ForwardDynamics::new(2);
     let mut u = [0.0; 2];

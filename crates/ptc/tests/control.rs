@@ -13,18 +13,38 @@ fn paper_itc() -> ItcSum<PdGravity, JointLimits> {
     let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &[90.0 * DEG, 0.0], true).unwrap();
     let jl = JointLimits::new(
         2,
-        vec![JointLimit { joint: 1, q_min: -3.0 * DEG, q_max: 3.0 * DEG, rho: 0.5 * DEG, eta: 1e-9 }],
+        vec![JointLimit {
+            joint: 1,
+            q_min: -3.0 * DEG,
+            q_max: 3.0 * DEG,
+            rho: 0.5 * DEG,
+            eta: 1e-9,
+        }],
     )
     .unwrap();
     pd.plus(jl)
 }
 
-fn paper_ptc(sw: Switching) -> PrescribedTime<TwoLinkPaper, ItcSum<PdGravity, JointLimits>, FractionalPolynomial> {
-    PrescribedTime::new(TwoLinkPaper::default(), paper_itc(), FractionalPolynomial::paper_example(), 0.0, sw).unwrap()
+fn paper_ptc(
+    sw: Switching,
+) -> PrescribedTime<TwoLinkPaper, ItcSum<PdGravity, JointLimits>, FractionalPolynomial> {
+    PrescribedTime::new(
+        TwoLinkPaper::default(),
+        paper_itc(),
+        FractionalPolynomial::paper_example(),
+        0.0,
+        sw,
+    )
+    .unwrap()
 }
 
 fn rel(a: &[f64], b: &[f64]) -> f64 {
-    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let num: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let den: f64 = b.iter().map(|y| y * y).sum::<f64>().sqrt().max(1e-300);
     num / den
 }
@@ -36,9 +56,17 @@ fn eq19_by_hand() {
     // κ(t) = 20t/(20 − t): κ̇ = 400/(20 − t)² = 4, κ̈ = 800/(20 − t)³ = 0.8
     let (kd, kdd) = (4.0, 0.8);
     let g0 = 9.81;
-    let (c1, c12, s1, s12) = (q[0].cos(), (q[0] + q[1]).cos(), q[0].sin(), (q[0] + q[1]).sin());
+    let (c1, c12, s1, s12) = (
+        q[0].cos(),
+        (q[0] + q[1]).cos(),
+        q[0].sin(),
+        (q[0] + q[1]).sin(),
+    );
     let g = [g0 * (1.5 * c1 + 0.5 * c12), g0 * 0.5 * c12];
-    let m = [[q[1].cos() + 2.16, 0.5 * s12 * s1 + 0.25 * s12 * s12 + 0.33], [0.0, 0.25 * s12 * s12 + 0.33]];
+    let m = [
+        [q[1].cos() + 2.16, 0.5 * s12 * s1 + 0.25 * s12 * s12 + 0.33],
+        [0.0, 0.25 * s12 * s12 + 0.33],
+    ];
     let m = [m[0], [m[0][1], m[1][1]]];
     // γ2 for q2 > 3° − 0.5°: −η (1/(q_max − q) − 1/ρ)/(q_max − q)²
     let dist = 3.0 * DEG - q[1];
@@ -52,7 +80,9 @@ fn eq19_by_hand() {
     let fs = f([v[0] / kd, v[1] / kd]);
     let mut expected = [0.0; 2];
     for i in 0..2 {
-        expected[i] = kd * kd * fs[i] + (kdd / kd) * (m[i][0] * v[0] + m[i][1] * v[1]) + (1.0 - kd * kd) * g[i];
+        expected[i] = kd * kd * fs[i]
+            + (kdd / kd) * (m[i][0] * v[0] + m[i][1] * v[1])
+            + (1.0 - kd * kd) * g[i];
     }
     let mut ptc = paper_ptc(Switching::time(1.0));
     let mut u = [0.0; 2];
@@ -136,14 +166,21 @@ fn both_rules_whichever_first_and_final_branch_is_f() {
 
 fn gains() -> impl Strategy<Value = (DMatrix<f64>, DMatrix<f64>)> {
     // negative definite P, D = −(A Aᵀ + c I)
-    (prop::array::uniform4(-2.0..2.0f64), prop::array::uniform4(-2.0..2.0f64), 0.05..3.0f64, 0.05..3.0f64).prop_map(
-        |(a, b, c, d)| {
+    (
+        prop::array::uniform4(-2.0..2.0f64),
+        prop::array::uniform4(-2.0..2.0f64),
+        0.05..3.0f64,
+        0.05..3.0f64,
+    )
+        .prop_map(|(a, b, c, d)| {
             let a = DMatrix::from_row_slice(2, 2, &a);
             let b = DMatrix::from_row_slice(2, 2, &b);
             let i = DMatrix::<f64>::identity(2, 2);
-            (-(&a * a.transpose() + i.clone() * c), -(&b * b.transpose() + i * d))
-        },
-    )
+            (
+                -(&a * a.transpose() + i.clone() * c),
+                -(&b * b.transpose() + i * d),
+            )
+        })
 }
 
 proptest! {
@@ -193,7 +230,13 @@ proptest! {
 
 #[test]
 fn joint_limit_potential_eq37() {
-    let l = JointLimit { joint: 0, q_min: -1.0, q_max: 1.0, rho: 0.2, eta: 0.5 };
+    let l = JointLimit {
+        joint: 0,
+        q_min: -1.0,
+        q_max: 1.0,
+        rho: 0.2,
+        eta: 0.5,
+    };
     assert_eq!(l.gamma(0.0), 0.0);
     assert_eq!(l.gamma(0.75), 0.0);
     let q = 0.9; // within ρ of q_max
@@ -215,41 +258,108 @@ fn bad_parameters_are_refused_with_field_names() {
             Err(e) => e.to_string(),
         }
     };
-    let s = e(PrescribedTime::new(TwoLinkPaper::default(), itc(), kappa(), 0.0, Switching::time(0.0)).map(|_| ()));
-    assert!(s.contains("switching.epsilon") && s.contains("(0, 20)"), "{s}");
-    let s = e(PrescribedTime::new(TwoLinkPaper::default(), itc(), kappa(), 0.0, Switching::time(25.0)).map(|_| ()));
+    let s = e(PrescribedTime::new(
+        TwoLinkPaper::default(),
+        itc(),
+        kappa(),
+        0.0,
+        Switching::time(0.0),
+    )
+    .map(|_| ()));
+    assert!(
+        s.contains("switching.epsilon") && s.contains("(0, 20)"),
+        "{s}"
+    );
+    let s = e(PrescribedTime::new(
+        TwoLinkPaper::default(),
+        itc(),
+        kappa(),
+        0.0,
+        Switching::time(25.0),
+    )
+    .map(|_| ()));
     assert!(s.contains("switching.epsilon"), "{s}");
-    let s = e(PrescribedTime::new(TwoLinkPaper::default(), itc(), kappa(), 0.0, Switching::state(-1.0)).map(|_| ()));
+    let s = e(PrescribedTime::new(
+        TwoLinkPaper::default(),
+        itc(),
+        kappa(),
+        0.0,
+        Switching::state(-1.0),
+    )
+    .map(|_| ()));
     assert!(s.contains("switching.sigma") && s.contains(">= 0"), "{s}");
-    let s = e(PrescribedTime::new(TwoLinkPaper::default(), itc(), kappa(), f64::NAN, Switching::time(1.0)).map(|_| ()));
+    let s = e(PrescribedTime::new(
+        TwoLinkPaper::default(),
+        itc(),
+        kappa(),
+        f64::NAN,
+        Switching::time(1.0),
+    )
+    .map(|_| ()));
     assert!(s.contains("t0"), "{s}");
     // not class K1: κ̇(0) = 1/20
     let not_k1 = FractionalPolynomial::new(20.0, &[(1.0, 1.0, 1.0)]).unwrap();
-    let s = e(PrescribedTime::new(TwoLinkPaper::default(), itc(), not_k1, 0.0, Switching::time(1.0)).map(|_| ()));
+    let s = e(PrescribedTime::new(
+        TwoLinkPaper::default(),
+        itc(),
+        not_k1,
+        0.0,
+        Switching::time(1.0),
+    )
+    .map(|_| ()));
     assert!(s.contains("K1"), "{s}");
     // P, D not negative definite
     let s = e(PdGravity::diagonal(&[-0.1, 0.2], &[-1.0, -1.0], &[0.0, 0.0], true).map(|_| ()));
     assert!(s.contains("`P`") && s.contains("negative definite"), "{s}");
-    let s = e(PdGravity::new(DMatrix::from_row_slice(2, 2, &[-1.0, 5.0, -5.0, -1.0]), DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, 0.5]), &[0.0, 0.0], true).map(|_| ()));
+    let s = e(PdGravity::new(
+        DMatrix::from_row_slice(2, 2, &[-1.0, 5.0, -5.0, -1.0]),
+        DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, 0.5]),
+        &[0.0, 0.0],
+        true,
+    )
+    .map(|_| ()));
     assert!(s.contains("`D`"), "{s}");
     let s = e(ComputedTorque::diagonal(&[-1.0, -1.0], &[-1.0], &[0.0, 0.0]).map(|_| ()));
     assert!(s.contains("D"), "{s}");
-    let s = e(PdGravity::diagonal(&[-1.0, -1.0], &[-1.0, -1.0], &[0.0, f64::NAN], true).map(|_| ()));
+    let s =
+        e(PdGravity::diagonal(&[-1.0, -1.0], &[-1.0, -1.0], &[0.0, f64::NAN], true).map(|_| ()));
     assert!(s.contains("q_d[1]"), "{s}");
     // dimension mismatch between the model and the ITC
     let itc3 = PdGravity::diagonal(&[-1.0; 3], &[-1.0; 3], &[0.0; 3], true).unwrap();
-    let s = e(PrescribedTime::new(TwoLinkPaper::default(), itc3, kappa(), 0.0, Switching::time(1.0)).map(|_| ()));
+    let s = e(PrescribedTime::new(
+        TwoLinkPaper::default(),
+        itc3,
+        kappa(),
+        0.0,
+        Switching::time(1.0),
+    )
+    .map(|_| ()));
     assert!(s.contains("dimension mismatch"), "{s}");
     // joint limits
     let jl = |l: JointLimit| e(JointLimits::new(2, vec![l]).map(|_| ()));
-    let base = JointLimit { joint: 1, q_min: -0.1, q_max: 0.1, rho: 0.01, eta: 1.0 };
+    let base = JointLimit {
+        joint: 1,
+        q_min: -0.1,
+        q_max: 0.1,
+        rho: 0.01,
+        eta: 1.0,
+    };
     let s = jl(JointLimit { q_min: 0.2, ..base });
-    assert!(s.contains("joint_limits[0].q_max") && s.contains("> q_min"), "{s}");
+    assert!(
+        s.contains("joint_limits[0].q_max") && s.contains("> q_min"),
+        "{s}"
+    );
     let s = jl(JointLimit { rho: 0.0, ..base });
-    assert!(s.contains("joint_limits[0].rho") && s.contains("> 0"), "{s}");
+    assert!(
+        s.contains("joint_limits[0].rho") && s.contains("> 0"),
+        "{s}"
+    );
     let s = jl(JointLimit { joint: 2, ..base });
     assert!(s.contains("joint_limits[0].joint"), "{s}");
-    let s = jl(JointLimit { eta: f64::NAN, ..base });
+    let s = jl(JointLimit {
+        eta: f64::NAN,
+        ..base
+    });
     assert!(s.contains("eta"), "{s}");
 }
 

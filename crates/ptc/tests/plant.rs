@@ -9,7 +9,11 @@ use ptc::sim::integrate::{Dopri5, OdeSystem, Stepper, Tolerances};
 fn mdot_minus_2c<P: EulerLagrange>(p: &mut P, q: &[f64], qd: &[f64]) -> DMatrix<f64> {
     let n = p.dof();
     let h = 1e-6;
-    let (mut mp, mut mm, mut c) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+    let (mut mp, mut mm, mut c) = (
+        DMatrix::zeros(n, n),
+        DMatrix::zeros(n, n),
+        DMatrix::zeros(n, n),
+    );
     let qp: Vec<f64> = q.iter().zip(qd).map(|(q, v)| q + h * v).collect();
     let qm: Vec<f64> = q.iter().zip(qd).map(|(q, v)| q - h * v).collect();
     p.mass_matrix(&qp, &mut mp);
@@ -19,9 +23,27 @@ fn mdot_minus_2c<P: EulerLagrange>(p: &mut P, q: &[f64], qd: &[f64]) -> DMatrix<
 }
 
 fn params() -> impl Strategy<Value = TwoLinkParams> {
-    (0.2..2.0f64, 0.2..2.0f64, 0.0..1.0f64, 0.0..1.0f64, 0.1..5.0f64, 0.1..5.0f64, 0.0..1.0f64, 0.0..1.0f64).prop_map(
-        |(l1, l2, a, b, m1, m2, i1, i2)| TwoLinkParams { l1, l2, lc1: a * l1, lc2: b * l2, m1, m2, i1, i2, g0: 9.81 },
+    (
+        0.2..2.0f64,
+        0.2..2.0f64,
+        0.0..1.0f64,
+        0.0..1.0f64,
+        0.1..5.0f64,
+        0.1..5.0f64,
+        0.0..1.0f64,
+        0.0..1.0f64,
     )
+        .prop_map(|(l1, l2, a, b, m1, m2, i1, i2)| TwoLinkParams {
+            l1,
+            l2,
+            lc1: a * l1,
+            lc2: b * l2,
+            m1,
+            m2,
+            i1,
+            i2,
+            g0: 9.81,
+        })
 }
 
 proptest! {
@@ -76,7 +98,11 @@ fn textbook_gravity_is_gradient_of_potential() {
         qp[i] += h;
         qm[i] -= h;
         let fd = (arm.potential_energy(&qp) - arm.potential_energy(&qm)) / (2.0 * h);
-        assert!((fd - g[i]).abs() < 1e-7, "g[{i}] = {} vs dP/dq = {fd}", g[i]);
+        assert!(
+            (fd - g[i]).abs() < 1e-7,
+            "g[{i}] = {} vs dP/dq = {fd}",
+            g[i]
+        );
     }
 }
 
@@ -107,7 +133,9 @@ impl OdeSystem for Unforced {
     }
     fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
         dy[..2].copy_from_slice(&y[2..]);
-        assert!(self.1.acceleration(&mut self.0, &y[..2], &y[2..], &[0.0, 0.0], &mut dy[2..]));
+        assert!(self
+            .1
+            .acceleration(&mut self.0, &y[..2], &y[2..], &[0.0, 0.0], &mut dy[2..]));
     }
 }
 
@@ -124,14 +152,24 @@ fn textbook_arm_conserves_energy() {
     let mut sys = Unforced(arm.clone(), ForwardDynamics::new(2));
     let y0 = [0.3, 1.2, 1.5, -2.0];
     let e0 = energy(&arm, &y0);
-    let mut st = Dopri5::new(4, Tolerances { rtol: 1e-11, atol: 1e-12 }).unwrap();
+    let mut st = Dopri5::new(
+        4,
+        Tolerances {
+            rtol: 1e-11,
+            atol: 1e-12,
+        },
+    )
+    .unwrap();
     st.reset(&mut sys, 0.0, &y0);
     let mut worst: f64 = 0.0;
     while st.t() < 10.0 {
         st.step(&mut sys, 10.0).unwrap();
         worst = worst.max((energy(&arm, st.y()) - e0).abs());
     }
-    assert!(worst < 1e-7 * e0.abs().max(1.0), "energy drift {worst} (E0 = {e0})");
+    assert!(
+        worst < 1e-7 * e0.abs().max(1.0),
+        "energy drift {worst} (E0 = {e0})"
+    );
 }
 
 #[test]
@@ -142,6 +180,12 @@ fn bad_parameters_are_refused() {
     assert!(e.contains("m1") && e.contains("> 0"), "{e}");
     let mut p = TwoLinkParams::paper();
     p.g0 = f64::NAN;
-    assert!(TwoLinkPlanar::new(p).unwrap_err().to_string().contains("g0"));
-    assert!(TwoLinkPaper::new(f64::INFINITY).unwrap_err().to_string().contains("g0"));
+    assert!(TwoLinkPlanar::new(p)
+        .unwrap_err()
+        .to_string()
+        .contains("g0"));
+    assert!(TwoLinkPaper::new(f64::INFINITY)
+        .unwrap_err()
+        .to_string()
+        .contains("g0"));
 }

@@ -25,7 +25,15 @@ struct Common<P, K> {
 }
 
 impl<P: EulerLagrange, K: TimeScale> Common<P, K> {
-    fn new(model: P, p: DMatrix<f64>, d: DMatrix<f64>, q_d: &[f64], kappa: K, t0: f64, sw: Switching) -> Result<Self> {
+    fn new(
+        model: P,
+        p: DMatrix<f64>,
+        d: DMatrix<f64>,
+        q_d: &[f64],
+        kappa: K,
+        t0: f64,
+        sw: Switching,
+    ) -> Result<Self> {
         let n = model.dof();
         check_negative_definite("P", &p, n)?;
         check_negative_definite("D", &d, n)?;
@@ -41,7 +49,10 @@ impl<P: EulerLagrange, K: TimeScale> Common<P, K> {
             q_d: q_d.to_vec(),
             e: vec![0.0; n],
             m: DMatrix::zeros(n, n),
-            status: ControllerStatus { kappa_dot: 1.0, ..Default::default() },
+            status: ControllerStatus {
+                kappa_dot: 1.0,
+                ..Default::default()
+            },
         })
     }
 
@@ -64,7 +75,11 @@ impl<P: EulerLagrange, K: TimeScale> Common<P, K> {
     }
 
     fn phase_rt(&mut self, t: f64, q: &[f64], qd: &[f64]) -> Phase {
-        let en = if self.clock.sigma().is_some() { error_norm(q, qd, &self.q_d) } else { f64::INFINITY };
+        let en = if self.clock.sigma().is_some() {
+            error_norm(q, qd, &self.q_d)
+        } else {
+            f64::INFINITY
+        };
         self.clock.update(t, en)
     }
 
@@ -93,7 +108,10 @@ macro_rules! controller_plumbing {
         }
         fn switching_event(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<f64> {
             if self.c.clock.state_switch_pending(t) {
-                self.c.clock.sigma().map(|s| error_norm(q, qd, &self.c.q_d) - s)
+                self.c
+                    .clock
+                    .sigma()
+                    .map(|s| error_norm(q, qd, &self.c.q_d) - s)
             } else {
                 None
             }
@@ -126,8 +144,18 @@ pub struct GainScheduledPd<P, K> {
 impl<P: EulerLagrange, K: TimeScale> GainScheduledPd<P, K> {
     /// Builds the controller; `P`, `D` negative definite, `κ ∈ K1`, switching as in
     /// [`super::PrescribedTime::new`].
-    pub fn new(model: P, p: DMatrix<f64>, d: DMatrix<f64>, q_d: &[f64], kappa: K, t0: f64, switching: Switching) -> Result<Self> {
-        Ok(Self { c: Common::new(model, p, d, q_d, kappa, t0, switching)? })
+    pub fn new(
+        model: P,
+        p: DMatrix<f64>,
+        d: DMatrix<f64>,
+        q_d: &[f64],
+        kappa: K,
+        t0: f64,
+        switching: Switching,
+    ) -> Result<Self> {
+        Ok(Self {
+            c: Common::new(model, p, d, q_d, kappa, t0, switching)?,
+        })
     }
 
     fn eval(&mut self, phase: Phase, q: &[f64], qd: &[f64], out: &mut [f64]) {
@@ -163,12 +191,23 @@ pub struct FeedbackLinearizingPtc<P, K> {
 impl<P: EulerLagrange, K: TimeScale> FeedbackLinearizingPtc<P, K> {
     /// Builds the controller; `P`, `D` negative definite, `κ ∈ K1`, switching as in
     /// [`super::PrescribedTime::new`].
-    pub fn new(model: P, p: DMatrix<f64>, d: DMatrix<f64>, q_d: &[f64], kappa: K, t0: f64, switching: Switching) -> Result<Self> {
+    pub fn new(
+        model: P,
+        p: DMatrix<f64>,
+        d: DMatrix<f64>,
+        q_d: &[f64],
+        kappa: K,
+        t0: f64,
+        switching: Switching,
+    ) -> Result<Self> {
         let n = q_d.len();
         if model.dof() != n {
             return Err(Error::dim("q_d", model.dof(), n));
         }
-        Ok(Self { c: Common::new(model, p, d, q_d, kappa, t0, switching)?, a: vec![0.0; n] })
+        Ok(Self {
+            c: Common::new(model, p, d, q_d, kappa, t0, switching)?,
+            a: vec![0.0; n],
+        })
     }
 
     fn eval(&mut self, phase: Phase, q: &[f64], qd: &[f64], out: &mut [f64]) {

@@ -59,7 +59,11 @@ impl JointLimits {
         for (k, l) in limits.iter().enumerate() {
             let f = |s: &str| format!("joint_limits[{k}].{s}");
             if l.joint >= n {
-                return Err(Error::param(f("joint"), l.joint, format!("a joint index in 0..{n}")));
+                return Err(Error::param(
+                    f("joint"),
+                    l.joint,
+                    format!("a joint index in 0..{n}"),
+                ));
             }
             if limits[..k].iter().any(|o| o.joint == l.joint) {
                 return Err(Error::param(f("joint"), l.joint, "listed once"));
@@ -67,7 +71,11 @@ impl JointLimits {
             check_finite(&f("q_min"), l.q_min)?;
             check_finite(&f("q_max"), l.q_max)?;
             if l.q_min >= l.q_max {
-                return Err(Error::param(f("q_max"), l.q_max, format!("> q_min = {}", l.q_min)));
+                return Err(Error::param(
+                    f("q_max"),
+                    l.q_max,
+                    format!("> q_min = {}", l.q_min),
+                ));
             }
             check_positive(&f("rho"), l.rho)?;
             check_positive(&f("eta"), l.eta)?;

@@ -7,11 +7,19 @@ use nalgebra::DMatrix;
 /// `(A + Aᵀ)/2` (all eigenvalues `< 0`); the error names `field` and the largest eigenvalue.
 pub fn check_negative_definite(field: &str, a: &DMatrix<f64>, n: usize) -> Result<()> {
     if a.nrows() != n || a.ncols() != n {
-        return Err(Error::dim(format!("{field} (rows×cols = {}×{})", a.nrows(), a.ncols()), n, a.nrows().max(a.ncols())));
+        return Err(Error::dim(
+            format!("{field} (rows×cols = {}×{})", a.nrows(), a.ncols()),
+            n,
+            a.nrows().max(a.ncols()),
+        ));
     }
     for (k, x) in a.iter().enumerate() {
         if !x.is_finite() {
-            return Err(Error::param(format!("{field}[{},{}]", k % n, k / n), x, "a finite number"));
+            return Err(Error::param(
+                format!("{field}[{},{}]", k % n, k / n),
+                x,
+                "a finite number",
+            ));
         }
     }
     let sym = (a + a.transpose()) * 0.5;
@@ -38,13 +46,11 @@ pub(crate) fn check_vector(field: &str, v: &[f64], n: usize) -> Result<()> {
 /// `out += a · x` for a square matrix `a` (no allocation).
 #[inline]
 pub(crate) fn add_mat_vec(out: &mut [f64], a: &DMatrix<f64>, x: &[f64], scale: f64) {
-    let n = x.len();
-    for j in 0..n {
-        let xj = x[j] * scale;
+    for (j, &x) in x.iter().enumerate() {
+        let xj = x * scale;
         if xj != 0.0 {
-            let col = a.column(j);
-            for i in 0..n {
-                out[i] += col[i] * xj;
+            for (o, a) in out.iter_mut().zip(a.column(j).iter()) {
+                *o += a * xj;
             }
         }
     }

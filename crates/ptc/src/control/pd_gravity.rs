@@ -21,12 +21,24 @@ pub struct PdGravity {
 impl PdGravity {
     /// Builds the law. `P` and `D` must be `n × n` with negative-definite symmetric part, `q_d` of
     /// length `n`, everything finite.
-    pub fn new(p: DMatrix<f64>, d: DMatrix<f64>, q_d: &[f64], gravity_compensation: bool) -> Result<Self> {
+    pub fn new(
+        p: DMatrix<f64>,
+        d: DMatrix<f64>,
+        q_d: &[f64],
+        gravity_compensation: bool,
+    ) -> Result<Self> {
         let n = q_d.len();
         check_negative_definite("P", &p, n)?;
         check_negative_definite("D", &d, n)?;
         check_vector("q_d", q_d, n)?;
-        Ok(Self { p, d, q_d: q_d.to_vec(), gravity_compensation, e: vec![0.0; n], g: DVector::zeros(n) })
+        Ok(Self {
+            p,
+            d,
+            q_d: q_d.to_vec(),
+            gravity_compensation,
+            e: vec![0.0; n],
+            g: DVector::zeros(n),
+        })
     }
 
     /// Diagonal gains `P = diag(p)`, `D = diag(d)` (each entry `< 0`).

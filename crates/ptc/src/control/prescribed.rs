@@ -77,7 +77,10 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
             qd_scaled: vec![0.0; n],
             m: DMatrix::zeros(n, n),
             g: DVector::zeros(n),
-            status: ControllerStatus { kappa_dot: 1.0, ..Default::default() },
+            status: ControllerStatus {
+                kappa_dot: 1.0,
+                ..Default::default()
+            },
         })
     }
 
@@ -150,7 +153,11 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Controller for PrescribedTime<P,
         self.goal.len()
     }
     fn torque(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        let en = if self.clock.sigma().is_some() { error_norm(q, qd, &self.goal) } else { f64::INFINITY };
+        let en = if self.clock.sigma().is_some() {
+            error_norm(q, qd, &self.goal)
+        } else {
+            f64::INFINITY
+        };
         let phase = self.clock.update(t, en);
         self.eval_phase(phase, q, qd, out);
     }
@@ -163,7 +170,9 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Controller for PrescribedTime<P,
     }
     fn switching_event(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<f64> {
         if self.clock.state_switch_pending(t) {
-            self.clock.sigma().map(|s| error_norm(q, qd, &self.goal) - s)
+            self.clock
+                .sigma()
+                .map(|s| error_norm(q, qd, &self.goal) - s)
         } else {
             None
         }
@@ -193,7 +202,11 @@ impl<P: EulerLagrange, F: Itc<P>> ItcController<P, F> {
     /// Wraps an ITC and its nominal model; their degrees of freedom must agree.
     pub fn new(model: P, itc: F) -> Result<Self> {
         if itc.dof() != model.dof() {
-            return Err(Error::dim("itc (degrees of freedom)", model.dof(), itc.dof()));
+            return Err(Error::dim(
+                "itc (degrees of freedom)",
+                model.dof(),
+                itc.dof(),
+            ));
         }
         Ok(Self { model, itc })
     }
@@ -218,6 +231,9 @@ impl<P: EulerLagrange, F: Itc<P>> Controller for ItcController<P, F> {
         self.torque(t, q, qd, out);
     }
     fn status(&self) -> ControllerStatus {
-        ControllerStatus { kappa_dot: 1.0, ..Default::default() }
+        ControllerStatus {
+            kappa_dot: 1.0,
+            ..Default::default()
+        }
     }
 }

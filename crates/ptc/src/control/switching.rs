@@ -24,15 +24,24 @@ pub struct Switching {
 impl Switching {
     /// Pure time switching at `t0 + τ − ε`.
     pub fn time(epsilon: f64) -> Self {
-        Self { epsilon: Some(epsilon), sigma: None }
+        Self {
+            epsilon: Some(epsilon),
+            sigma: None,
+        }
     }
     /// Pure state switching with threshold `σ`.
     pub fn state(sigma: f64) -> Self {
-        Self { epsilon: None, sigma: Some(sigma) }
+        Self {
+            epsilon: None,
+            sigma: Some(sigma),
+        }
     }
     /// Time and state switching, whichever comes first.
     pub fn both(epsilon: f64, sigma: f64) -> Self {
-        Self { epsilon: Some(epsilon), sigma: Some(sigma) }
+        Self {
+            epsilon: Some(epsilon),
+            sigma: Some(sigma),
+        }
     }
     /// No switching: eq. 19 as stated.
     pub fn none() -> Self {
@@ -70,7 +79,11 @@ impl SwitchClock {
         check_positive("tau", tau)?;
         if let Some(eps) = switching.epsilon {
             if !(eps.is_finite() && eps > 0.0 && eps < tau) {
-                return Err(Error::param("switching.epsilon", eps, format!("in (0, tau) = (0, {tau})")));
+                return Err(Error::param(
+                    "switching.epsilon",
+                    eps,
+                    format!("in (0, tau) = (0, {tau})"),
+                ));
             }
         }
         if let Some(s) = switching.sigma {
@@ -78,7 +91,12 @@ impl SwitchClock {
                 return Err(Error::param("switching.sigma", s, "a finite number >= 0"));
             }
         }
-        Ok(Self { t0, tau, switching, t_s: None })
+        Ok(Self {
+            t0,
+            tau,
+            switching,
+            t_s: None,
+        })
     }
 
     /// Initial time `t0` (s).
@@ -103,12 +121,18 @@ impl SwitchClock {
     #[inline]
     pub fn phase(&self, t: f64) -> Phase {
         if let Some(ts) = self.t_s {
-            return Phase::Scaled { dt: ts - self.t0, frozen: true };
+            return Phase::Scaled {
+                dt: ts - self.t0,
+                frozen: true,
+            };
         }
         let dt = (t - self.t0).max(0.0);
         if let Some(eps) = self.switching.epsilon {
             if dt >= self.tau - eps {
-                return Phase::Scaled { dt: self.tau - eps, frozen: true };
+                return Phase::Scaled {
+                    dt: self.tau - eps,
+                    frozen: true,
+                };
             }
         }
         if dt >= self.tau {

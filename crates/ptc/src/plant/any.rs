@@ -12,7 +12,7 @@ pub enum AnyPlant {
     /// The textbook planar two-link arm.
     Planar(TwoLinkPlanar),
     /// A manipulator from URDF.
-    Robot(Robot),
+    Robot(Box<Robot>),
 }
 
 macro_rules! dispatch {

@@ -27,7 +27,9 @@ impl Default for TwoLinkPaper {
 impl TwoLinkPaper {
     /// The printed model with gravitational acceleration `g0` (m/s², finite; the paper uses 9.81).
     pub fn new(g0: f64) -> Result<Self> {
-        Ok(Self { g0: check_finite("g0", g0)? })
+        Ok(Self {
+            g0: check_finite("g0", g0)?,
+        })
     }
 
     /// Gravitational acceleration `g0` (m/s²).

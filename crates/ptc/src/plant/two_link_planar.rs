@@ -32,7 +32,17 @@ impl TwoLinkParams {
     /// The parameters stated in the paper's Section IV-B: `l1 = l2 = 1 m`, `lc1 = lc2 = 0.5 m`,
     /// `m1 = m2 = 1 kg`, `I1 = I2 = 0.33 kg·m²`, `g0 = 9.81 m/s²`.
     pub fn paper() -> Self {
-        Self { l1: 1.0, l2: 1.0, lc1: 0.5, lc2: 0.5, m1: 1.0, m2: 1.0, i1: 0.33, i2: 0.33, g0: 9.81 }
+        Self {
+            l1: 1.0,
+            l2: 1.0,
+            lc1: 0.5,
+            lc2: 0.5,
+            m1: 1.0,
+            m2: 1.0,
+            i1: 0.33,
+            i2: 0.33,
+            g0: 9.81,
+        }
     }
 }
 
@@ -93,7 +103,10 @@ impl TwoLinkPlanar {
     pub fn end_effector(&self, q: &[f64]) -> [f64; 2] {
         let p = &self.p;
         let q12 = q[0] + q[1];
-        [p.l1 * q[0].cos() + p.l2 * q12.cos(), p.l1 * q[0].sin() + p.l2 * q12.sin()]
+        [
+            p.l1 * q[0].cos() + p.l2 * q12.cos(),
+            p.l1 * q[0].sin() + p.l2 * q12.sin(),
+        ]
     }
 
     /// Position `(x, y)` of a point at distance `s` (m) from the joint of `link` (0 or 1) along it.
@@ -102,7 +115,10 @@ impl TwoLinkPlanar {
             [s * q[0].cos(), s * q[0].sin()]
         } else {
             let q12 = q[0] + q[1];
-            [self.p.l1 * q[0].cos() + s * q12.cos(), self.p.l1 * q[0].sin() + s * q12.sin()]
+            [
+                self.p.l1 * q[0].cos() + s * q12.cos(),
+                self.p.l1 * q[0].sin() + s * q12.sin(),
+            ]
         }
     }
 

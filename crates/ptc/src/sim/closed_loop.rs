@@ -68,13 +68,21 @@ impl SimOptions {
         check_finite("t0", self.t0)?;
         check_finite("t_end", self.t_end)?;
         if self.t_end <= self.t0 {
-            return Err(Error::param("t_end", self.t_end, format!("> t0 = {}", self.t0)));
+            return Err(Error::param(
+                "t_end",
+                self.t_end,
+                format!("> t0 = {}", self.t0),
+            ));
         }
         check_positive("tolerances.rtol", self.tol.rtol)?;
         check_positive("tolerances.atol", self.tol.atol)?;
         check_positive("output_dt", self.output_dt)?;
         if (self.t_end - self.t0) / self.output_dt > 1e8 {
-            return Err(Error::param("output_dt", self.output_dt, "at least (t_end − t0)/1e8"));
+            return Err(Error::param(
+                "output_dt",
+                self.output_dt,
+                "at least (t_end − t0)/1e8",
+            ));
         }
         if let Some(h) = self.max_step {
             check_positive("max_step", h)?;
@@ -121,7 +129,10 @@ pub struct Trajectory {
 
 impl Trajectory {
     fn new(n: usize) -> Self {
-        Self { n, ..Default::default() }
+        Self {
+            n,
+            ..Default::default()
+        }
     }
     fn push(&mut self, t: f64, y: &[f64], u: &[f64], d: &[f64]) {
         self.t.push(t);
@@ -194,11 +205,16 @@ impl StepHistory {
         let h10 = s * (1.0 - s) * (1.0 - s);
         let h01 = s * s * (3.0 - 2.0 * s);
         let h11 = s * s * (s - 1.0);
-        for i in 0..d {
-            out[i] = h00 * self.y[k * d + i]
-                + h10 * h * self.dy[k * d + i]
-                + h01 * self.y[(k + 1) * d + i]
-                + h11 * h * self.dy[(k + 1) * d + i];
+        let (y0, y1) = (
+            &self.y[k * d..(k + 1) * d],
+            &self.y[(k + 1) * d..(k + 2) * d],
+        );
+        let (f0, f1) = (
+            &self.dy[k * d..(k + 1) * d],
+            &self.dy[(k + 1) * d..(k + 2) * d],
+        );
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i];
         }
     }
     /// Times of the accepted steps.
@@ -230,7 +246,10 @@ impl Solution {
     pub fn into_result(self) -> Result<Self> {
         match &self.status {
             Status::Completed => Ok(self),
-            Status::Failed { t, reason } => Err(Error::Simulation { t: *t, reason: reason.clone() }),
+            Status::Failed { t, reason } => Err(Error::Simulation {
+                t: *t,
+                reason: reason.clone(),
+            }),
         }
     }
 
@@ -253,12 +272,18 @@ pub struct ClosedLoop<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
     singular: bool,
 }
 
-impl<'a, Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized> ClosedLoop<'a, Pl, C, D> {
+impl<'a, Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized>
+    ClosedLoop<'a, Pl, C, D>
+{
     /// Wraps a true plant, a controller and a disturbance; all must have the same dimension.
     pub fn new(plant: &'a mut Pl, controller: &'a mut C, disturbance: &'a D) -> Result<Self> {
         let n = plant.dof();
         if controller.dof() != n {
-            return Err(Error::dim("controller (degrees of freedom)", n, controller.dof()));
+            return Err(Error::dim(
+                "controller (degrees of freedom)",
+                n,
+                controller.dof(),
+            ));
         }
         if disturbance.dof() != n {
             return Err(Error::dim("disturbance (joints)", n, disturbance.dof()));
@@ -282,13 +307,16 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?S
     /// Evaluates `u` and `d` at `(t, y)` into the internal buffers and returns them.
     pub fn inputs(&mut self, t: f64, y: &[f64]) -> (&[f64], &[f64]) {
         let n = self.n();
-        self.controller.torque_frozen(t, &y[..n], &y[n..], &mut self.u);
+        self.controller
+            .torque_frozen(t, &y[..n], &y[n..], &mut self.u);
         self.disturbance.eval(t, &mut self.d);
         (&self.u, &self.d)
     }
 }
 
-impl<Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized> OdeSystem for ClosedLoop<'_, Pl, C, D> {
+impl<Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized> OdeSystem
+    for ClosedLoop<'_, Pl, C, D>
+{
     fn dim(&self) -> usize {
         2 * self.n()
     }
@@ -301,14 +329,22 @@ impl<Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized
             self.tau[i] = self.u[i] + self.d[i];
         }
         dy[..n].copy_from_slice(qd);
-        if !self.fd.acceleration(self.plant, q, qd, &self.tau, &mut dy[n..]) {
+        if !self
+            .fd
+            .acceleration(self.plant, q, qd, &self.tau, &mut dy[n..])
+        {
             self.singular = true;
             dy[n..].fill(f64::NAN);
         }
     }
 }
 
-fn make_stepper(method: Method, stiff: bool, dim: usize, opts: &SimOptions) -> Result<Box<dyn Stepper>> {
+fn make_stepper(
+    method: Method,
+    stiff: bool,
+    dim: usize,
+    opts: &SimOptions,
+) -> Result<Box<dyn Stepper>> {
     let use_stiff = match method {
         Method::Rodas4 => true,
         Method::Auto => stiff,
@@ -379,14 +415,21 @@ where
 
     let mut traj = Trajectory::new(n);
     let mut max_u = vec![0.0f64; n];
-    let mut history = opts.keep_steps.then(|| StepHistory { dim, ..Default::default() });
+    let mut history = opts.keep_steps.then(|| StepHistory {
+        dim,
+        ..Default::default()
+    });
     let mut ybuf = vec![0.0; dim];
     let mut dybuf = vec![0.0; dim];
 
     let grid = output_grid(opts);
     let mut next_out = 0usize;
 
-    let record = |sys: &mut ClosedLoop<Pl, C, D>, t: f64, y: &[f64], traj: &mut Trajectory, max_u: &mut [f64]| {
+    let record = |sys: &mut ClosedLoop<Pl, C, D>,
+                  t: f64,
+                  y: &[f64],
+                  traj: &mut Trajectory,
+                  max_u: &mut [f64]| {
         let (u, d) = sys.inputs(t, y);
         for (m, u) in max_u.iter_mut().zip(u) {
             *m = m.max(u.abs());
@@ -423,11 +466,18 @@ where
         }
         // a stop closer than round-off to t is skipped
         if stop - t <= 4.0 * f64::EPSILON * t.abs().max(1.0) {
-            stop = (t + 8.0 * f64::EPSILON * t.abs().max(1.0)).min(opts.t_end).max(stop);
+            stop = (t + 8.0 * f64::EPSILON * t.abs().max(1.0))
+                .min(opts.t_end)
+                .max(stop);
         }
-        let event_before = sys.controller.switching_event(t, &stepper.y()[..n], &stepper.y()[n..]);
+        let event_before = sys
+            .controller
+            .switching_event(t, &stepper.y()[..n], &stepper.y()[n..]);
         if let Err(e) = stepper.step(&mut sys, stop) {
-            status = Status::Failed { t: stepper.t(), reason: e.to_string() };
+            status = Status::Failed {
+                t: stepper.t(),
+                reason: e.to_string(),
+            };
             break;
         }
         let (t_prev, mut t_new) = (stepper.t_prev(), stepper.t());
@@ -437,7 +487,14 @@ where
             let y = stepper.y();
             if let Some(g1) = sys.controller.switching_event(t_new, &y[..n], &y[n..]) {
                 if g0 >= 0.0 && g1 < 0.0 {
-                    let te = locate_event(stepper.as_ref(), &*sys.controller, t_prev, t_new, n, &mut ybuf);
+                    let te = locate_event(
+                        stepper.as_ref(),
+                        &*sys.controller,
+                        t_prev,
+                        t_new,
+                        n,
+                        &mut ybuf,
+                    );
                     event_time = Some(te);
                     t_new = te;
                 }
@@ -456,22 +513,38 @@ where
         } else {
             ybuf.copy_from_slice(stepper.y());
         }
-        if let Some(bad) = ybuf.iter().position(|v| !v.is_finite() || v.abs() > opts.max_state) {
-            let what = if bad < n { format!("q{}", bad + 1) } else { format!("dq{}", bad - n + 1) };
+        if let Some(bad) = ybuf
+            .iter()
+            .position(|v| !v.is_finite() || v.abs() > opts.max_state)
+        {
+            let what = if bad < n {
+                format!("q{}", bad + 1)
+            } else {
+                format!("dq{}", bad - n + 1)
+            };
             status = Status::Failed {
                 t: t_new,
-                reason: format!("state {what} = {:e} is non-finite or beyond max_state = {:e}", ybuf[bad], opts.max_state),
+                reason: format!(
+                    "state {what} = {:e} is non-finite or beyond max_state = {:e}",
+                    ybuf[bad], opts.max_state
+                ),
             };
             break 'outer;
         }
         if sys.singular {
-            status = Status::Failed { t: t_new, reason: "the plant's inertia matrix M(q) is not positive definite".into() };
+            status = Status::Failed {
+                t: t_new,
+                reason: "the plant's inertia matrix M(q) is not positive definite".into(),
+            };
             break 'outer;
         }
         {
             let (u, _) = sys.inputs(t_new, &ybuf);
             if let Some(bad) = u.iter().position(|v| !v.is_finite()) {
-                status = Status::Failed { t: t_new, reason: format!("torque u{} is non-finite", bad + 1) };
+                status = Status::Failed {
+                    t: t_new,
+                    reason: format!("torque u{} is non-finite", bad + 1),
+                };
                 break 'outer;
             }
             for (m, u) in max_u.iter_mut().zip(u) {
@@ -487,15 +560,43 @@ where
         // switching: latch, restart (and change method in Auto mode)
         if let Some(te) = event_time {
             sys.controller.latch_switch(te);
-            restart(&mut stepper, &mut stats, &mut stiff, opts, dim, &mut sys, te, &ybuf)?;
-        } else if !stiff && opts.method == Method::Auto && sys.controller.switch_time(t_new).is_some() {
-            restart(&mut stepper, &mut stats, &mut stiff, opts, dim, &mut sys, t_new, &ybuf)?;
+            restart(
+                &mut stepper,
+                &mut stats,
+                &mut stiff,
+                opts,
+                dim,
+                &mut sys,
+                te,
+                &ybuf,
+            )?;
+        } else if !stiff
+            && opts.method == Method::Auto
+            && sys.controller.switch_time(t_new).is_some()
+        {
+            restart(
+                &mut stepper,
+                &mut stats,
+                &mut stiff,
+                opts,
+                dim,
+                &mut sys,
+                t_new,
+                &ybuf,
+            )?;
         }
     }
     stats += stepper.stats();
     let t_last = traj.t.last().copied().unwrap_or(opts.t0);
     let t_switch = sys.controller.switch_time(t_last);
-    Ok(Solution { trajectory: traj, stats, t_switch, status, max_abs_torque: max_u, steps: history })
+    Ok(Solution {
+        trajectory: traj,
+        stats,
+        t_switch,
+        status,
+        max_abs_torque: max_u,
+        steps: history,
+    })
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -527,9 +628,17 @@ where
 /// sorted, without duplicates closer than 1e-12 s.
 fn output_grid(opts: &SimOptions) -> Vec<f64> {
     let n_out = ((opts.t_end - opts.t0) / opts.output_dt).floor() as usize;
-    let mut g: Vec<f64> = (0..=n_out).map(|k| opts.t0 + k as f64 * opts.output_dt).filter(|&t| t <= opts.t_end).collect();
+    let mut g: Vec<f64> = (0..=n_out)
+        .map(|k| opts.t0 + k as f64 * opts.output_dt)
+        .filter(|&t| t <= opts.t_end)
+        .collect();
     let mut exact = vec![opts.t_end];
-    exact.extend(opts.extra_outputs.iter().copied().filter(|&t| t >= opts.t0 && t <= opts.t_end));
+    exact.extend(
+        opts.extra_outputs
+            .iter()
+            .copied()
+            .filter(|&t| t >= opts.t0 && t <= opts.t_end),
+    );
     for t in exact {
         let tol = 1e-9 * t.abs().max(1.0);
         match g.iter_mut().find(|x| (**x - t).abs() <= tol) {
@@ -544,7 +653,14 @@ fn output_grid(opts: &SimOptions) -> Vec<f64> {
 
 /// Finds the first `t ∈ (a, b]` where the controller's switching event becomes negative, by
 /// bisection on the stepper's dense output (to 1e-12 s or 60 halvings).
-fn locate_event<C: Controller + ?Sized>(stepper: &dyn Stepper, c: &C, mut a: f64, mut b: f64, n: usize, buf: &mut [f64]) -> f64 {
+fn locate_event<C: Controller + ?Sized>(
+    stepper: &dyn Stepper,
+    c: &C,
+    mut a: f64,
+    mut b: f64,
+    n: usize,
+    buf: &mut [f64],
+) -> f64 {
     for _ in 0..80 {
         if b - a <= 1e-12 * b.abs().max(1.0) {
             break;

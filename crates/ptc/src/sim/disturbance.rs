@@ -83,7 +83,11 @@ impl Sinusoid {
         check_all_finite("disturbance.amplitude", &amplitude)?;
         check_all_finite("disturbance.omega", &omega)?;
         check_all_finite("disturbance.phase", &phase)?;
-        Ok(Self { amplitude, omega, phase })
+        Ok(Self {
+            amplitude,
+            omega,
+            phase,
+        })
     }
 }
 
@@ -137,7 +141,10 @@ impl PiecewiseLinear {
         }
         let uniform = if t.len() >= 2 {
             let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-            let ok = t.iter().enumerate().all(|(k, &tk)| (tk - (t[0] + k as f64 * h)).abs() <= 1e-9 * h);
+            let ok = t
+                .iter()
+                .enumerate()
+                .all(|(k, &tk)| (tk - (t[0] + k as f64 * h)).abs() <= 1e-9 * h);
             ok.then_some((t[0], h))
         } else {
             None
@@ -157,11 +164,15 @@ impl PiecewiseLinear {
                 continue;
             }
             let fields: Vec<&str> = line.split(',').map(|s| s.trim()).collect();
-            let parsed: std::result::Result<Vec<f64>, _> = fields.iter().map(|f| f.parse::<f64>()).collect();
+            let parsed: std::result::Result<Vec<f64>, _> =
+                fields.iter().map(|f| f.parse::<f64>()).collect();
             match parsed {
                 Err(_) if !seen_data => continue, // header
                 Err(_) => {
-                    let col = fields.iter().position(|f| f.parse::<f64>().is_err()).unwrap_or(0);
+                    let col = fields
+                        .iter()
+                        .position(|f| f.parse::<f64>().is_err())
+                        .unwrap_or(0);
                     return Err(Error::Data(format!(
                         "line {}, column {}: `{}` is not a number",
                         lineno + 1,
@@ -235,7 +246,10 @@ impl Disturbance for PiecewiseLinear {
         }
         let k = self.segment(t);
         let w = (t - self.t[k]) / (self.t[k + 1] - self.t[k]);
-        let (a, b) = (&self.d[k * n..(k + 1) * n], &self.d[(k + 1) * n..(k + 2) * n]);
+        let (a, b) = (
+            &self.d[k * n..(k + 1) * n],
+            &self.d[(k + 1) * n..(k + 2) * n],
+        );
         for i in 0..n {
             out[i] = a[i] + w * (b[i] - a[i]);
         }
@@ -276,10 +290,14 @@ pub fn integrated_noise(
     seed: u64,
 ) -> Result<PiecewiseLinear> {
     if !(sigma.is_finite() && sigma >= 0.0) {
-        return Err(Error::param("disturbance.sigma", sigma, "a finite number >= 0"));
+        return Err(Error::param(
+            "disturbance.sigma",
+            sigma,
+            "a finite number >= 0",
+        ));
     }
     check_positive("disturbance.sample_period", sample_period)?;
-    if !(t_end > t0) {
+    if t_end.partial_cmp(&t0) != Some(std::cmp::Ordering::Greater) {
         return Err(Error::param("t_end", t_end, format!("> t0 = {t0}")));
     }
     let steps = ((t_end - t0) / sample_period).ceil() as usize;
