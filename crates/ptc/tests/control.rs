@@ -219,7 +219,7 @@ proptest! {
         let sw = [Switching::none(), Switching::time(0.2 * tau), Switching::state(0.5), Switching::both(0.1 * tau, 0.3)][sw];
         let model: Box<dyn Fn() -> Box<dyn EulerLagrange>> = if paper { Box::new(|| Box::new(TwoLinkPaper::default())) } else { Box::new(|| Box::new(TwoLinkPlanar::paper())) };
         let itc = ComputedTorque::new(p.clone(), d.clone(), &qd).unwrap();
-        let mut generic = PrescribedTime::new(model(), itc, kappa.clone(), 0.0, sw).unwrap();
+        let mut generic = PrescribedTime::new(model(), itc, kappa, 0.0, sw).unwrap();
         let mut closed = FeedbackLinearizingPtc::new(model(), p, d, &qd, kappa, 0.0, sw).unwrap();
         let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
         generic.torque(t, &q, &v, &mut a);
