@@ -46,12 +46,12 @@ pub(crate) fn check_vector(field: &str, v: &[f64], n: usize) -> Result<()> {
 /// `out += a · x` for a square matrix `a` (no allocation).
 #[inline]
 pub(crate) fn add_mat_vec(out: &mut [f64], a: &DMatrix<f64>, x: &[f64], scale: f64) {
+    let n = x.len();
+    let a = &a.as_slice()[..n * n];
     for (j, &x) in x.iter().enumerate() {
         let xj = x * scale;
-        if xj != 0.0 {
-            for (o, a) in out.iter_mut().zip(a.column(j).iter()) {
-                *o += a * xj;
-            }
+        for (o, a) in out[..n].iter_mut().zip(&a[j * n..(j + 1) * n]) {
+            *o += a * xj;
         }
     }
 }

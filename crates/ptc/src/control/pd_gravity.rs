@@ -16,6 +16,8 @@ pub struct PdGravity {
     gravity_compensation: bool,
     e: Vec<f64>,
     g: DVector<f64>,
+    /// `(diag P, diag D)` when both gains are diagonal (a faster path).
+    diag: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl PdGravity {
@@ -31,6 +33,13 @@ impl PdGravity {
         check_negative_definite("P", &p, n)?;
         check_negative_definite("D", &d, n)?;
         check_vector("q_d", q_d, n)?;
+        let is_diag = |a: &DMatrix<f64>| (0..n).all(|i| (0..n).all(|j| i == j || a[(i, j)] == 0.0));
+        let diag = (is_diag(&p) && is_diag(&d)).then(|| {
+            (
+                p.diagonal().as_slice().to_vec(),
+                d.diagonal().as_slice().to_vec(),
+            )
+        });
         Ok(Self {
             p,
             d,
@@ -38,6 +47,7 @@ impl PdGravity {
             gravity_compensation,
             e: vec![0.0; n],
             g: DVector::zeros(n),
+            diag,
         })
     }
 
@@ -73,11 +83,17 @@ impl<P: EulerLagrange + ?Sized> Itc<P> for PdGravity {
         Some(&self.q_d)
     }
     fn add_torque(&mut self, model: &mut P, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        for ((e, q), qd) in self.e.iter_mut().zip(q).zip(&self.q_d) {
-            *e = q - qd;
+        if let Some((p, d)) = &self.diag {
+            for i in 0..out.len() {
+                out[i] += p[i] * (q[i] - self.q_d[i]) + d[i] * qd[i];
+            }
+        } else {
+            for ((e, q), qd) in self.e.iter_mut().zip(q).zip(&self.q_d) {
+                *e = q - qd;
+            }
+            add_mat_vec(out, &self.p, &self.e, 1.0);
+            add_mat_vec(out, &self.d, qd, 1.0);
         }
-        add_mat_vec(out, &self.p, &self.e, 1.0);
-        add_mat_vec(out, &self.d, qd, 1.0);
         if self.gravity_compensation {
             model.gravity(q, self.g.as_mut_slice());
             for (o, g) in out.iter_mut().zip(self.g.iter()) {

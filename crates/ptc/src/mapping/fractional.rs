@@ -74,6 +74,18 @@ impl TimeScale for FractionalPolynomial {
             return e;
         }
         let h = self.tau - t;
+        if let [(a, b, c)] = *self.terms {
+            if b == 1.0 && c == 1.0 {
+                // the paper's example: κ = a t/(τ − t), κ̇ = a τ/(τ − t)², κ̈ = 2 a τ/(τ − t)³
+                let ih = 1.0 / h;
+                let kd = a * self.tau * ih * ih;
+                return KappaEval {
+                    k: a * t * ih,
+                    kd,
+                    kdd: 2.0 * kd * ih,
+                };
+            }
+        }
         let (mut k, mut kd) = (0.0, 0.0);
         let mut kdd = KddAcc::new();
         for &(a, b, c) in self.terms.iter() {

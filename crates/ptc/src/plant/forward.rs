@@ -4,6 +4,10 @@ use super::EulerLagrange;
 use nalgebra::{DMatrix, DVector};
 
 /// A preallocated workspace that solves eq. 2 for the acceleration.
+///
+/// The Cholesky factorisation of `M(q)` is done in place on the workspace's own buffer (nalgebra's
+/// `Cholesky` takes its matrix by value), which for the small dense inertia matrices of manipulators
+/// is also several times faster than the general routine.
 #[derive(Debug, Clone)]
 pub struct ForwardDynamics {
     m: DMatrix<f64>,
@@ -35,19 +39,102 @@ impl ForwardDynamics {
         for (r, t) in self.rhs.iter_mut().zip(tau_applied) {
             *r = t - *r;
         }
-        let m = std::mem::take(&mut self.m);
-        match nalgebra::Cholesky::new(m) {
-            Some(chol) => {
-                chol.solve_mut(&mut self.rhs);
-                self.m = chol.unpack();
-                qdd.copy_from_slice(self.rhs.as_slice());
-                true
+        let n = self.rhs.len();
+        if !cholesky_solve_in_place(n, self.m.as_mut_slice(), self.rhs.as_mut_slice()) {
+            return false;
+        }
+        qdd.copy_from_slice(self.rhs.as_slice());
+        true
+    }
+}
+
+/// Solves `A x = b` for symmetric positive definite `A` (column-major `n × n`, only its lower
+/// triangle is read and it is overwritten by the Cholesky factor `L`); `b` becomes `x`. Returns
+/// `false` if `A` is not positive definite.
+#[inline]
+pub(crate) fn cholesky_solve_in_place(n: usize, a: &mut [f64], b: &mut [f64]) -> bool {
+    if n == 2 {
+        let (a11, a21, a22) = (a[0], a[1], a[3]);
+        let det = a11 * a22 - a21 * a21;
+        if !(a11 > 0.0 && det > 0.0) {
+            return false;
+        }
+        let (b1, b2) = (b[0], b[1]);
+        b[0] = (a22 * b1 - a21 * b2) / det;
+        b[1] = (a11 * b2 - a21 * b1) / det;
+        return true;
+    }
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[k * n + j] * a[k * n + j];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in (j + 1)..n {
+            let mut s = a[j * n + i];
+            for k in 0..j {
+                s -= a[k * n + i] * a[k * n + j];
             }
-            None => {
-                let n = self.rhs.len();
-                self.m = DMatrix::zeros(n, n);
-                false
+            a[j * n + i] = s / d;
+        }
+    }
+    // L y = b
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= a[k * n + i] * b[k];
+        }
+        b[i] = s / a[i * n + i];
+    }
+    // Lᵀ x = y
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in (i + 1)..n {
+            s -= a[i * n + k] * b[k];
+        }
+        b[i] = s / a[i * n + i];
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::cholesky_solve_in_place;
+
+    #[test]
+    fn solves_spd_systems_and_refuses_indefinite_ones() {
+        for n in 1..7 {
+            // A = B Bᵀ + n I
+            let b: Vec<f64> = (0..n * n)
+                .map(|k| ((k * 7919 % 13) as f64 - 6.0) / 5.0)
+                .collect();
+            let mut a = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    let mut s = if i == j { n as f64 } else { 0.0 };
+                    for k in 0..n {
+                        s += b[k * n + i] * b[k * n + j];
+                    }
+                    a[j * n + i] = s;
+                }
+            }
+            let x_true: Vec<f64> = (0..n).map(|i| i as f64 - 1.5).collect();
+            let mut rhs: Vec<f64> = (0..n)
+                .map(|i| (0..n).map(|j| a[j * n + i] * x_true[j]).sum())
+                .collect();
+            let mut f = a.clone();
+            assert!(cholesky_solve_in_place(n, &mut f, &mut rhs));
+            for i in 0..n {
+                assert!((rhs[i] - x_true[i]).abs() < 1e-12, "n = {n}: {rhs:?}");
             }
         }
+        let mut a = vec![1.0, 2.0, 2.0, 1.0];
+        assert!(!cholesky_solve_in_place(2, &mut a, &mut [1.0, 1.0]));
+        let mut a = vec![1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        assert!(!cholesky_solve_in_place(3, &mut a, &mut [1.0, 1.0, 1.0]));
     }
 }

@@ -39,6 +39,44 @@ pub trait EulerLagrange: Send {
     fn name(&self) -> &str;
 }
 
+/// `sin`/`cos` of `q1`, `q2` and `q1 + q2` for the two-link models, recomputed only when `q`
+/// changes (a controller and a simulator evaluate `M`, `C` and `g` at the same `q` several times).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Trig2 {
+    q: [u64; 2],
+    valid: bool,
+    pub s1: f64,
+    pub c1: f64,
+    pub s2: f64,
+    pub c2: f64,
+    pub s12: f64,
+    pub c12: f64,
+}
+
+/// The cache is not part of a model's value.
+impl PartialEq for Trig2 {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl Trig2 {
+    #[inline]
+    pub fn at(&mut self, q: &[f64]) -> &Self {
+        let key = [q[0].to_bits(), q[1].to_bits()];
+        if !self.valid || key != self.q {
+            (self.s1, self.c1) = q[0].sin_cos();
+            (self.s12, self.c12) = (q[0] + q[1]).sin_cos();
+            // q2 = (q1 + q2) − q1 by the angle-difference identities: two sin_cos calls, not three
+            self.s2 = self.s12 * self.c1 - self.c12 * self.s1;
+            self.c2 = self.c12 * self.c1 + self.s12 * self.s1;
+            self.q = key;
+            self.valid = true;
+        }
+        self
+    }
+}
+
 impl<T: EulerLagrange + ?Sized> EulerLagrange for Box<T> {
     fn dof(&self) -> usize {
         (**self).dof()

@@ -16,11 +16,15 @@ use nalgebra::DMatrix;
 #[derive(Debug, Clone, PartialEq)]
 pub struct TwoLinkPaper {
     g0: f64,
+    trig: super::Trig2,
 }
 
 impl Default for TwoLinkPaper {
     fn default() -> Self {
-        Self { g0: 9.81 }
+        Self {
+            g0: 9.81,
+            trig: super::Trig2::default(),
+        }
     }
 }
 
@@ -29,6 +33,7 @@ impl TwoLinkPaper {
     pub fn new(g0: f64) -> Result<Self> {
         Ok(Self {
             g0: check_finite("g0", g0)?,
+            trig: super::Trig2::default(),
         })
     }
 
@@ -45,17 +50,17 @@ impl EulerLagrange for TwoLinkPaper {
 
     /// Eq. 33.
     fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
-        let s12 = (q[0] + q[1]).sin();
-        let m12 = 0.5 * s12 * q[0].sin() + 0.25 * s12 * s12 + 0.33;
-        m[(0, 0)] = q[1].cos() + 2.16;
+        let t = self.trig.at(q);
+        let m12 = 0.5 * t.s12 * t.s1 + 0.25 * t.s12 * t.s12 + 0.33;
+        m[(0, 0)] = t.c2 + 2.16;
         m[(0, 1)] = m12;
         m[(1, 0)] = m12;
-        m[(1, 1)] = 0.25 * s12 * s12 + 0.33;
+        m[(1, 1)] = 0.25 * t.s12 * t.s12 + 0.33;
     }
 
     /// Eq. 34.
     fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
-        let k = -(q[0] + q[1]).cos();
+        let k = -self.trig.at(q).c12;
         c[(0, 0)] = k * qd[1];
         c[(0, 1)] = k * (qd[0] + qd[1]);
         c[(1, 0)] = -k * qd[0];
@@ -64,22 +69,23 @@ impl EulerLagrange for TwoLinkPaper {
 
     /// Eq. 35.
     fn gravity(&mut self, q: &[f64], g: &mut [f64]) {
-        let c12 = (q[0] + q[1]).cos();
-        g[0] = self.g0 * (1.5 * q[0].cos() + 0.5 * c12);
-        g[1] = self.g0 * 0.5 * c12;
+        let t = self.trig.at(q);
+        g[0] = self.g0 * (1.5 * t.c1 + 0.5 * t.c12);
+        g[1] = self.g0 * 0.5 * t.c12;
     }
 
     fn coriolis_times_velocity(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        let k = -(q[0] + q[1]).cos();
+        let k = -self.trig.at(q).c12;
         out[0] = k * (qd[1] * qd[0] + (qd[0] + qd[1]) * qd[1]);
         out[1] = -k * qd[0] * qd[0];
     }
 
     fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        let (c12, c1) = ((q[0] + q[1]).cos(), q[0].cos());
-        let k = -c12;
-        out[0] = k * (qd[1] * qd[0] + (qd[0] + qd[1]) * qd[1]) + self.g0 * (1.5 * c1 + 0.5 * c12);
-        out[1] = -k * qd[0] * qd[0] + self.g0 * 0.5 * c12;
+        let t = self.trig.at(q);
+        let k = -t.c12;
+        out[0] =
+            k * (qd[1] * qd[0] + (qd[0] + qd[1]) * qd[1]) + self.g0 * (1.5 * t.c1 + 0.5 * t.c12);
+        out[1] = -k * qd[0] * qd[0] + self.g0 * 0.5 * t.c12;
     }
 
     fn name(&self) -> &str {

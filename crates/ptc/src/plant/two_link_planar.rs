@@ -60,6 +60,7 @@ pub struct TwoLinkPlanar {
     a: f64,
     b: f64,
     d: f64,
+    trig: super::Trig2,
 }
 
 impl TwoLinkPlanar {
@@ -79,7 +80,13 @@ impl TwoLinkPlanar {
         let a = p.m1 * p.lc1 * p.lc1 + p.m2 * (p.l1 * p.l1 + p.lc2 * p.lc2) + p.i1 + p.i2;
         let b = p.m2 * p.l1 * p.lc2;
         let d = p.m2 * p.lc2 * p.lc2 + p.i2;
-        Ok(Self { p, a, b, d })
+        Ok(Self {
+            p,
+            a,
+            b,
+            d,
+            trig: super::Trig2::default(),
+        })
     }
 
     /// The arm with the paper's parameters ([`TwoLinkParams::paper`]).
@@ -144,7 +151,7 @@ impl EulerLagrange for TwoLinkPlanar {
     }
 
     fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
-        let c2 = q[1].cos();
+        let c2 = self.trig.at(q).c2;
         m[(0, 0)] = self.a + 2.0 * self.b * c2;
         m[(0, 1)] = self.d + self.b * c2;
         m[(1, 0)] = self.d + self.b * c2;
@@ -152,7 +159,7 @@ impl EulerLagrange for TwoLinkPlanar {
     }
 
     fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
-        let h = -self.b * q[1].sin();
+        let h = -self.b * self.trig.at(q).s2;
         c[(0, 0)] = h * qd[1];
         c[(0, 1)] = h * (qd[0] + qd[1]);
         c[(1, 0)] = -h * qd[0];
@@ -160,24 +167,24 @@ impl EulerLagrange for TwoLinkPlanar {
     }
 
     fn gravity(&mut self, q: &[f64], g: &mut [f64]) {
+        let t = self.trig.at(q);
         let p = &self.p;
-        let c12 = (q[0] + q[1]).cos();
-        g[0] = p.g0 * ((p.m1 * p.lc1 + p.m2 * p.l1) * q[0].cos() + p.m2 * p.lc2 * c12);
-        g[1] = p.g0 * p.m2 * p.lc2 * c12;
+        g[0] = p.g0 * ((p.m1 * p.lc1 + p.m2 * p.l1) * t.c1 + p.m2 * p.lc2 * t.c12);
+        g[1] = p.g0 * p.m2 * p.lc2 * t.c12;
     }
 
     fn coriolis_times_velocity(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        let h = -self.b * q[1].sin();
+        let h = -self.b * self.trig.at(q).s2;
         out[0] = h * (qd[1] * qd[0] + (qd[0] + qd[1]) * qd[1]);
         out[1] = -h * qd[0] * qd[0];
     }
 
     fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.coriolis_times_velocity(q, qd, out);
-        let p = &self.p;
-        let c12 = (q[0] + q[1]).cos();
-        out[0] += p.g0 * ((p.m1 * p.lc1 + p.m2 * p.l1) * q[0].cos() + p.m2 * p.lc2 * c12);
-        out[1] += p.g0 * p.m2 * p.lc2 * c12;
+        let mut g = [0.0; 2];
+        self.gravity(q, &mut g);
+        out[0] += g[0];
+        out[1] += g[1];
     }
 
     fn name(&self) -> &str {

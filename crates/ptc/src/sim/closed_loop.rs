@@ -18,8 +18,12 @@ pub enum Method {
         /// Step size (s).
         h: f64,
     },
-    /// Dormand–Prince 5(4) while the PTC's gains are moving, Rodas4 once they are frozen (after
-    /// switching the closed loop is stiff; SPEC §6). The default.
+    /// Dormand–Prince 5(4) while the PTC's gains are moving; once they are frozen (after switching
+    /// the closed loop is stiff, with eigenvalues near −2000 1/s in the paper's example), each method
+    /// is tried on a short window and the run continues with the one that needed fewer right-hand-side
+    /// evaluations (plus one per LU decomposition) per simulated second, re-checked every 5 s. Without
+    /// disturbance the stiff Rodas4 wins by far; with a disturbance sampled every 10 ms, whose kinks
+    /// restart the stiff transients, the explicit method is often cheaper. The default.
     Auto,
 }
 
@@ -408,8 +412,8 @@ where
     y0.extend_from_slice(q0);
     y0.extend_from_slice(qd0);
 
-    let mut stiff = false;
-    let mut stepper = make_stepper(opts.method, stiff, dim, opts)?;
+    let mut sel = Selector::default();
+    let mut stepper = make_stepper(opts.method, false, dim, opts)?;
     let mut stats = SolverStats::default();
     stepper.reset(&mut sys, opts.t0, &y0);
 
@@ -453,6 +457,9 @@ where
         let t = stepper.t();
         // the next stop: the end, the controller's kinks, the disturbance's next sample instant
         let mut stop = opts.t_end;
+        if sel.active && sel.window_end > t && sel.window_end < stop {
+            stop = sel.window_end;
+        }
         let k = sys.controller.kinks(&mut kinks);
         for &kt in &kinks[..k] {
             if kt > t && kt < stop {
@@ -560,30 +567,29 @@ where
         // switching: latch, restart (and change method in Auto mode)
         if let Some(te) = event_time {
             sys.controller.latch_switch(te);
-            restart(
-                &mut stepper,
-                &mut stats,
-                &mut stiff,
-                opts,
-                dim,
-                &mut sys,
-                te,
-                &ybuf,
-            )?;
-        } else if !stiff
-            && opts.method == Method::Auto
+            if opts.method == Method::Auto && !sel.active {
+                sel.start(te, opts.t_end);
+                stats += stepper.stats();
+                stepper = make_stepper(opts.method, true, dim, opts)?;
+            }
+            stepper.reset(&mut sys, te, &ybuf);
+        } else if opts.method == Method::Auto
+            && !sel.active
             && sys.controller.switch_time(t_new).is_some()
         {
-            restart(
-                &mut stepper,
-                &mut stats,
-                &mut stiff,
-                opts,
-                dim,
-                &mut sys,
-                t_new,
-                &ybuf,
-            )?;
+            sel.start(t_new, opts.t_end);
+            stats += stepper.stats();
+            stepper = make_stepper(opts.method, true, dim, opts)?;
+            stepper.reset(&mut sys, t_new, &ybuf);
+        } else if sel.active && t_new >= sel.window_end && t_new < opts.t_end {
+            let st = stepper.stats();
+            let cost = (st.rhs_evaluations + st.lu_decompositions) as f64
+                / (t_new - sel.window_start).max(1e-300);
+            if let Some(stiff) = sel.next(t_new, opts.t_end, cost) {
+                stats += stepper.stats();
+                stepper = make_stepper(opts.method, stiff, dim, opts)?;
+                stepper.reset(&mut sys, t_new, &ybuf);
+            }
         }
     }
     stats += stepper.stats();
@@ -599,29 +605,63 @@ where
     })
 }
 
-#[allow(clippy::too_many_arguments)]
-fn restart<Pl, C, D>(
-    stepper: &mut Box<dyn Stepper>,
-    stats: &mut SolverStats,
-    stiff: &mut bool,
-    opts: &SimOptions,
-    dim: usize,
-    sys: &mut ClosedLoop<Pl, C, D>,
-    t: f64,
-    y: &[f64],
-) -> Result<()>
-where
-    Pl: EulerLagrange + ?Sized,
-    C: Controller + ?Sized,
-    D: Disturbance + ?Sized,
-{
-    if opts.method == Method::Auto && !*stiff {
-        *stats += stepper.stats();
-        *stiff = true;
-        *stepper = make_stepper(opts.method, true, dim, opts)?;
+/// Method selection of [`Method::Auto`] after switching: probe Rodas4, then Dopri5, on short
+/// windows; continue with the cheaper; probe again every [`Selector::RECHECK`] seconds.
+#[derive(Debug, Default)]
+struct Selector {
+    active: bool,
+    stiff: bool,
+    stage: u8,
+    window_start: f64,
+    window_end: f64,
+    cost_stiff: f64,
+}
+
+impl Selector {
+    const PROBE: f64 = 0.25;
+    const RECHECK: f64 = 5.0;
+
+    fn probe_len(t: f64, t_end: f64) -> f64 {
+        Self::PROBE.min((t_end - t) / 20.0)
     }
-    stepper.reset(sys, t, y);
-    Ok(())
+
+    /// The gains have just been frozen at `t`: start probing with the stiff method.
+    fn start(&mut self, t: f64, t_end: f64) {
+        self.active = true;
+        self.stiff = true;
+        self.stage = 0;
+        self.window_start = t;
+        self.window_end = t + Self::probe_len(t, t_end);
+    }
+
+    /// A window ended at `t` with the given cost per simulated second; returns the method of the
+    /// next window if the stepper must change (`Some(stiff)`).
+    fn next(&mut self, t: f64, t_end: f64, cost: f64) -> Option<bool> {
+        self.window_start = t;
+        match self.stage {
+            0 => {
+                self.cost_stiff = cost;
+                self.stage = 1;
+                self.stiff = false;
+                self.window_end = t + Self::probe_len(t, t_end);
+                Some(false)
+            }
+            1 => {
+                self.stage = 2;
+                self.window_end = t + Self::RECHECK;
+                let stiff = self.cost_stiff <= cost;
+                let change = stiff != self.stiff;
+                self.stiff = stiff;
+                change.then_some(stiff)
+            }
+            _ => {
+                self.stage = 0;
+                self.stiff = true;
+                self.window_end = t + Self::probe_len(t, t_end);
+                Some(true)
+            }
+        }
+    }
 }
 
 /// The output instants: `t0, t0 + dt, ...`, `t_end` and the extra outputs inside `[t0, t_end]`,
