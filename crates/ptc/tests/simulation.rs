@@ -14,15 +14,27 @@ fn paper_itc() -> ItcSum<PdGravity, JointLimits> {
     let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &GOAL, true).unwrap();
     let jl = JointLimits::new(
         2,
-        vec![JointLimit { joint: 1, q_min: -3.0 * DEG, q_max: 3.0 * DEG, rho: 0.5 * DEG, eta: 1e-9 }],
+        vec![JointLimit {
+            joint: 1,
+            q_min: -3.0 * DEG,
+            q_max: 3.0 * DEG,
+            rho: 0.5 * DEG,
+            eta: 1e-9,
+        }],
     )
     .unwrap();
     pd.plus(jl)
 }
 
 fn paper_ptc() -> impl Controller {
-    PrescribedTime::new(TwoLinkPaper::default(), paper_itc(), FractionalPolynomial::paper_example(), 0.0, Switching::time(1.0))
-        .unwrap()
+    PrescribedTime::new(
+        TwoLinkPaper::default(),
+        paper_itc(),
+        FractionalPolynomial::paper_example(),
+        0.0,
+        Switching::time(1.0),
+    )
+    .unwrap()
 }
 
 fn paper_itc_ctrl() -> impl Controller {
@@ -31,13 +43,20 @@ fn paper_itc_ctrl() -> impl Controller {
 
 fn err_at(sol: &Solution, t: f64) -> f64 {
     let tr = &sol.trajectory;
-    let k = tr.t.iter().position(|&x| x == t).unwrap_or_else(|| panic!("t = {t} not on the output grid"));
+    let k =
+        tr.t.iter()
+            .position(|&x| x == t)
+            .unwrap_or_else(|| panic!("t = {t} not on the output grid"));
     let q = tr.q_at(k);
     ((q[0] - GOAL[0]).powi(2) + (q[1] - GOAL[1]).powi(2)).sqrt()
 }
 
 fn opts(t_end: f64) -> SimOptions {
-    SimOptions { t_end, extra_outputs: vec![19.0, 20.0], ..SimOptions::default() }
+    SimOptions {
+        t_end,
+        extra_outputs: vec![19.0, 20.0],
+        ..SimOptions::default()
+    }
 }
 
 /// Theorem 1 / Theorem 3: before switching, `q_PTC(t) = q_ITC(κ(t))` and
@@ -53,10 +72,19 @@ fn check_retiming<C1: Controller, C2: Controller, P: EulerLagrange>(
     let n = plant.dof();
     let nd = NoDisturbance { n };
     let s_end = kappa.kappa(t_s);
-    let o_itc = SimOptions { t_end: s_end * 1.001, keep_steps: true, output_dt: s_end / 100.0, ..Default::default() };
+    let o_itc = SimOptions {
+        t_end: s_end * 1.001,
+        keep_steps: true,
+        output_dt: s_end / 100.0,
+        ..Default::default()
+    };
     let itc_sol = simulate(plant, &mut itc, &nd, q0, &vec![0.0; n], &o_itc).unwrap();
     assert_eq!(itc_sol.status, Status::Completed);
-    let o_ptc = SimOptions { t_end: t_s, output_dt: t_s / 400.0, ..Default::default() };
+    let o_ptc = SimOptions {
+        t_end: t_s,
+        output_dt: t_s / 400.0,
+        ..Default::default()
+    };
     let ptc_sol = simulate(plant, &mut ptc, &nd, q0, &vec![0.0; n], &o_ptc).unwrap();
     assert_eq!(ptc_sol.status, Status::Completed);
     let (mut dq, mut dv) = (0.0f64, 0.0f64);
@@ -77,8 +105,14 @@ fn check_retiming<C1: Controller, C2: Controller, P: EulerLagrange>(
 #[test]
 fn theorem1_ptc_is_itc_retimed_paper_example() {
     let kappa = FractionalPolynomial::paper_example();
-    let (dq, dv) =
-        check_retiming(&mut TwoLinkPaper::default(), paper_itc_ctrl(), paper_ptc(), &kappa, &[0.0, 0.0], 19.0);
+    let (dq, dv) = check_retiming(
+        &mut TwoLinkPaper::default(),
+        paper_itc_ctrl(),
+        paper_ptc(),
+        &kappa,
+        &[0.0, 0.0],
+        19.0,
+    );
     assert!(dq < 1e-6, "max |q_PTC(t) − q_ITC(κ(t))| = {dq:e} rad");
     assert!(dv < 1e-6, "max |q̇_PTC − κ̇ q̇_ITC(κ)|/κ̇ = {dv:e}");
 }
@@ -89,8 +123,22 @@ fn theorem1_ptc_is_itc_retimed_textbook_computed_torque() {
     let kappa = FractionalPolynomial::new(tau, &[(tau, 1.0, 1.0)]).unwrap();
     let ct = || ComputedTorque::diagonal(&[-1.0, -1.0], &[-2.0, -2.0], &[1.2, -0.4]).unwrap();
     let itc = ItcController::new(TwoLinkPlanar::paper(), ct()).unwrap();
-    let ptc = PrescribedTime::new(TwoLinkPlanar::paper(), ct(), kappa.clone(), 0.0, Switching::time(0.2)).unwrap();
-    let (dq, dv) = check_retiming(&mut TwoLinkPlanar::paper(), itc, ptc, &kappa, &[0.1, 0.3], 3.8);
+    let ptc = PrescribedTime::new(
+        TwoLinkPlanar::paper(),
+        ct(),
+        kappa.clone(),
+        0.0,
+        Switching::time(0.2),
+    )
+    .unwrap();
+    let (dq, dv) = check_retiming(
+        &mut TwoLinkPlanar::paper(),
+        itc,
+        ptc,
+        &kappa,
+        &[0.1, 0.3],
+        3.8,
+    );
     assert!(dq < 1e-6, "max |q_PTC(t) − q_ITC(κ(t))| = {dq:e} rad");
     assert!(dv < 1e-6, "velocity mismatch {dv:e}");
 }
@@ -99,8 +147,24 @@ fn theorem1_ptc_is_itc_retimed_textbook_computed_torque() {
 fn paper_example_nominal() {
     let nd = NoDisturbance { n: 2 };
     let mut plant = TwoLinkPaper::default();
-    let ptc = simulate(&mut plant, &mut paper_ptc(), &nd, &[0.0, 0.0], &[0.0, 0.0], &opts(50.0)).unwrap();
-    let itc = simulate(&mut plant, &mut paper_itc_ctrl(), &nd, &[0.0, 0.0], &[0.0, 0.0], &opts(50.0)).unwrap();
+    let ptc = simulate(
+        &mut plant,
+        &mut paper_ptc(),
+        &nd,
+        &[0.0, 0.0],
+        &[0.0, 0.0],
+        &opts(50.0),
+    )
+    .unwrap();
+    let itc = simulate(
+        &mut plant,
+        &mut paper_itc_ctrl(),
+        &nd,
+        &[0.0, 0.0],
+        &[0.0, 0.0],
+        &opts(50.0),
+    )
+    .unwrap();
     assert_eq!(ptc.status, Status::Completed);
     assert_eq!(ptc.t_switch, Some(19.0));
     let (e_ptc, e_itc) = (err_at(&ptc, 19.0), err_at(&itc, 20.0));
@@ -114,10 +178,35 @@ fn paper_example_nominal() {
 fn paper_example_disturbed_20_seeds() {
     let mut plant = TwoLinkPaper::default();
     for seed in 0..20u64 {
-        let d = integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 20.5, run_seed(7, seed)).unwrap();
+        let d = integrated_noise(
+            NoiseModel::SampledIntegrated,
+            2,
+            0.1,
+            0.01,
+            0.0,
+            20.5,
+            run_seed(7, seed),
+        )
+        .unwrap();
         let o = opts(20.5);
-        let ptc = simulate(&mut plant, &mut paper_ptc(), &d, &[0.0, 0.0], &[0.0, 0.0], &o).unwrap();
-        let itc = simulate(&mut plant, &mut paper_itc_ctrl(), &d, &[0.0, 0.0], &[0.0, 0.0], &o).unwrap();
+        let ptc = simulate(
+            &mut plant,
+            &mut paper_ptc(),
+            &d,
+            &[0.0, 0.0],
+            &[0.0, 0.0],
+            &o,
+        )
+        .unwrap();
+        let itc = simulate(
+            &mut plant,
+            &mut paper_itc_ctrl(),
+            &d,
+            &[0.0, 0.0],
+            &[0.0, 0.0],
+            &o,
+        )
+        .unwrap();
         let (e_ptc, e_itc) = (err_at(&ptc, 20.0), err_at(&itc, 20.0));
         assert!(e_ptc < 1e-4, "seed {seed}: PTC error at τ {e_ptc:e}");
         assert!(e_itc > 1e-2, "seed {seed}: ITC error at τ {e_itc:e}");
@@ -128,23 +217,52 @@ fn paper_example_disturbed_20_seeds() {
 fn wiener_disturbance_also_rejected() {
     let mut plant = TwoLinkPaper::default();
     let d = integrated_noise(NoiseModel::Wiener, 2, 0.1, 0.01, 0.0, 20.5, 3).unwrap();
-    let ptc = simulate(&mut plant, &mut paper_ptc(), &d, &[0.0, 0.0], &[0.0, 0.0], &opts(20.5)).unwrap();
+    let ptc = simulate(
+        &mut plant,
+        &mut paper_ptc(),
+        &d,
+        &[0.0, 0.0],
+        &[0.0, 0.0],
+        &opts(20.5),
+    )
+    .unwrap();
     assert!(err_at(&ptc, 20.0) < 1e-4);
 }
 
 #[test]
 fn monte_carlo_identical_with_one_and_two_threads() {
     let run = |_: usize, seed: u64| {
-        let d = integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 21.0, seed).unwrap();
+        let d =
+            integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 21.0, seed).unwrap();
         let mut plant = TwoLinkPaper::default();
-        simulate(&mut plant, &mut paper_ptc(), &d, &[0.0, 0.0], &[0.0, 0.0], &opts(21.0)).unwrap().trajectory
+        simulate(
+            &mut plant,
+            &mut paper_ptc(),
+            &d,
+            &[0.0, 0.0],
+            &[0.0, 0.0],
+            &opts(21.0),
+        )
+        .unwrap()
+        .trajectory
     };
-    let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
     let one = pool(1).install(|| monte_carlo(4, 11, run, || ()));
     let two = pool(2).install(|| monte_carlo(4, 11, run, || ()));
     for (a, b) in one.iter().zip(&two) {
-        assert_eq!(a.q.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), b.q.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
-        assert_eq!(a.u.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), b.u.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+        assert_eq!(
+            a.q.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            b.q.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        );
+        assert_eq!(
+            a.u.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            b.u.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        );
     }
     assert_ne!(one[0].q, one[1].q, "different runs must differ");
 }
@@ -153,35 +271,89 @@ fn monte_carlo_identical_with_one_and_two_threads() {
 fn disturbance_sample_instants_and_switching_are_step_boundaries() {
     let d = integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.05, 0.0, 21.0, 5).unwrap();
     let mut plant = TwoLinkPaper::default();
-    let o = SimOptions { t_end: 21.0, keep_steps: true, ..Default::default() };
-    let sol = simulate(&mut plant, &mut paper_ptc(), &d, &[0.0, 0.0], &[0.0, 0.0], &o).unwrap();
+    let o = SimOptions {
+        t_end: 21.0,
+        keep_steps: true,
+        ..Default::default()
+    };
+    let sol = simulate(
+        &mut plant,
+        &mut paper_ptc(),
+        &d,
+        &[0.0, 0.0],
+        &[0.0, 0.0],
+        &o,
+    )
+    .unwrap();
     let steps = sol.steps.as_ref().unwrap().times();
     for &tk in d.times() {
-        assert!(steps.iter().any(|&s| s == tk), "sample instant {tk} is not a step boundary");
+        assert!(
+            steps.contains(&tk),
+            "sample instant {tk} is not a step boundary"
+        );
     }
-    assert!(steps.contains(&19.0), "switching instant is not a step boundary");
+    assert!(
+        steps.contains(&19.0),
+        "switching instant is not a step boundary"
+    );
 }
 
 #[test]
 fn state_switching_event_is_located() {
     let sigma = 1e-3;
-    let mut ptc = PrescribedTime::new(TwoLinkPaper::default(), paper_itc(), FractionalPolynomial::paper_example(), 0.0, Switching::state(sigma)).unwrap();
+    let mut ptc = PrescribedTime::new(
+        TwoLinkPaper::default(),
+        paper_itc(),
+        FractionalPolynomial::paper_example(),
+        0.0,
+        Switching::state(sigma),
+    )
+    .unwrap();
     let mut plant = TwoLinkPaper::default();
-    let o = SimOptions { t_end: 25.0, keep_steps: true, ..Default::default() };
-    let sol = simulate(&mut plant, &mut ptc, &NoDisturbance { n: 2 }, &[0.0, 0.0], &[0.0, 0.0], &o).unwrap();
+    let o = SimOptions {
+        t_end: 25.0,
+        keep_steps: true,
+        ..Default::default()
+    };
+    let sol = simulate(
+        &mut plant,
+        &mut ptc,
+        &NoDisturbance { n: 2 },
+        &[0.0, 0.0],
+        &[0.0, 0.0],
+        &o,
+    )
+    .unwrap();
     let ts = sol.t_switch.expect("state switch happened");
     assert!(ts > 5.0 && ts < 19.5, "t_s = {ts}");
     let mut y = [0.0; 4];
     sol.state_at(ts, &mut y).unwrap();
-    let e = ((y[0] - GOAL[0]).powi(2) + (y[1] - GOAL[1]).powi(2) + y[2] * y[2] + y[3] * y[3]).sqrt();
-    assert!((e - sigma).abs() < 1e-6 * sigma, "‖e(t_s)‖ = {e:e}, σ = {sigma:e}");
+    let e =
+        ((y[0] - GOAL[0]).powi(2) + (y[1] - GOAL[1]).powi(2) + y[2] * y[2] + y[3] * y[3]).sqrt();
+    assert!(
+        (e - sigma).abs() < 1e-6 * sigma,
+        "‖e(t_s)‖ = {e:e}, σ = {sigma:e}"
+    );
 }
 
 #[test]
 fn fixed_step_rk4_sampled_loop() {
     let mut plant = TwoLinkPaper::default();
-    let o = SimOptions { t_end: 20.0, method: Method::Rk4 { h: 1e-4 }, extra_outputs: vec![19.0], ..Default::default() };
-    let sol = simulate(&mut plant, &mut paper_ptc(), &NoDisturbance { n: 2 }, &[0.0, 0.0], &[0.0, 0.0], &o).unwrap();
+    let o = SimOptions {
+        t_end: 20.0,
+        method: Method::Rk4 { h: 1e-4 },
+        extra_outputs: vec![19.0],
+        ..Default::default()
+    };
+    let sol = simulate(
+        &mut plant,
+        &mut paper_ptc(),
+        &NoDisturbance { n: 2 },
+        &[0.0, 0.0],
+        &[0.0, 0.0],
+        &o,
+    )
+    .unwrap();
     assert_eq!(sol.status, Status::Completed);
     assert!(err_at(&sol, 19.0) < 1e-6, "{:e}", err_at(&sol, 19.0));
     assert_eq!(sol.stats.rejected, 0);
@@ -217,12 +389,27 @@ impl Controller for Bad {
 #[test]
 fn blow_up_stops_with_when_and_why_and_keeps_the_trajectory() {
     let mut plant = TwoLinkPlanar::paper();
-    let o = SimOptions { t_end: 50.0, max_state: 1e4, ..Default::default() };
-    let sol = simulate(&mut plant, &mut Bad { nan_after: None }, &NoDisturbance { n: 2 }, &[0.0, 0.0], &[0.0, 0.0], &o).unwrap();
+    let o = SimOptions {
+        t_end: 50.0,
+        max_state: 1e4,
+        ..Default::default()
+    };
+    let sol = simulate(
+        &mut plant,
+        &mut Bad { nan_after: None },
+        &NoDisturbance { n: 2 },
+        &[0.0, 0.0],
+        &[0.0, 0.0],
+        &o,
+    )
+    .unwrap();
     match &sol.status {
         Status::Failed { t, reason } => {
             assert!(*t > 0.0 && *t < 50.0);
-            assert!(reason.contains("max_state") || reason.contains("non-finite"), "{reason}");
+            assert!(
+                reason.contains("max_state") || reason.contains("non-finite"),
+                "{reason}"
+            );
             assert!(sol.trajectory.len() > 1 && *sol.trajectory.t.last().unwrap() <= *t);
             assert!(sol.trajectory.q.iter().all(|v| v.is_finite()));
         }
@@ -231,7 +418,17 @@ fn blow_up_stops_with_when_and_why_and_keeps_the_trajectory() {
     let e = sol.clone().into_result().unwrap_err().to_string();
     assert!(e.contains("simulation stopped at t ="), "{e}");
 
-    let sol = simulate(&mut plant, &mut Bad { nan_after: Some(1.0) }, &NoDisturbance { n: 2 }, &[0.0, 0.0], &[0.0, 0.0], &o).unwrap();
+    let sol = simulate(
+        &mut plant,
+        &mut Bad {
+            nan_after: Some(1.0),
+        },
+        &NoDisturbance { n: 2 },
+        &[0.0, 0.0],
+        &[0.0, 0.0],
+        &o,
+    )
+    .unwrap();
     match &sol.status {
         Status::Failed { t, reason } => {
             assert!((*t - 1.0).abs() < 0.1, "t = {t}");
@@ -246,16 +443,67 @@ fn blow_up_stops_with_when_and_why_and_keeps_the_trajectory() {
 fn bad_options_are_refused() {
     let mut plant = TwoLinkPaper::default();
     let nd = NoDisturbance { n: 2 };
-    let e = |o: SimOptions| simulate(&mut plant.clone(), &mut paper_itc_ctrl(), &nd, &[0.0, 0.0], &[0.0, 0.0], &o).unwrap_err().to_string();
-    assert!(e(SimOptions { t_end: -1.0, ..Default::default() }).contains("t_end"));
-    assert!(e(SimOptions { output_dt: 0.0, ..Default::default() }).contains("output_dt"));
-    assert!(e(SimOptions { tol: ptc::sim::integrate::Tolerances { rtol: -1.0, atol: 1e-10 }, ..Default::default() }).contains("rtol"));
-    assert!(e(SimOptions { method: Method::Rk4 { h: 0.0 }, ..Default::default() }).contains("h"));
-    let r = simulate(&mut plant, &mut paper_itc_ctrl(), &nd, &[0.0], &[0.0, 0.0], &SimOptions::default());
+    let e = |o: SimOptions| {
+        simulate(
+            &mut plant.clone(),
+            &mut paper_itc_ctrl(),
+            &nd,
+            &[0.0, 0.0],
+            &[0.0, 0.0],
+            &o,
+        )
+        .unwrap_err()
+        .to_string()
+    };
+    assert!(e(SimOptions {
+        t_end: -1.0,
+        ..Default::default()
+    })
+    .contains("t_end"));
+    assert!(e(SimOptions {
+        output_dt: 0.0,
+        ..Default::default()
+    })
+    .contains("output_dt"));
+    assert!(e(SimOptions {
+        tol: ptc::sim::integrate::Tolerances {
+            rtol: -1.0,
+            atol: 1e-10
+        },
+        ..Default::default()
+    })
+    .contains("rtol"));
+    assert!(e(SimOptions {
+        method: Method::Rk4 { h: 0.0 },
+        ..Default::default()
+    })
+    .contains("h"));
+    let r = simulate(
+        &mut plant,
+        &mut paper_itc_ctrl(),
+        &nd,
+        &[0.0],
+        &[0.0, 0.0],
+        &SimOptions::default(),
+    );
     assert!(r.unwrap_err().to_string().contains("q0"));
-    let r = simulate(&mut plant, &mut paper_itc_ctrl(), &nd, &[f64::NAN, 0.0], &[0.0, 0.0], &SimOptions::default());
+    let r = simulate(
+        &mut plant,
+        &mut paper_itc_ctrl(),
+        &nd,
+        &[f64::NAN, 0.0],
+        &[0.0, 0.0],
+        &SimOptions::default(),
+    );
     assert!(r.unwrap_err().to_string().contains("q0[0]"));
-    let r = simulate(&mut plant, &mut paper_itc_ctrl(), &NoDisturbance { n: 3 }, &[0.0, 0.0], &[0.0, 0.0], &SimOptions::default());
+    let r = simulate(
+        &mut plant,
+        &mut paper_itc_ctrl(),
+        &NoDisturbance { n: 3 },
+        &[0.0, 0.0],
+        &[0.0, 0.0],
+        &SimOptions::default(),
+    );
     assert!(r.unwrap_err().to_string().contains("disturbance"));
 }
 
@@ -270,7 +518,9 @@ fn disturbances() {
     // increments: sampled construction h·N(0, σ²); Wiener N(0, σ² h)
     let incr_std = |d: &PiecewiseLinear| {
         let v = d.values();
-        let inc: Vec<f64> = (1..d.times().len()).map(|k| v[2 * k] - v[2 * (k - 1)]).collect();
+        let inc: Vec<f64> = (1..d.times().len())
+            .map(|k| v[2 * k] - v[2 * (k - 1)])
+            .collect();
         (inc.iter().map(|x| x * x).sum::<f64>() / inc.len() as f64).sqrt()
     };
     let s = incr_std(&a);
@@ -292,13 +542,24 @@ fn disturbances() {
     p.eval(10.0, &mut out);
     assert_eq!(out, [4.0, 5.0]);
     assert_eq!(p.next_kink(0.5), Some(1.0));
-    let e = PiecewiseLinear::from_csv("t,d1,d2\n0,0,1\n1,x,3\n", 2).unwrap_err().to_string();
+    let e = PiecewiseLinear::from_csv("t,d1,d2\n0,0,1\n1,x,3\n", 2)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("line 3") && e.contains("column 2"), "{e}");
-    let e = PiecewiseLinear::from_csv("0,0\n", 2).unwrap_err().to_string();
+    let e = PiecewiseLinear::from_csv("0,0\n", 2)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("expected 3 columns"), "{e}");
-    let e = PiecewiseLinear::from_csv("0,0,0\n0,1,1\n", 2).unwrap_err().to_string();
+    let e = PiecewiseLinear::from_csv("0,0,0\n0,1,1\n", 2)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("increase"), "{e}");
-    assert!(integrated_noise(NoiseModel::Wiener, 2, -0.1, 0.01, 0.0, 1.0, 1).unwrap_err().to_string().contains("sigma"));
+    assert!(
+        integrated_noise(NoiseModel::Wiener, 2, -0.1, 0.01, 0.0, 1.0, 1)
+            .unwrap_err()
+            .to_string()
+            .contains("sigma")
+    );
     let s = Sinusoid::new(vec![1.0, 2.0], vec![1.0, 2.0], vec![0.0, 0.5]).unwrap();
     s.eval(1.0, &mut out);
     assert!((out[1] - 2.0 * (2.5f64).sin()).abs() < 1e-15);
