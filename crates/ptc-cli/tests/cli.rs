@@ -295,3 +295,51 @@ fn csv_disturbance_and_failure_keeps_the_trajectory() {
     let csv = std::fs::read_to_string(dir.join("f/itc-disturbed.csv")).unwrap();
     assert!(csv.lines().count() > 10);
 }
+
+#[test]
+fn model_prints_and_checks_against_a_reference() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reference");
+    let out = ptc()
+        .args(["model"])
+        .arg(root.join("panda.urdf"))
+        .arg("--check")
+        .arg(root.join("panda-pinocchio.json"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    for needle in [
+        "panda_joint1",
+        "revolute",
+        "prismatic",
+        "total mass",
+        "PASSED",
+    ] {
+        assert!(text.contains(needle), "missing {needle}: {text}");
+    }
+    // an impossible tolerance fails with a non-zero exit
+    let out = ptc()
+        .args(["model", "builtin:panda", "--tol", "1e-30", "--check"])
+        .arg(root.join("panda-pinocchio.json"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    // a malformed URDF is refused with a message naming the element
+    let dir = tmp("urdf");
+    let bad = std::fs::read_to_string(root.join("double_pendulum_simple.urdf"))
+        .unwrap()
+        .replacen("link=\"base_link\" />", "link=\"nowhere\" />", 1);
+    std::fs::write(dir.join("bad.urdf"), bad).unwrap();
+    let out = ptc()
+        .arg("model")
+        .arg(dir.join("bad.urdf"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("nowhere"), "{err}");
+}
