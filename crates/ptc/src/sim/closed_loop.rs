@@ -274,6 +274,9 @@ pub struct ClosedLoop<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
     d: Vec<f64>,
     tau: Vec<f64>,
     singular: bool,
+    /// `(t, y)` of the last evaluation of `u` and `d`, to reuse them at the same point.
+    last_t: f64,
+    last_y: Vec<f64>,
 }
 
 impl<'a, Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized>
@@ -301,6 +304,8 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?S
             d: vec![0.0; n],
             tau: vec![0.0; n],
             singular: false,
+            last_t: f64::NAN,
+            last_y: vec![f64::NAN; 2 * n],
         })
     }
 
@@ -310,11 +315,20 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?S
 
     /// Evaluates `u` and `d` at `(t, y)` into the internal buffers and returns them.
     pub fn inputs(&mut self, t: f64, y: &[f64]) -> (&[f64], &[f64]) {
-        let n = self.n();
-        self.controller
-            .torque_frozen(t, &y[..n], &y[n..], &mut self.u);
-        self.disturbance.eval(t, &mut self.d);
+        if t.to_bits() != self.last_t.to_bits() || y != &self.last_y[..] {
+            let n = self.n();
+            self.controller
+                .torque_frozen(t, &y[..n], &y[n..], &mut self.u);
+            self.disturbance.eval(t, &mut self.d);
+            self.last_t = t;
+            self.last_y.copy_from_slice(y);
+        }
         (&self.u, &self.d)
+    }
+
+    /// Forgets the last evaluation (the controller's state changed, e.g. a latched switch).
+    fn invalidate(&mut self) {
+        self.last_t = f64::NAN;
     }
 }
 
@@ -329,6 +343,8 @@ impl<Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized
         let (q, qd) = y.split_at(n);
         self.controller.torque_frozen(t, q, qd, &mut self.u);
         self.disturbance.eval(t, &mut self.d);
+        self.last_t = t;
+        self.last_y.copy_from_slice(y);
         for i in 0..n {
             self.tau[i] = self.u[i] + self.d[i];
         }
@@ -567,6 +583,7 @@ where
         // switching: latch, restart (and change method in Auto mode)
         if let Some(te) = event_time {
             sys.controller.latch_switch(te);
+            sys.invalidate();
             if opts.method == Method::Auto && !sel.active {
                 sel.start(te, opts.t_end);
                 stats += stepper.stats();
