@@ -1,25 +1,28 @@
 //! The control law and the dynamics do not allocate per call (counted with a global allocator).
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use ptc::control::*;
 use ptc::mapping::FractionalPolynomial;
 use ptc::plant::{EulerLagrange, ForwardDynamics, TwoLinkPaper, TwoLinkPlanar};
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // per thread: the test harness allocates on its own threads meanwhile
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
         System.alloc(l)
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         System.dealloc(p, l)
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, s: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
         System.realloc(p, l, s)
     }
 }
@@ -28,9 +31,9 @@ unsafe impl GlobalAlloc for Counting {
 static A: Counting = Counting;
 
 fn count<F: FnMut()>(mut f: F) -> usize {
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = ALLOCS.with(|c| c.get());
     f();
-    ALLOCS.load(Ordering::SeqCst) - before
+    ALLOCS.with(|c| c.get()) - before
 }
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
