@@ -12,6 +12,7 @@ mod computed_torque;
 mod corollaries;
 mod joint_limits;
 mod matrix;
+mod obstacles;
 mod pd_gravity;
 mod prescribed;
 mod switching;
@@ -20,6 +21,9 @@ pub use computed_torque::ComputedTorque;
 pub use corollaries::{FeedbackLinearizingPtc, GainScheduledPd};
 pub use joint_limits::{JointLimit, JointLimits};
 pub use matrix::check_negative_definite;
+pub use obstacles::{
+    closest_points_segments, link_by_name, LinkSegment, Obstacle, ObstacleAvoidance, ObstacleShape,
+};
 pub use pd_gravity::PdGravity;
 pub use prescribed::{ItcController, PrescribedTime};
 pub use switching::{Phase, SwitchClock, Switching};

@@ -9,12 +9,14 @@ use nalgebra::DMatrix;
 
 mod any;
 mod forward;
+mod kinematics;
 mod two_link_paper;
 mod two_link_planar;
 pub mod urdf;
 
 pub use any::AnyPlant;
 pub use forward::ForwardDynamics;
+pub use kinematics::Kinematics;
 pub use two_link_paper::TwoLinkPaper;
 pub use two_link_planar::{TwoLinkParams, TwoLinkPlanar};
 

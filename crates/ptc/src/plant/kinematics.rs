@@ -1,0 +1,255 @@
+//! World positions and point Jacobians of points fixed on a model's links, for workspace terms of
+//! an ITC such as obstacle avoidance ([`ObstacleAvoidance`](crate::control::ObstacleAvoidance)).
+//!
+//! Planar models are embedded in the world plane `z = 0` (their `x`–`y` plane), so every model
+//! answers in 3-D and its Jacobians are `3 × n`.
+
+use super::urdf::Robot;
+use super::{AnyPlant, TwoLinkPaper, TwoLinkPlanar};
+use nalgebra::{DMatrix, Isometry3, Translation3, UnitQuaternion, Vector3};
+
+/// Forward kinematics of points fixed on the links of a model.
+///
+/// Links are numbered `0..link_count()`; a point is given in the frame of its link. Methods take
+/// `&mut self` because models may cache their kinematics in a workspace; none allocates.
+///
+/// Methods panic when `q` does not have the model's dimension, `link ≥ link_count()` or `jac` is not
+/// `3 × dof` (validate link names once with [`Kinematics::link_index`]).
+pub trait Kinematics {
+    /// Number of links that points can be attached to.
+    fn link_count(&self) -> usize;
+    /// The name of link `link`.
+    fn link_name(&self, link: usize) -> &str;
+    /// The number of a link by name, `None` if there is no such link.
+    fn link_index(&self, name: &str) -> Option<usize> {
+        (0..self.link_count()).find(|&k| self.link_name(k) == name)
+    }
+    /// World pose of the frame of link `link` at `q`.
+    fn link_pose(&mut self, q: &[f64], link: usize) -> Isometry3<f64>;
+    /// Writes the `3 × n` Jacobian `∂x/∂q` of the world position `x` of `point` (in the frame of
+    /// `link`) into `jac` and returns `x`.
+    fn point_jacobian(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        jac: &mut DMatrix<f64>,
+    ) -> Vector3<f64>;
+    /// A natural end-effector point: its link and its position in that link's frame (the tip of
+    /// the last link of a planar arm; the origin of the last link of a URDF, or of its `*_tcp`
+    /// link when it has one). `None` for a model without links.
+    fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)>;
+}
+
+/// Pose of a frame rotated by `angle` about `z` with its origin at `(x, y, 0)`.
+fn planar_pose(x: f64, y: f64, angle: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(x, y, 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle),
+    )
+}
+
+/// Two-link planar kinematics with lengths `l1` (link 1) and angles measured from the `x` axis,
+/// `q2` relative to link 1. Link frames: origin at the link's joint, `x` along the link.
+fn two_link_pose(l1: f64, q: &[f64], link: usize) -> Isometry3<f64> {
+    match link {
+        0 => planar_pose(0.0, 0.0, q[0]),
+        1 => planar_pose(l1 * q[0].cos(), l1 * q[0].sin(), q[0] + q[1]),
+        _ => panic!("link {link} out of range (a two-link arm has links 0 and 1)"),
+    }
+}
+
+fn two_link_jacobian(
+    l1: f64,
+    q: &[f64],
+    link: usize,
+    point: &Vector3<f64>,
+    jac: &mut DMatrix<f64>,
+) -> Vector3<f64> {
+    assert!(
+        q.len() == 2 && jac.nrows() == 3 && jac.ncols() == 2,
+        "two-link arm: `q` must have 2 entries and `jac` be 3x2"
+    );
+    let x = two_link_pose(l1, q, link) * nalgebra::Point3::from(*point);
+    // Revolute joints about z: column j is z × (x − p_j), p_j the joint's position.
+    let (x0, y0) = (x.x, x.y);
+    jac.fill(0.0);
+    jac[(0, 0)] = -y0;
+    jac[(1, 0)] = x0;
+    if link == 1 {
+        let (ex, ey) = (l1 * q[0].cos(), l1 * q[0].sin());
+        jac[(0, 1)] = -(y0 - ey);
+        jac[(1, 1)] = x0 - ex;
+    }
+    x.coords
+}
+
+fn two_link_name(link: usize) -> &'static str {
+    match link {
+        0 => "link1",
+        1 => "link2",
+        _ => panic!("link {link} out of range (a two-link arm has links 0 and 1)"),
+    }
+}
+
+/// Links `link1` (0) and `link2` (1) in the plane `z = 0`; the end effector is the tip of link 2.
+impl Kinematics for TwoLinkPlanar {
+    fn link_count(&self) -> usize {
+        2
+    }
+    fn link_name(&self, link: usize) -> &str {
+        two_link_name(link)
+    }
+    fn link_pose(&mut self, q: &[f64], link: usize) -> Isometry3<f64> {
+        two_link_pose(self.params().l1, q, link)
+    }
+    fn point_jacobian(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        jac: &mut DMatrix<f64>,
+    ) -> Vector3<f64> {
+        two_link_jacobian(self.params().l1, q, link, point, jac)
+    }
+    fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
+        Some((1, Vector3::new(self.params().l2, 0.0, 0.0)))
+    }
+}
+
+/// The paper's printed model with the link lengths stated in Section IV-B (`l1 = l2 = 1 m`, angles
+/// from the horizontal): links `link1`, `link2` in the plane `z = 0`.
+impl Kinematics for TwoLinkPaper {
+    fn link_count(&self) -> usize {
+        2
+    }
+    fn link_name(&self, link: usize) -> &str {
+        two_link_name(link)
+    }
+    fn link_pose(&mut self, q: &[f64], link: usize) -> Isometry3<f64> {
+        two_link_pose(1.0, q, link)
+    }
+    fn point_jacobian(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        jac: &mut DMatrix<f64>,
+    ) -> Vector3<f64> {
+        two_link_jacobian(1.0, q, link, point, jac)
+    }
+    fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
+        Some((1, Vector3::new(1.0, 0.0, 0.0)))
+    }
+}
+
+/// Every URDF link (order of [`RobotModel::links`](super::urdf::RobotModel::links)).
+impl Kinematics for Robot {
+    fn link_count(&self) -> usize {
+        self.model().links().len()
+    }
+    fn link_name(&self, link: usize) -> &str {
+        &self.model().links()[link].name
+    }
+    fn link_index(&self, name: &str) -> Option<usize> {
+        self.model().link_index(name)
+    }
+    fn link_pose(&mut self, q: &[f64], link: usize) -> Isometry3<f64> {
+        Robot::link_pose(self, q, link)
+    }
+    fn point_jacobian(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        jac: &mut DMatrix<f64>,
+    ) -> Vector3<f64> {
+        Robot::point_jacobian(self, q, link, point, jac)
+    }
+    fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
+        let links = self.model().links();
+        let k = links
+            .iter()
+            .rposition(|l| l.name.ends_with("_tcp"))
+            .or_else(|| links.len().checked_sub(1))?;
+        Some((k, Vector3::zeros()))
+    }
+}
+
+impl Kinematics for AnyPlant {
+    fn link_count(&self) -> usize {
+        match self {
+            AnyPlant::Paper(p) => p.link_count(),
+            AnyPlant::Planar(p) => p.link_count(),
+            AnyPlant::Robot(p) => p.link_count(),
+        }
+    }
+    fn link_name(&self, link: usize) -> &str {
+        match self {
+            AnyPlant::Paper(p) => p.link_name(link),
+            AnyPlant::Planar(p) => p.link_name(link),
+            AnyPlant::Robot(p) => p.link_name(link),
+        }
+    }
+    fn link_index(&self, name: &str) -> Option<usize> {
+        match self {
+            AnyPlant::Paper(p) => p.link_index(name),
+            AnyPlant::Planar(p) => p.link_index(name),
+            AnyPlant::Robot(p) => Kinematics::link_index(&**p, name),
+        }
+    }
+    fn link_pose(&mut self, q: &[f64], link: usize) -> Isometry3<f64> {
+        match self {
+            AnyPlant::Paper(p) => p.link_pose(q, link),
+            AnyPlant::Planar(p) => p.link_pose(q, link),
+            AnyPlant::Robot(p) => Robot::link_pose(p, q, link),
+        }
+    }
+    fn point_jacobian(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        jac: &mut DMatrix<f64>,
+    ) -> Vector3<f64> {
+        match self {
+            AnyPlant::Paper(p) => Kinematics::point_jacobian(p, q, link, point, jac),
+            AnyPlant::Planar(p) => Kinematics::point_jacobian(p, q, link, point, jac),
+            AnyPlant::Robot(p) => Robot::point_jacobian(p, q, link, point, jac),
+        }
+    }
+    fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
+        match self {
+            AnyPlant::Paper(p) => p.end_effector_point(),
+            AnyPlant::Planar(p) => p.end_effector_point(),
+            AnyPlant::Robot(p) => p.end_effector_point(),
+        }
+    }
+}
+
+impl<T: Kinematics + ?Sized> Kinematics for Box<T> {
+    fn link_count(&self) -> usize {
+        (**self).link_count()
+    }
+    fn link_name(&self, link: usize) -> &str {
+        (**self).link_name(link)
+    }
+    fn link_index(&self, name: &str) -> Option<usize> {
+        (**self).link_index(name)
+    }
+    fn link_pose(&mut self, q: &[f64], link: usize) -> Isometry3<f64> {
+        (**self).link_pose(q, link)
+    }
+    fn point_jacobian(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        jac: &mut DMatrix<f64>,
+    ) -> Vector3<f64> {
+        (**self).point_jacobian(q, link, point, jac)
+    }
+    fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
+        (**self).end_effector_point()
+    }
+}
