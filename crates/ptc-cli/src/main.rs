@@ -5,6 +5,7 @@
 
 mod figures;
 mod model_cmd;
+mod obstacle_outputs;
 mod plot;
 mod robots;
 mod run;

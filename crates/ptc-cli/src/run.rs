@@ -365,6 +365,9 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     if !opts.quiet {
         print_report(sc, &summary, &opts.out);
     }
+    if !sc.itc.obstacles.is_empty() {
+        crate::obstacle_outputs::write(sc, &cases, &opts.out, opts.quiet)?;
+    }
     Ok(RunOutput { failures })
 }
 

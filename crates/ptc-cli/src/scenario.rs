@@ -13,6 +13,8 @@ use ptc::sim::{integrate::Tolerances, Method, SimOptions};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+use crate::obstacle_outputs::{EndEffectorSpec, LinkSegmentSpec, ObstacleSpec, UrdfLimitsSpec};
+
 /// A whole scenario.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -183,6 +185,19 @@ pub struct ItcSpec {
     /// Joint-limit potentials (eq. 37).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub joint_limits: Vec<JointLimitSpec>,
+    /// Eq. 37 for every joint with finite URDF limits (`{ rho, eta }`); entries of
+    /// `joint_limits` take precedence for their joints.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_limits_from_urdf: Option<UrdfLimitsSpec>,
+    /// Fixed obstacles (Khatib's repulsive potential through the Jacobian transpose).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<ObstacleSpec>,
+    /// The robot's geometry the obstacles act on: segments (capsules) fixed on links.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub link_segments: Vec<LinkSegmentSpec>,
+    /// The end effector whose path is written with obstacles (default: the model's tool point).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_effector: Option<EndEffectorSpec>,
 }
 
 /// ITC kinds.
@@ -471,10 +486,20 @@ impl Default for OutputSpec {
 }
 
 /// The built-in scenarios: name, TOML text.
-pub const BUILTIN: &[(&str, &str)] = &[(
-    "paper-fig2",
-    include_str!("../../../scenarios/paper-fig2.toml"),
-)];
+pub const BUILTIN: &[(&str, &str)] = &[
+    (
+        "paper-fig2",
+        include_str!("../../../scenarios/paper-fig2.toml"),
+    ),
+    (
+        "planar-obstacle",
+        include_str!("../../../scenarios/planar-obstacle.toml"),
+    ),
+    (
+        "panda-obstacle",
+        include_str!("../../../scenarios/panda-obstacle.toml"),
+    ),
+];
 
 impl Scenario {
     /// Parses TOML text; `origin` names the file in errors.
@@ -580,7 +605,18 @@ impl Scenario {
             ItcKind::Pd => terms.push(Box::new(PdGravity::new(p, d, &s.goal, false)?)),
             ItcKind::ComputedTorque => terms.push(Box::new(ComputedTorque::new(p, d, &s.goal)?)),
         }
-        if !s.joint_limits.is_empty() {
+        let needs_model = s.joint_limits_from_urdf.is_some() || !s.obstacles.is_empty();
+        let model = if needs_model {
+            Some(self.build_nominal()?)
+        } else {
+            None
+        };
+        let mut from_urdf = match (&s.joint_limits_from_urdf, &model) {
+            (Some(l), Some(m)) => crate::obstacle_outputs::joint_limits_from_urdf(m, l)
+                .context("in `joint_limits_from_urdf`")?,
+            _ => Vec::new(),
+        };
+        if !s.joint_limits.is_empty() || !from_urdf.is_empty() {
             let mut v = Vec::new();
             for (k, l) in s.joint_limits.iter().enumerate() {
                 if l.joint == 0 || l.joint > n {
@@ -597,7 +633,14 @@ impl Scenario {
                     eta: l.eta,
                 });
             }
+            from_urdf.retain(|u| !v.iter().any(|l| l.joint == u.joint));
+            v.extend(from_urdf);
             terms.push(Box::new(JointLimits::new(n, v)?));
+        }
+        if let Some(m) = &model {
+            if let Some(av) = crate::obstacle_outputs::build_avoidance(self, m)? {
+                terms.push(Box::new(av));
+            }
         }
         Ok(terms)
     }
