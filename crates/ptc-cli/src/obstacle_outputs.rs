@@ -9,8 +9,8 @@ use crate::run::CaseRun;
 use crate::scenario::Scenario;
 use anyhow::{bail, Context, Result};
 use nalgebra::Vector3;
-use ptc::control::{link_by_name, JointLimit, LinkSegment, Obstacle, ObstacleAvoidance};
 use ptc::control::ObstacleShape;
+use ptc::control::{link_by_name, JointLimit, LinkSegment, Obstacle, ObstacleAvoidance};
 use ptc::plant::{AnyPlant, EulerLagrange, Kinematics};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -439,71 +439,103 @@ fn figure(
             style: SeriesStyle::dashed(Color::DARK_GREEN, 1).labelled("switching τ − ε"),
         });
     }
-    let mut panels = Vec::new();
     let per_obstacle = k <= 2;
     let n_clear = if per_obstacle { k } else { 1 };
-    for j in 0..n_clear {
-        let mut p = Panel {
-            kind: PanelKind::Time,
-            title: if per_obstacle {
+    let clearance_of = |r: &[f64], j: usize| {
+        if per_obstacle {
+            r[j]
+        } else {
+            r.iter().copied().fold(f64::INFINITY, f64::min)
+        }
+    };
+    let kappa = sc.build_mapping().ok();
+    let t0p = sc.ptc_t0();
+    // Row 1: clearance over t; row 2: clearance over the ITC's time, the PTC drawn at
+    // s = t0 + κ(t − t0) before switching (Theorem 1: the same curve).
+    let mut clear_panels = Vec::new();
+    for retimed in [false, true] {
+        for j in 0..n_clear {
+            let what = if per_obstacle {
                 format!("clearance to obstacle {}", j + 1)
             } else {
                 "smallest clearance to the obstacles".into()
-            },
-            x_label: "t [s]".into(),
-            y_label: "clearance [m]".into(),
-            vlines: time_marks.clone(),
-            ..Default::default()
-        };
-        let infl = if per_obstacle {
-            av.obstacles()[j].influence
-        } else {
-            av.obstacles()
-                .iter()
-                .map(|o| o.influence)
-                .fold(0.0, f64::max)
-        };
-        p.hlines.push(Marker {
-            at: infl,
-            label: "ρ0".into(),
-            style: SeriesStyle::dashed(OBSTACLE, 1),
-        });
-        p.hlines.push(Marker {
-            at: 0.0,
-            label: "contact".into(),
-            style: SeriesStyle::solid(OBSTACLE, 1),
-        });
-        for (c, w) in &ws {
-            let y: Vec<f64> = w
-                .clearance
-                .iter()
-                .map(|r| {
-                    if per_obstacle {
-                        r[j]
-                    } else {
-                        r.iter().copied().fold(f64::INFINITY, f64::min)
-                    }
-                })
-                .collect();
-            p.series.push(Series {
-                t: w.t.clone(),
-                y,
-                style: style_of(c.controller == "ptc", c.disturbed),
+            };
+            let mut p = Panel {
+                kind: PanelKind::Time,
+                title: if retimed {
+                    format!("{what} in ITC time (PTC at s = κ(t))")
+                } else {
+                    what
+                },
+                x_label: if retimed {
+                    "ITC time s [s]".into()
+                } else {
+                    "t [s]".into()
+                },
+                y_label: "clearance [m]".into(),
+                vlines: if retimed {
+                    Vec::new()
+                } else {
+                    time_marks.clone()
+                },
+                ..Default::default()
+            };
+            let infl = if per_obstacle {
+                av.obstacles()[j].influence
+            } else {
+                av.obstacles()
+                    .iter()
+                    .map(|o| o.influence)
+                    .fold(0.0, f64::max)
+            };
+            p.hlines.push(Marker {
+                at: infl,
+                label: "ρ0".into(),
+                style: SeriesStyle::dashed(OBSTACLE, 1),
             });
+            p.hlines.push(Marker {
+                at: 0.0,
+                label: "contact".into(),
+                style: SeriesStyle::solid(OBSTACLE, 1),
+            });
+            for (c, w) in &ws {
+                let is_ptc = c.controller == "ptc";
+                let mut t = w.t.clone();
+                let mut y: Vec<f64> = w.clearance.iter().map(|r| clearance_of(r, j)).collect();
+                if retimed && is_ptc {
+                    let Some(kappa) = &kappa else { continue };
+                    let t_s = c.solution.t_switch.unwrap_or(tau_t);
+                    let keep = t.iter().take_while(|&&x| x < t_s).count();
+                    t.truncate(keep);
+                    y.truncate(keep);
+                    for x in t.iter_mut() {
+                        *x = t0p + kappa.kappa(*x - t0p);
+                    }
+                }
+                p.series.push(Series {
+                    t,
+                    y,
+                    style: style_of(is_ptc, c.disturbed),
+                });
+            }
+            let ymax = ws
+                .iter()
+                .flat_map(|(_, w)| w.clearance.iter().map(|r| clearance_of(r, j)))
+                .filter(|v| v.is_finite())
+                .fold(infl, f64::max);
+            p.y_range = Some((-0.05 * ymax, 1.08 * ymax));
+            let t_end = sc.simulation.t_end;
+            p.x_range = Some((sc.simulation.t0, t_end));
+            clear_panels.push(p);
         }
-        let ymax = ws
-            .iter()
-            .flat_map(|(_, w)| w.clearance.iter().flatten())
-            .copied()
-            .filter(|v| v.is_finite())
-            .fold(infl, f64::max);
-        p.y_range = Some((-0.05 * ymax, 1.08 * ymax));
-        panels.push(p);
     }
     let views: &[(usize, usize, &str)] = if planar {
         &[(0, 1, "end-effector path (x–y plane)")]
     } else {
-        &[(0, 1, "end-effector path, top view (x–y)"), (0, 2, "end-effector path, side view (x–z)")]
+        &[
+            (0, 1, "end-effector path, top view (x–y)"),
+            (0, 2, "end-effector path, side view (x–z)"),
+        ]
     };
     let axis = ["x [m]", "y [m]", "z [m]"];
     // The arm at the start and at the goal: every segment's world ends.
@@ -521,6 +553,7 @@ fn figure(
     let arm_start = arm_at(&sc.initial.q, model);
     let arm_goal = arm_at(&sc.itc.goal, model);
     let g = model.link_pose(&sc.itc.goal, ee.0) * nalgebra::Point3::from(ee.1);
+    let mut panels = Vec::new();
     for &(ix, iy, title) in views {
         let mut p = Panel {
             kind: PanelKind::Xy,
@@ -563,9 +596,12 @@ fn figure(
                 });
             }
         }
-        for (arm, label, width) in [
-            (&arm_start, "arm at start", 5),
-            (&arm_goal, "arm at goal", 5),
+        for (arm, style) in [
+            (
+                &arm_start,
+                SeriesStyle::solid(ARM, 5).labelled("arm at start (solid), at goal (dashed)"),
+            ),
+            (&arm_goal, SeriesStyle::dashed(ARM, 5)),
         ] {
             let mut t = Vec::new();
             let mut y = Vec::new();
@@ -573,19 +609,6 @@ fn figure(
                 t.extend([a[ix], b[ix], f64::NAN]);
                 y.extend([a[iy], b[iy], f64::NAN]);
             }
-            let style = if label == "arm at start" {
-                SeriesStyle::solid(ARM, width).labelled("arm at start / goal (link segments)")
-            } else {
-                SeriesStyle::dashed(ARM, width).labelled("arm at goal")
-            };
-            let style = SeriesStyle {
-                label: if label == "arm at start" {
-                    style.label
-                } else {
-                    None
-                },
-                ..style
-            };
             p.series.push(Series { t, y, style });
         }
         for (c, w) in &ws {
@@ -603,18 +626,64 @@ fn figure(
         });
         panels.push(p);
     }
-    let cols = panels.len();
+    let mut path_panels = Vec::new();
+    std::mem::swap(&mut path_panels, &mut panels);
+    if planar {
+        path_panels.push(joint_path_panel(sc, &ws));
+    }
+    // 2 × 2 (one obstacle): clearance over t | first path view, re-timed clearance | second view.
+    let half = clear_panels.len() / 2;
+    let cols = half + path_panels.len().div_ceil(2);
+    let mut grid: Vec<Panel> = Vec::new();
+    let mut paths = path_panels.into_iter();
+    let (top, bottom) = clear_panels.split_at(half);
+    grid.extend(top.iter().cloned());
+    grid.extend(paths.next());
+    grid.extend(bottom.iter().cloned());
+    grid.extend(paths.next());
     let mut fig = Figure {
         title: Some(format!(
             "{}: obstacle avoidance, ITC vs PTC (τ = {} s)",
             sc.name, sc.ptc.tau
         )),
-        rows: 1,
+        rows: 2,
         cols,
-        panels,
-        size: (700 * cols as u32, 700),
+        panels: grid,
+        size: (850 * cols as u32, 1500),
         ..Default::default()
     };
     fig.collect_legend();
     fig
+}
+
+/// The path in joint space (`q1`–`q2`, degrees): ITC and PTC overlaid.
+fn joint_path_panel(sc: &Scenario, ws: &[&(&CaseRun, Workspace)]) -> Panel {
+    let deg = 180.0 / std::f64::consts::PI;
+    let mut p = Panel {
+        kind: PanelKind::Xy,
+        title: "path in joint space".into(),
+        x_label: "q₁ [deg]".into(),
+        y_label: "q₂ [deg]".into(),
+        equal_aspect: true,
+        ..Default::default()
+    };
+    for (c, _) in ws {
+        let tr = &c.solution.trajectory;
+        if tr.n < 2 {
+            continue;
+        }
+        p.series.push(Series {
+            t: (0..tr.len()).map(|k| tr.q_at(k)[0] * deg).collect(),
+            y: (0..tr.len()).map(|k| tr.q_at(k)[1] * deg).collect(),
+            style: style_of(c.controller == "ptc", c.disturbed),
+        });
+    }
+    if sc.itc.goal.len() >= 2 {
+        p.series.push(Series {
+            t: vec![sc.itc.goal[0] * deg],
+            y: vec![sc.itc.goal[1] * deg],
+            style: SeriesStyle::solid(Color::DARK_RED, 8).labelled("goal"),
+        });
+    }
+    p
 }
