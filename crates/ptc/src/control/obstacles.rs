@@ -228,11 +228,13 @@ struct PairGeometry {
 }
 
 /// Khatib's obstacle-avoidance ITC term: `τ = Σ Jᵀ F` over obstacle–segment pairs, with
-/// `F = η (1/ρ − 1/ρ0)/ρ² n` inside the influence distance (see the [module docs](self)).
+/// `F = η (1/ρ − 1/ρ0)/ρ² n = −∇U`, `U = ½ η (1/ρ − 1/ρ0)²` inside the influence distance `ρ0`,
+/// `ρ` the clearance between the obstacle and each [`LinkSegment`] (closest points).
 ///
-/// Add it to a stabilising ITC, e.g. `PdGravity::…​.plus(JointLimits…).plus(ObstacleAvoidance…)`
-/// (eq. 36 with a workspace potential). Position-only, so the prescribed-time transform needs no
-/// special treatment and the PTC's path equals the ITC's (Theorem 1, item 5). Evaluation does not
+/// Add it to a stabilising ITC, e.g. `pd.plus(limits).plus(avoidance)` with
+/// [`PdGravity`](super::PdGravity) and [`JointLimits`](super::JointLimits) (eq. 36 with a
+/// workspace potential). Position-only, so the prescribed-time transform needs no special
+/// treatment and the PTC's path equals the ITC's (Theorem 1, item 5). Evaluation does not
 /// allocate (the Jacobian and the world segments are preallocated).
 #[derive(Debug, Clone)]
 pub struct ObstacleAvoidance {
