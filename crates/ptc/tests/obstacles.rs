@@ -59,11 +59,6 @@ fn panda() -> Robot {
     Robot::new(m)
 }
 
-fn panda9() -> Robot {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../reference/panda.urdf");
-    Robot::from_urdf_file(path).unwrap()
-}
-
 /// The capsules of `scenarios/panda-obstacle.toml`.
 fn panda_segments<K: Kinematics>(r: &K) -> Vec<LinkSegment> {
     let l = |n: &str| r.link_index(n).unwrap();
@@ -468,7 +463,6 @@ fn obstacle_ptc_does_not_allocate() {
         }
     });
     assert_eq!(n, 0);
-    let _ = panda9();
 }
 
 // ---------------------------------------------------------------- the scenarios
