@@ -564,3 +564,33 @@ fn disturbances() {
     s.eval(1.0, &mut out);
     assert!((out[1] - 2.0 * (2.5f64).sin()).abs() < 1e-15);
 }
+
+/// A switching time and a disturbance sample instant one rounding error apart (2 − 0.1 = 1.9 and
+/// 190 × 0.01 = 1.9000000000000001) are one stop, not a step of 1e-16 s.
+#[test]
+fn stops_one_rounding_error_apart_are_merged() {
+    assert_ne!(2.0 - 0.1, 190.0 * 0.01);
+    let kappa = FractionalPolynomial::new(2.0, &[(2.0, 1.0, 1.0)]).unwrap();
+    let ct = ComputedTorque::diagonal(&[-4.0, -4.0], &[-4.0, -4.0], &[1.0, 0.0]).unwrap();
+    let mut ptc =
+        PrescribedTime::new(TwoLinkPlanar::paper(), ct, kappa, 0.0, Switching::time(0.1)).unwrap();
+    let d = integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 3.0, 1).unwrap();
+    for method in [Method::Auto, Method::Dopri5, Method::Rodas4] {
+        let o = SimOptions {
+            t_end: 3.0,
+            method,
+            ..Default::default()
+        };
+        let sol = simulate(
+            &mut TwoLinkPlanar::paper(),
+            &mut ptc,
+            &d,
+            &[0.0, 0.0],
+            &[0.0, 0.0],
+            &o,
+        )
+        .unwrap();
+        assert_eq!(sol.status, Status::Completed, "{method:?}");
+        assert_eq!(*sol.trajectory.t.last().unwrap(), 3.0);
+    }
+}

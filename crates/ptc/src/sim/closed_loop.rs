@@ -471,27 +471,36 @@ where
     let mut kinks = [0.0; 2];
     'outer: while stepper.t() < opts.t_end {
         let t = stepper.t();
-        // the next stop: the end, the controller's kinks, the disturbance's next sample instant
+        // The next stop: the end, the controller's kinks, the disturbance's next sample instant.
+        // Stops within `tol` of `t` count as reached, so that two instants one rounding error apart
+        // (a switching time and a sample instant, say) do not force a step of 1e-16 s.
+        let tol = 1e-12 * t.abs().max(1.0);
         let mut stop = opts.t_end;
-        if sel.active && sel.window_end > t && sel.window_end < stop {
-            stop = sel.window_end;
+        let mut consider = |x: f64| {
+            if x > t + tol && x < stop {
+                stop = x;
+            }
+        };
+        if sel.active {
+            consider(sel.window_end);
         }
         let k = sys.controller.kinks(&mut kinks);
         for &kt in &kinks[..k] {
-            if kt > t && kt < stop {
-                stop = kt;
-            }
+            consider(kt);
         }
-        if let Some(kt) = sys.disturbance.next_kink(t) {
-            if kt > t && kt < stop {
-                stop = kt;
+        let mut next = sys.disturbance.next_kink(t);
+        while let Some(kt) = next {
+            if kt > t + tol {
+                break;
             }
+            next = sys.disturbance.next_kink(kt);
         }
-        // a stop closer than round-off to t is skipped
-        if stop - t <= 4.0 * f64::EPSILON * t.abs().max(1.0) {
-            stop = (t + 8.0 * f64::EPSILON * t.abs().max(1.0))
-                .min(opts.t_end)
-                .max(stop);
+        if let Some(kt) = next {
+            consider(kt);
+        }
+        if stop - t <= tol {
+            // t_end itself is within round-off: done
+            break;
         }
         let event_before = sys
             .controller
@@ -607,6 +616,14 @@ where
                 stepper = make_stepper(opts.method, stiff, dim, opts)?;
                 stepper.reset(&mut sys, t_new, &ybuf);
             }
+        }
+    }
+    if status == Status::Completed {
+        // output instants within round-off of the end of the run
+        let y = stepper.y().to_vec();
+        while next_out < grid.len() {
+            record(&mut sys, grid[next_out], &y, &mut traj, &mut max_u);
+            next_out += 1;
         }
     }
     stats += stepper.stats();
