@@ -648,7 +648,7 @@ fn planar_obstacle_ptc_follows_the_itc_path_and_avoids_the_disc() {
 fn panda_obstacle_ptc_follows_the_itc_path_and_avoids_the_sphere() {
     let q0 = [-0.9, 0.3, 0.0, -1.8, 0.0, 2.1, 0.785];
     let goal = [0.9, 0.2, 0.1, -1.9, 0.1, 2.2, 0.6];
-    let (tau, eps) = (2.0, 0.125);
+    let (tau, eps) = (2.0, 0.1);
     let kappa = FractionalPolynomial::new(tau, &[(tau, 1.0, 1.0)]).unwrap();
     let t_s = tau - eps;
     let mut r = panda();
