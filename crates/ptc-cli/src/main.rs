@@ -3,6 +3,7 @@
 //! A thin shell over the `ptc` library: scenario files (TOML), simulations, Monte Carlo studies,
 //! figures, design tools and robot models.
 
+mod design_cmd;
 mod figures;
 mod model_cmd;
 mod plot;
@@ -72,6 +73,39 @@ enum Command {
         /// Largest relative error accepted by --check.
         #[arg(long, default_value_t = 1e-9)]
         tol: f64,
+    },
+    /// Design the PTC by the paper's Algorithm 1 for a scenario's nominal model and ITC: print a
+    /// report of every step and write a scenario with the designed PTC that `ptc run` accepts.
+    ///
+    /// Exits non-zero, saying why with the numbers, when the linearised ITC is not Hurwitz, when
+    /// no candidate time-scale function satisfies Assumption 1, or when the torque limit is below
+    /// what any ε allows.
+    Design {
+        /// Scenario file (TOML), or the name of a built-in scenario.
+        scenario: String,
+        /// Prescribed time τ (s); the scenario's if absent.
+        #[arg(long)]
+        tau: Option<f64>,
+        /// Largest torque |u_i| (N·m, per joint) the PTC may need before switching; ε is the
+        /// smallest that keeps the predicted peak under it.
+        #[arg(long)]
+        torque_limit: Option<f64>,
+        /// Accuracy ‖[q − q_d; q̇]‖ at which the gains stop growing (becomes σ).
+        #[arg(long)]
+        accuracy: Option<f64>,
+        /// Where to write the designed scenario (default: ptc-out/<name>-designed.toml).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Predict the PTC of a scenario from one simulation of its nominal ITC (Theorem 3) with the
+    /// torque bound of the Remark after Theorem 3, and compare with a direct PTC simulation:
+    /// CSV files, assess.json and a plot.
+    Assess {
+        /// Scenario file (TOML), or the name of a built-in scenario.
+        scenario: String,
+        /// Output directory (default: ptc-out/<scenario name>/assess).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -168,6 +202,31 @@ fn real_main() -> Result<std::process::ExitCode> {
                         .join(", ")
                 ),
             }
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+        Command::Design {
+            scenario,
+            tau,
+            torque_limit,
+            accuracy,
+            out,
+        } => {
+            let sc = load_scenario(Some(&scenario))?;
+            design_cmd::design(
+                &sc,
+                &design_cmd::DesignArgs {
+                    tau,
+                    torque_limit,
+                    accuracy,
+                    out,
+                },
+            )?;
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+        Command::Assess { scenario, out } => {
+            let sc = load_scenario(Some(&scenario))?;
+            let out = out.unwrap_or_else(|| PathBuf::from("ptc-out").join(&sc.name).join("assess"));
+            design_cmd::assess_cmd(&sc, &out)?;
             Ok(std::process::ExitCode::SUCCESS)
         }
         Command::Model { urdf, check, tol } => {

@@ -471,10 +471,16 @@ impl Default for OutputSpec {
 }
 
 /// The built-in scenarios: name, TOML text.
-pub const BUILTIN: &[(&str, &str)] = &[(
-    "paper-fig2",
-    include_str!("../../../scenarios/paper-fig2.toml"),
-)];
+pub const BUILTIN: &[(&str, &str)] = &[
+    (
+        "paper-fig2",
+        include_str!("../../../scenarios/paper-fig2.toml"),
+    ),
+    (
+        "textbook-fl",
+        include_str!("../../../scenarios/textbook-fl.toml"),
+    ),
+];
 
 impl Scenario {
     /// Parses TOML text; `origin` names the file in errors.
@@ -485,6 +491,11 @@ impl Scenario {
         s.validate()
             .with_context(|| format!("in scenario file {origin}"))?;
         Ok(s)
+    }
+
+    /// The scenario as TOML text (the format [`Scenario::from_toml`] reads).
+    pub fn to_toml(&self) -> Result<String> {
+        toml::to_string(self).context("cannot write the scenario as TOML")
     }
 
     /// Reads a scenario file.

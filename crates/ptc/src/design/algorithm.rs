@@ -227,7 +227,7 @@ impl DesignReport {
 }
 
 fn fmt_complex(l: &nalgebra::Complex<f64>) -> String {
-    if l.im.abs() < 1e-12 * l.re.abs().max(1.0) {
+    if l.im.abs() < 1e-7 * l.norm().max(1.0) {
         format!("{:.6}", l.re)
     } else {
         format!(
@@ -373,7 +373,17 @@ fn epsilon_for_gain(kappa: &dyn TimeScale, k_max: f64) -> f64 {
             break;
         }
     }
-    (tau - lo).max(1e-9 * tau)
+    round_up(tau - lo).max(1e-9 * tau)
+}
+
+/// Rounds `x > 0` up to 6 significant digits (a readable `ε`; rounding up only lowers the gains),
+/// ignoring a relative excess below `1e-9` (bisection noise).
+fn round_up(x: f64) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return x;
+    }
+    let p = 10f64.powi(5 - x.log10().floor() as i32);
+    (x * p * (1.0 - 1e-9)).ceil() / p
 }
 
 fn grid(t0: f64, len: f64, points: usize) -> Vec<f64> {
@@ -628,6 +638,21 @@ where
         kappa.kappa_dot(tau - eps)
     );
     if let Some(limit) = opts.torque_limit {
+        let too_low = |p: &Assessment, k: usize| {
+            let u0 = row_max(&p.u, n, 0);
+            let uk = row_max(&p.u, n, k);
+            Error::param(
+                "torque_limit",
+                limit,
+                format!(
+                    "≥ {:.6} N·m: the predicted PTC torque is already {uk:.6} N·m at t = {:.6} s, at the start \
+                     (the ITC's own torque max_i |f_i(q̇0, q0)| at t0 is {u0:.6} N·m), so no ε in (0, τ) keeps the \
+                     predicted peak below the limit",
+                    u0.max(uk),
+                    p.s[k]
+                ),
+            )
+        };
         let mut ok = false;
         for _ in 0..8 {
             let first_over = (0..predicted.len()).find(|&k| row_max(&predicted.u, n, k) > limit);
@@ -636,21 +661,13 @@ where
                     ok = true;
                     break;
                 }
-                Some(0) => {
-                    return Err(Error::param(
-                        "torque_limit",
-                        limit,
-                        format!(
-                            "≥ {:.6} N·m: the PTC starts with the ITC's torque max_i |f_i(q̇0, q0)| = {:.6} N·m at t = t0, \
-                             so no ε in (0, τ) keeps the predicted peak below the limit",
-                            row_max(&predicted.u, n, 0),
-                            row_max(&predicted.u, n, 0)
-                        ),
-                    ));
-                }
+                Some(k) if k <= 1 => return Err(too_low(&predicted, k)),
                 Some(k) => {
                     let s_ok = predicted.s[k - 1] - t0;
-                    eps = tau - s_ok;
+                    eps = round_up(tau - s_ok).min(tau - s_ok + 1e-6 * tau);
+                    if eps >= tau {
+                        return Err(too_low(&predicted, k));
+                    }
                     predicted = run(&mut itc, eps)?;
                 }
             }
