@@ -319,6 +319,13 @@ pub fn assess_cmd(sc: &Scenario, out: &Path) -> Result<AssessSummary> {
     let n = model.dof();
     let kappa = sc.build_mapping().context("in [ptc.mapping]")?;
     let t0 = sc.ptc_t0();
+    if t0 != sc.simulation.t0 {
+        anyhow::bail!(
+            "`ptc assess` needs the PTC to start with the simulation (ptc.t0 = {t0} s, simulation.t0 = {} s): \
+             Theorem 3 maps the initial state at t0",
+            sc.simulation.t0
+        );
+    }
     let sw = sc.switching();
     // direct PTC simulation on the nominal model
     let mut opts = sc.sim_options()?;
