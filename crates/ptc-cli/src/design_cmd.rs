@@ -136,10 +136,55 @@ pub fn design(sc: &Scenario, args: &DesignArgs) -> Result<PathBuf> {
     std::fs::write(&out, header + &text)
         .with_context(|| format!("cannot write {}", out.display()))?;
     // the written file must load
-    Scenario::from_file(&out)
+    let loaded = Scenario::from_file(&out)
         .with_context(|| format!("the designed scenario {} does not load", out.display()))?;
+    post_switch_check(&loaded, &report, args.torque_limit)?;
     println!("designed scenario written to {}", out.display());
     Ok(out)
+}
+
+/// Simulates the designed PTC on the nominal model over the scenario's horizon and prints its peak
+/// torque before and after the switch: the prediction covers only the time before it (after it
+/// the gains are frozen and Theorem 3's mapping no longer holds).
+fn post_switch_check(sc: &Scenario, r: &DesignReport, limit: Option<f64>) -> Result<()> {
+    let model = sc.build_nominal()?;
+    let n = model.dof();
+    let mut plant = model.clone();
+    let mut ctrl = sc.build_controller(true)?;
+    let mut opts = sc.sim_options()?;
+    opts.tol = DESIGN_TOLERANCES;
+    opts.t_end = opts.t_end.max(sc.ptc_t0() + sc.ptc.tau);
+    let sol = simulate(
+        &mut plant,
+        &mut ctrl,
+        &NoDisturbance { n },
+        &sc.initial.q,
+        &sc.initial.dq,
+        &opts,
+    )?;
+    let ts = sol.t_switch.or(r.t_switch()).unwrap_or(f64::INFINITY);
+    let tr = &sol.trajectory;
+    let (mut before, mut after) = (0.0f64, 0.0f64);
+    for k in 0..tr.len() {
+        let m = tr.u_at(k).iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        if tr.t[k] <= ts {
+            before = before.max(m);
+        } else {
+            after = after.max(m);
+        }
+    }
+    println!(
+        "check   designed PTC simulated on the nominal model to t = {} s: peak torque {before:.6} N·m before the switch, \
+         {after:.6} N·m after it (frozen gains, not predicted)",
+        opts.t_end
+    );
+    if let Some(u) = limit.filter(|&u| after > u) {
+        println!(
+            "warning: after the switch the frozen-gain PTC needs {after:.6} N·m > the torque limit {u} N·m; \
+             the limit is only guaranteed before the switch"
+        );
+    }
+    Ok(())
 }
 
 /// What `ptc assess` measured.

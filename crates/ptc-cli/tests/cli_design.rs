@@ -107,6 +107,11 @@ fn design_with_options_round_trips() {
     assert!(out.status.success(), "{stdout}");
     assert!(stdout.contains("family search"), "{stdout}");
     assert!(stdout.contains("torque limit 45 N·m"), "{stdout}");
+    // the frozen-gain phase after the switch is checked by simulation, and it needs more
+    assert!(
+        stdout.contains("after the switch the frozen-gain PTC needs"),
+        "{stdout}"
+    );
     let v: toml::Value = toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
     assert_eq!(v["ptc"]["tau"].as_float(), Some(1.0));
     assert_eq!(v["ptc"]["switching"]["sigma"].as_float(), Some(1e-5));
