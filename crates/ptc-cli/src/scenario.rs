@@ -499,6 +499,10 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "panda-obstacle",
         include_str!("../../../scenarios/panda-obstacle.toml"),
     ),
+    (
+        "textbook-fl",
+        include_str!("../../../scenarios/textbook-fl.toml"),
+    ),
 ];
 
 impl Scenario {
@@ -510,6 +514,11 @@ impl Scenario {
         s.validate()
             .with_context(|| format!("in scenario file {origin}"))?;
         Ok(s)
+    }
+
+    /// The scenario as TOML text (the format [`Scenario::from_toml`] reads).
+    pub fn to_toml(&self) -> Result<String> {
+        toml::to_string(self).context("cannot write the scenario as TOML")
     }
 
     /// Reads a scenario file.
