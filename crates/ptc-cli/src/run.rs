@@ -43,7 +43,16 @@ impl CaseRun {
 }
 
 /// Runs one case.
-pub fn run_case(sc: &Scenario, ptc: bool, disturbed: bool, seed: u64) -> Result<(Solution, f64)> {
+///
+/// With `full_output = false` only `t0`, the switching time, `t0 + τ` and the end are recorded (Monte
+/// Carlo runs that are neither written nor drawn).
+pub fn run_case(
+    sc: &Scenario,
+    ptc: bool,
+    disturbed: bool,
+    seed: u64,
+    full_output: bool,
+) -> Result<(Solution, f64)> {
     let mut plant = sc.build_plant()?;
     let mut ctrl = sc.build_controller(ptc)?;
     let dist: Box<dyn ptc::sim::disturbance::Disturbance> = if disturbed {
@@ -53,7 +62,10 @@ pub fn run_case(sc: &Scenario, ptc: bool, disturbed: bool, seed: u64) -> Result<
             n: sc.initial.q.len(),
         })
     };
-    let opts = sc.sim_options()?;
+    let mut opts = sc.sim_options()?;
+    if !full_output {
+        opts.output_dt = opts.t_end - opts.t0;
+    }
     let start = Instant::now();
     let sol = simulate(
         &mut plant,
@@ -227,11 +239,9 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
         .par_iter()
         .map(|&(p, disturbed, index)| {
             let seed = index.map(|i| run_seed(sc.monte_carlo.seed, i as u64));
-            let r = run_case(sc, p, disturbed, seed.unwrap_or(0)).map(|(mut solution, wall)| {
-                // keep full trajectories only where they are written or drawn
-                if index.is_some_and(|i| i >= keep) {
-                    solution.trajectory = thin(&solution.trajectory, sc);
-                }
+            // full trajectories only where they are written or drawn
+            let full = !index.is_some_and(|i| i >= keep);
+            let r = run_case(sc, p, disturbed, seed.unwrap_or(0), full).map(|(solution, wall)| {
                 CaseRun {
                     controller: if p { "ptc" } else { "itc" },
                     disturbed,
@@ -369,30 +379,6 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
         crate::obstacle_outputs::write(sc, &cases, &opts.out, opts.quiet)?;
     }
     Ok(RunOutput { failures })
-}
-
-/// Keeps only the samples at the switching time, `τ` and the end (Monte Carlo runs not drawn).
-fn thin(tr: &Trajectory, sc: &Scenario) -> Trajectory {
-    let t0p = sc.ptc_t0();
-    let mut keep: Vec<f64> = vec![t0p + sc.ptc.tau];
-    if let Some(e) = sc.ptc.switching.epsilon {
-        keep.push(t0p + sc.ptc.tau - e);
-    }
-    let mut out = Trajectory {
-        n: tr.n,
-        ..Default::default()
-    };
-    let last = tr.len().saturating_sub(1);
-    for k in 0..tr.len() {
-        if k == 0 || k == last || keep.iter().any(|&t| (tr.t[k] - t).abs() <= 1e-9) {
-            out.t.push(tr.t[k]);
-            out.q.extend_from_slice(tr.q_at(k));
-            out.qd.extend_from_slice(tr.qd_at(k));
-            out.u.extend_from_slice(tr.u_at(k));
-            out.d.extend_from_slice(tr.d_at(k));
-        }
-    }
-    out
 }
 
 /// Writes `t,q1..qn,dq1..dqn,u1..un,d1..dn`.

@@ -138,6 +138,12 @@ impl Trajectory {
             ..Default::default()
         }
     }
+    fn reserve(&mut self, samples: usize) {
+        self.t.reserve(samples);
+        for v in [&mut self.q, &mut self.qd, &mut self.u, &mut self.d] {
+            v.reserve(samples * self.n);
+        }
+    }
     fn push(&mut self, t: f64, y: &[f64], u: &[f64], d: &[f64]) {
         self.t.push(t);
         self.q.extend_from_slice(&y[..self.n]);
@@ -444,6 +450,7 @@ where
 
     let grid = output_grid(opts);
     let mut next_out = 0usize;
+    traj.reserve(grid.len());
 
     let record = |sys: &mut ClosedLoop<Pl, C, D>,
                   t: f64,
