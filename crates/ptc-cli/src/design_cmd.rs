@@ -26,6 +26,8 @@ pub struct DesignArgs {
     pub accuracy: Option<f64>,
     /// Where the designed scenario is written.
     pub out: Option<PathBuf>,
+    /// Horizon of the ITC run on which Assumption 1 is checked (s); automatic if absent.
+    pub itc_horizon: Option<f64>,
 }
 
 /// The scenario's mapping spec for a designed time-scale function.
@@ -53,6 +55,7 @@ pub fn mapping_spec(m: &MappingChoice) -> MappingSpec {
 pub fn design_options(sc: &Scenario, args: &DesignArgs) -> Result<DesignOptions> {
     let tau = args.tau.unwrap_or(sc.ptc.tau);
     let mut o = DesignOptions::new(tau);
+    o.itc_horizon = args.itc_horizon;
     o.t0 = sc.ptc_t0();
     o.torque_limit = args.torque_limit;
     o.accuracy = args.accuracy;

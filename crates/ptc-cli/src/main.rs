@@ -97,6 +97,10 @@ enum Command {
         /// Where to write the designed scenario (default: ptc-out/<name>-designed.toml).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Horizon (s) of the ITC run on which Assumption 1 is checked (default: from the
+        /// linearisation's slowest eigenvalue).
+        #[arg(long)]
+        itc_horizon: Option<f64>,
     },
     /// Predict the PTC of a scenario from one simulation of its nominal ITC (Theorem 3) with the
     /// torque bound of the Remark after Theorem 3, and compare with a direct PTC simulation:
@@ -211,6 +215,7 @@ fn real_main() -> Result<std::process::ExitCode> {
             torque_limit,
             accuracy,
             out,
+            itc_horizon,
         } => {
             let sc = load_scenario(Some(&scenario))?;
             design_cmd::design(
@@ -220,6 +225,7 @@ fn real_main() -> Result<std::process::ExitCode> {
                     torque_limit,
                     accuracy,
                     out,
+                    itc_horizon,
                 },
             )?;
             Ok(std::process::ExitCode::SUCCESS)

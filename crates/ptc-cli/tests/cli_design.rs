@@ -228,3 +228,33 @@ fn assess_writes_prediction_and_matches_simulation() {
     let png = image::open(dir.join("assess.png")).unwrap();
     assert!(png.width() > 1000);
 }
+
+#[test]
+fn design_fails_when_no_candidate_satisfies_assumption1_on_the_horizon() {
+    let dir = tmp("assumption1");
+    let out = ptc()
+        .args(["scenario", "show", "paper-fig2"])
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8(out.stdout)
+            .unwrap()
+            .replacen("dq = [0.0, 0.0]", "dq = [20.0, 20.0]", 1);
+    let file = dir.join("fast.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = ptc()
+        .arg("design")
+        .arg(&file)
+        .args(["--itc-horizon", "2", "--out"])
+        .arg(dir.join("d.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("Assumption 1") && err.contains("no candidate"),
+        "{err}"
+    );
+    assert!(err.contains("‖q̇‖ =") && err.contains("ratio"), "{err}");
+    assert!(!dir.join("d.toml").exists());
+}
