@@ -13,18 +13,15 @@
 //! the line; empty series are ignored; a lone point is drawn as a dot;
 //! everything is clipped to the panel's axis ranges.
 
-// The CLI subcommands that use this module are being written separately.
-#![allow(dead_code)]
-
 mod fig2;
 pub mod font;
 pub mod geom;
 mod render;
 
-#[allow(unused_imports)] // until the CLI subcommands use them
 pub use fig2::{fig2, Fig2Case};
-#[allow(unused_imports)]
-pub use render::{render, render_png, render_rgb, render_svg};
+pub use render::render;
+#[cfg(test)]
+pub use render::{render_rgb, render_svg};
 
 /// An sRGB colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

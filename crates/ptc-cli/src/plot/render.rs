@@ -53,6 +53,7 @@ pub fn render_svg(fig: &Figure, path: &Path) -> anyhow::Result<()> {
 
 /// Renders `fig` into memory: returns the RGB bytes (3 per pixel, row by
 /// row) and the `(width, height)` they cover.
+#[cfg_attr(not(test), allow(dead_code))] // drawing in memory: used by the tests
 pub fn render_rgb(fig: &Figure) -> anyhow::Result<(Vec<u8>, (u32, u32))> {
     font::ensure_registered()?;
     let (w, h) = size_of(fig);
