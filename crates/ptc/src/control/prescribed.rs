@@ -44,7 +44,7 @@ pub struct PrescribedTime<P, F, K> {
 
 impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
     /// Builds the PTC. Checks that the model and the ITC have the same number of degrees of
-    /// freedom, that `κ` is class K1 with the same `τ` as... (its own `τ` is the horizon), that `t0`
+    /// freedom, that `κ` is class K1 (Definition 1.2; its `τ` is the PTC's horizon), that `t0`
     /// is finite and that the switching parameters are admissible (`ε ∈ (0, τ)`, `σ ≥ 0`; state
     /// switching needs an ITC with a goal).
     pub fn new(model: P, itc: F, kappa: K, t0: f64, switching: Switching) -> Result<Self> {
