@@ -240,7 +240,7 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
         .map(|&(p, disturbed, index)| {
             let seed = index.map(|i| run_seed(sc.monte_carlo.seed, i as u64));
             // full trajectories only where they are written or drawn
-            let full = !index.is_some_and(|i| i >= keep);
+            let full = index.is_none_or(|i| i < keep);
             let r = run_case(sc, p, disturbed, seed.unwrap_or(0), full).map(|(solution, wall)| {
                 CaseRun {
                     controller: if p { "ptc" } else { "itc" },

@@ -489,7 +489,7 @@ fn pixel_runs<DB: DrawingBackend>(
     let mut kept: Vec<((f64, f64), (i32, i32))> = Vec::with_capacity(piece.len());
     for &p in piece {
         let b = chart.backend_coord(&p);
-        if kept.last().map_or(true, |k| k.1 != b) {
+        if kept.last().is_none_or(|k| k.1 != b) {
             kept.push((p, b));
         }
     }

@@ -212,7 +212,7 @@ where
         .collect();
     if let Some(end) = t_time {
         let reaches = s_grid.last().is_some_and(|&s| s - t0 >= end);
-        if reaches && ds.last().map_or(true, |&d| d < end) {
+        if reaches && ds.last().is_none_or(|&d| d < end) {
             ds.push(end);
         }
     }
@@ -284,7 +284,7 @@ where
             + qd_p.iter().map(|v| v * v).sum::<f64>())
         .sqrt();
         if let Some(sigma) = switching.sigma {
-            if err < sigma && t_time.map_or(true, |end| ds[k] < end) {
+            if err < sigma && t_time.is_none_or(|end| ds[k] < end) {
                 let ts = match a.error_norm.last() {
                     Some(&prev) if k > 0 && prev > err => {
                         let w = ((prev - sigma) / (prev - err)).clamp(0.0, 1.0);

@@ -36,7 +36,7 @@ pub struct Linearization {
 impl Linearization {
     /// Wraps a known state matrix (square, finite), e.g. Corollary 2's.
     pub fn from_matrix(q: DMatrix<f64>, method: LinearizationMethod) -> Result<Self> {
-        if q.nrows() != q.ncols() || q.nrows() == 0 || q.nrows() % 2 != 0 {
+        if q.nrows() != q.ncols() || q.nrows() == 0 || !q.nrows().is_multiple_of(2) {
             return Err(Error::dim(
                 format!(
                     "Q (rows×cols = {}×{}, must be 2n × 2n)",
