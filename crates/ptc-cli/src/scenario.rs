@@ -367,7 +367,8 @@ pub struct SimSpec {
     pub t0: f64,
     /// End time (s).
     pub t_end: f64,
-    /// `auto` (Dormand–Prince, then Rodas4 after switching), `dopri5`, `rodas4` or `rk4`.
+    /// `auto` (Dormand–Prince, then `exprb32` after switching, handing over to Rodas4 or
+    /// Dormand–Prince when cheaper), `dopri5`, `rodas4`, `exprb32` or `rk4`.
     #[serde(default = "default_method")]
     pub method: String,
     /// Relative tolerance.
@@ -789,13 +790,16 @@ impl Scenario {
             "auto" => Method::Auto,
             "dopri5" => Method::Dopri5,
             "rodas4" => Method::Rodas4,
+            "exprb32" => Method::Exprb32,
             "rk4" => Method::Rk4 {
                 h: s.h.ok_or_else(|| {
                     anyhow::anyhow!("`h` (the fixed step, s) is required with method = \"rk4\"")
                 })?,
             },
             m => {
-                bail!("`method` = \"{m}\" is not one of \"auto\", \"dopri5\", \"rodas4\", \"rk4\"")
+                bail!(
+                    "`method` = \"{m}\" is not one of \"auto\", \"dopri5\", \"rodas4\", \"exprb32\", \"rk4\""
+                )
             }
         };
         let t0p = self.ptc_t0();

@@ -7,7 +7,7 @@ use std::cell::Cell;
 
 use nalgebra::{DMatrix, Matrix2, Matrix4, Vector4};
 use ptc::sim::integrate::{
-    Dopri5, OdeSystem, Rk4, Rodas4, RodasCoefficients, StepError, Stepper, Tolerances,
+    Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, RodasCoefficients, StepError, Stepper, Tolerances,
 };
 use ptc::Error;
 
@@ -92,6 +92,20 @@ fn oscillator_exact(t: f64) -> [f64; 2] {
     [(OMEGA * t).cos(), -OMEGA * (OMEGA * t).sin()]
 }
 
+/// Pendulum `ẍ = −sin x` (nonlinear).
+fn pendulum() -> FnSys<impl FnMut(f64, &[f64], &mut [f64])> {
+    sys(2, |_, y, dy| {
+        dy[0] = y[1];
+        dy[1] = -y[0].sin();
+    })
+}
+
+/// The pendulum from `(2, 0)` at `t` by Dopri5 at rtol = atol = 1e-13.
+fn pendulum_reference(t: f64) -> Vec<f64> {
+    let mut st = Dopri5::new(2, tol(1e-13, 1e-13)).unwrap();
+    run(&mut st, &mut pendulum(), 0.0, &[2.0, 0.0], t)
+}
+
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
@@ -120,6 +134,7 @@ fn all_methods_solve_linear_scalar_and_oscillator() {
     let steppers: Vec<(Box<dyn Stepper>, f64)> = vec![
         (Box::new(Dopri5::new(1, t).unwrap()), 1e-8),
         (Box::new(Rodas4::new(1, t).unwrap()), 1e-8),
+        (Box::new(Exprb32::new(1, t).unwrap()), 1e-8),
         (Box::new(Rk4::new(1, 1e-3).unwrap()), 1e-11),
     ];
     for (mut st, bound) in steppers {
@@ -134,6 +149,7 @@ fn all_methods_solve_linear_scalar_and_oscillator() {
     let steppers: Vec<(Box<dyn Stepper>, f64)> = vec![
         (Box::new(Dopri5::new(2, t).unwrap()), 1e-7),
         (Box::new(Rodas4::new(2, t).unwrap()), 1e-7),
+        (Box::new(Exprb32::new(2, t).unwrap()), 1e-7),
         (Box::new(Rk4::new(2, 1e-3).unwrap()), 1e-9),
     ];
     for (mut st, bound) in steppers {
@@ -186,16 +202,24 @@ fn rk4_counts_four_evaluations_per_step() {
 
 #[test]
 fn adaptive_global_error_scales_with_tolerance() {
-    for name in ["dopri5", "rodas4"] {
+    for name in ["dopri5", "rodas4", "exprb32"] {
         let mut errs = Vec::new();
         let tols = [1e-4, 1e-6, 1e-8, 1e-10];
         for &tl in &tols {
             let mut st: Box<dyn Stepper> = match name {
                 "dopri5" => Box::new(Dopri5::new(2, tol(tl, tl)).unwrap()),
-                _ => Box::new(Rodas4::new(2, tol(tl, tl)).unwrap()),
+                "rodas4" => Box::new(Rodas4::new(2, tol(tl, tl)).unwrap()),
+                _ => Box::new(Exprb32::new(2, tol(tl, tl)).unwrap()),
             };
-            let y = run(st.as_mut(), &mut oscillator(), 0.0, &[1.0, 0.0], 5.0);
-            errs.push(max_abs_diff(&y, &oscillator_exact(5.0)));
+            // The exponential method integrates the (linear) oscillator exactly whatever the
+            // step; the pendulum tests it where it is not exact.
+            if name == "exprb32" {
+                let y = run(st.as_mut(), &mut pendulum(), 0.0, &[2.0, 0.0], 5.0);
+                errs.push(max_abs_diff(&y, &pendulum_reference(5.0)));
+            } else {
+                let y = run(st.as_mut(), &mut oscillator(), 0.0, &[1.0, 0.0], 5.0);
+                errs.push(max_abs_diff(&y, &oscillator_exact(5.0)));
+            }
         }
         println!("{name}: errors {errs:?}");
         for (i, w) in errs.windows(2).enumerate() {
@@ -246,6 +270,15 @@ fn dense_output_is_accurate_inside_steps() {
         2e-7,
     );
     check_dense(&mut Rk4::new(2, 0.01).unwrap(), 1e-7);
+    // The exponential method integrates the linear oscillator exactly with any step, so its steps
+    // grow without bound; its Hermite interpolant is accurate for steps short on the scale of the
+    // solution, which is how `simulate` uses it (outputs are step ends).
+    check_dense(
+        &mut Exprb32::new(2, tol(1e-8, 1e-10))
+            .unwrap()
+            .with_max_step(0.02),
+        2e-7,
+    );
     // Interpolating right after a reset returns the initial state.
     let mut st = Dopri5::new(2, Tolerances::default()).unwrap();
     st.reset(&mut oscillator(), 1.0, &[0.3, 0.4]);
@@ -332,6 +365,7 @@ fn steps_end_exactly_on_stops() {
     check_stops(&mut Dopri5::new(2, tol(1e-7, 1e-9)).unwrap(), "dopri5");
     check_stops(&mut Rodas4::new(2, tol(1e-7, 1e-9)).unwrap(), "rodas4");
     check_stops(&mut Rk4::new(2, 0.01).unwrap(), "rk4");
+    check_stops(&mut Exprb32::new(2, tol(1e-7, 1e-9)).unwrap(), "exprb32");
 }
 
 #[test]
@@ -345,10 +379,11 @@ fn a_kink_on_a_step_boundary_is_integrated_exactly() {
             0.5 + (t - 1.0).powi(2) / 2.0
         }
     };
-    // Rodas4 uses a forward difference for ∂F/∂t, accurate to ~1e-8 only.
+    // Rodas4 and Exprb32 use a forward difference for ∂F/∂t, accurate to ~1e-8 only.
     let steppers: Vec<(Box<dyn Stepper>, f64)> = vec![
         (Box::new(Dopri5::new(1, tol(1e-6, 1e-9)).unwrap()), 1e-13),
         (Box::new(Rodas4::new(1, tol(1e-6, 1e-9)).unwrap()), 1e-8),
+        (Box::new(Exprb32::new(1, tol(1e-6, 1e-9)).unwrap()), 1e-8),
         (Box::new(Rk4::new(1, 0.3).unwrap()), 1e-13),
     ];
     for (mut st, bound) in steppers {
@@ -383,6 +418,15 @@ fn max_and_initial_step_are_honoured() {
     st.advance_to(&mut s, 1.0).unwrap();
     assert!(st.stats().steps >= 100);
     let mut st = Rodas4::new(2, tol(1e-3, 1e-3))
+        .unwrap()
+        .with_max_step(0.01)
+        .with_initial_step(1e-4);
+    st.reset(&mut s, 0.0, &[1.0, 0.0]);
+    st.step(&mut s, 1.0).unwrap();
+    assert!((st.t() - 1e-4).abs() < 1e-18);
+    st.advance_to(&mut s, 1.0).unwrap();
+    assert!(st.stats().steps >= 100);
+    let mut st = Exprb32::new(2, tol(1e-3, 1e-3))
         .unwrap()
         .with_max_step(0.01)
         .with_initial_step(1e-4);
@@ -711,6 +755,7 @@ fn non_finite_rhs_is_reported() {
     let steppers: Vec<Box<dyn Stepper>> = vec![
         Box::new(Dopri5::new(1, Tolerances::default()).unwrap()),
         Box::new(Rodas4::new(1, Tolerances::default()).unwrap()),
+        Box::new(Exprb32::new(1, Tolerances::default()).unwrap()),
         Box::new(Rk4::new(1, 0.01).unwrap()),
     ];
     for mut st in steppers {
@@ -746,6 +791,7 @@ fn finite_time_blow_up_is_an_error_not_a_hang() {
     let steppers: Vec<Box<dyn Stepper>> = vec![
         Box::new(Dopri5::new(1, Tolerances::default()).unwrap()),
         Box::new(Rodas4::new(1, Tolerances::default()).unwrap()),
+        Box::new(Exprb32::new(1, Tolerances::default()).unwrap()),
         Box::new(Rk4::new(1, 0.01).unwrap()),
     ];
     for mut st in steppers {
@@ -783,6 +829,7 @@ fn invalid_parameters_are_rejected_naming_the_field() {
         let t = tol(rtol, atol);
         assert_eq!(field(Dopri5::new(2, t).unwrap_err()), name);
         assert_eq!(field(Rodas4::new(2, t).unwrap_err()), name);
+        assert_eq!(field(Exprb32::new(2, t).unwrap_err()), name);
     }
     assert_eq!(
         field(Dopri5::new(0, Tolerances::default()).unwrap_err()),
@@ -810,6 +857,7 @@ fn step_interpolate_and_reset_do_not_allocate() {
         Box::new(Dopri5::new(4, Tolerances::default()).unwrap()),
         Box::new(Rodas4::new(4, Tolerances::default()).unwrap()),
         Box::new(Rk4::new(4, 1e-3).unwrap()),
+        Box::new(Exprb32::new(4, Tolerances::default()).unwrap()),
     ];
     let mut out = [0.0; 4];
     for st in steppers.iter_mut() {
@@ -832,4 +880,152 @@ fn step_interpolate_and_reset_do_not_allocate() {
             "heap allocations during stepping"
         );
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The exponential Rosenbrock method.
+
+/// `ẏ = A(y − g(t)) + ġ(t)` with `g(t) = c0 + c1·t`: stiff, linear, forcing linear in `t`.
+struct StiffRamp {
+    a: Matrix4<f64>,
+    c0: Vector4<f64>,
+    c1: Vector4<f64>,
+}
+
+impl OdeSystem for StiffRamp {
+    fn dim(&self) -> usize {
+        4
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let y = Vector4::from_column_slice(y);
+        let f = self.a * (y - self.c0 - self.c1 * t) + self.c1;
+        dy.copy_from_slice(f.as_slice());
+    }
+    fn jacobian(&mut self, _t: f64, _y: &[f64], jac: &mut DMatrix<f64>) -> bool {
+        jac.copy_from(&self.a);
+        true
+    }
+    fn time_derivative(&mut self, _t: f64, _y: &[f64], dfdt: &mut [f64]) -> bool {
+        dfdt.copy_from_slice((-self.a * self.c1).as_slice());
+        true
+    }
+}
+
+#[test]
+fn exprb32_is_exact_in_one_step_for_a_stiff_linear_system_with_ramp_forcing() {
+    // Eigenvalues −2090 … −41: hλ = −1045 for h = 0.5, where explicit methods need thousands
+    // of steps and an L-stable method still has to resolve the transient.
+    let (a, _, _) = stiff_matrix();
+    let c0 = Vector4::new(0.3, -0.2, 0.1, 0.5);
+    let c1 = Vector4::new(1.0, -2.0, 0.5, 3.0);
+    let mut s = StiffRamp { a, c0, c1 };
+    let mut st = Exprb32::new(4, tol(1e-10, 1e-12))
+        .unwrap()
+        .with_initial_step(0.5);
+    st.reset(&mut s, 0.0, &Y0);
+    st.step(&mut s, 0.5).unwrap();
+    assert_eq!(st.t(), 0.5);
+    let y0 = Vector4::from_column_slice(&Y0);
+    let exact = c0 + c1 * 0.5 + stiff_expm(0.5) * (y0 - c0);
+    let e = max_abs_diff(st.y(), exact.as_slice());
+    println!("one step of 0.5 s: error {e:e}, {:?}", st.stats());
+    assert!(e < 1e-11, "error {e:e}");
+    assert_eq!(st.stats().steps, 1);
+    assert_eq!(st.stats().rejected, 0);
+}
+
+#[test]
+fn exprb32_observed_order_is_three_on_a_stiff_forced_system() {
+    // Fixed steps (tolerances so loose that every step is accepted, step capped): stiff order 3
+    // on ẏ = A(y − g(t)) + ġ(t) with smooth nonlinear g, |hλ| up to 209.
+    let (a, _, _) = stiff_matrix();
+    let mut errs = Vec::new();
+    for h in [0.1, 0.05, 0.025, 0.0125] {
+        let mut s = StiffLinear {
+            a,
+            forced: true,
+            analytic_jacobian: true,
+        };
+        let mut st = Exprb32::new(4, tol(1e3, 1e3))
+            .unwrap()
+            .with_initial_step(h)
+            .with_max_step(h);
+        let y = run(&mut st, &mut s, 0.0, &Y0, 2.0);
+        assert_eq!(st.stats().steps, (2.0 / h).round() as u64);
+        errs.push(max_abs_diff(&y, stiff_exact(2.0, true).as_slice()));
+    }
+    println!("exprb32 fixed-step errors {errs:?}");
+    for w in errs.windows(2) {
+        let p = (w[0] / w[1]).log2();
+        assert!(
+            (2.7..3.5).contains(&p),
+            "observed order {p}, errors {errs:?}"
+        );
+    }
+}
+
+#[test]
+fn exprb32_on_the_stiff_linear_system() {
+    let tl = tol(1e-8, 1e-10);
+    for forced in [false, true] {
+        for analytic in [true, false] {
+            let mut ex = Exprb32::new(4, tl).unwrap();
+            let (e_ex, s_ex) = stiff_run(&mut ex, forced, analytic);
+            let mut ro = Rodas4::new(4, tl).unwrap();
+            let (e_ro, s_ro) = stiff_run(&mut ro, forced, analytic);
+            println!(
+                "forced = {forced}, analytic J = {analytic}: exprb32 {} steps ({} rejected, {} rhs, \
+                 {} φ), error {e_ex:e}; rodas4 {} steps, error {e_ro:e}",
+                s_ex.steps,
+                s_ex.rejected,
+                s_ex.rhs_evaluations,
+                ex.stats().matrix_functions,
+                s_ro.steps
+            );
+            assert!(e_ex < 1e-6, "exprb32 error {e_ex:e}");
+            if !forced {
+                // Unforced, the linear system is integrated exactly: the steps only grow.
+                assert!(
+                    s_ex.steps * 10 <= s_ro.steps,
+                    "exprb32 {} steps vs rodas4 {}",
+                    s_ex.steps,
+                    s_ro.steps
+                );
+            }
+            // Forced smoothly (Prothero–Robinson type, ẏ = A(y − g(t)) + ġ(t)), the embedded
+            // estimate (exponential Rosenbrock–Euler, local error ≈ h²·g̈/2 when |hλ| ≫ 1) is
+            // far above the error of the 3rd-order solution and the steps are small: the case
+            // `Method::Auto` hands over to Rodas4 (see simulation tests).
+        }
+    }
+}
+
+#[test]
+fn exprb32_renews_a_stale_jacobian() {
+    // Van der Pol with μ = 1000 changes its Jacobian by orders of magnitude along the limit
+    // cycle; the steps must stay accurate against a tight Rodas4 reference.
+    const MU: f64 = 1000.0;
+    let vdp = || {
+        sys(2, |_, y, dy| {
+            dy[0] = y[1];
+            dy[1] = MU * (1.0 - y[0] * y[0]) * y[1] - y[0];
+        })
+    };
+    let y0 = [2.0, 0.0];
+    let mut reference = Rodas4::new(2, tol(1e-11, 1e-11)).unwrap();
+    let mut st = Exprb32::new(2, tol(1e-7, 1e-7)).unwrap();
+    let (mut s_ref, mut s) = (vdp(), vdp());
+    reference.reset(&mut s_ref, 0.0, &y0);
+    st.reset(&mut s, 0.0, &y0);
+    for &tq in &[100.0, 500.0, 1000.0, 2000.0] {
+        reference.advance_to(&mut s_ref, tq).unwrap();
+        st.advance_to(&mut s, tq).unwrap();
+        let e = (st.y()[0] - reference.y()[0]).abs();
+        println!("vdp t = {tq}: error {e:e}");
+        assert!(e < 1e-3, "t = {tq}: error {e:e}");
+    }
+    let stats = st.stats();
+    println!("exprb32 vdp: {stats:?}");
+    assert!(stats.jacobian_evaluations > 10);
+    assert_eq!(stats.rhs_evaluations, s.calls);
 }

@@ -594,3 +594,89 @@ fn stops_one_rounding_error_apart_are_merged() {
         assert_eq!(*sol.trajectory.t.last().unwrap(), 3.0);
     }
 }
+
+/// Largest `|q − q_ref|` and `|q̇ − q̇_ref|` over the output instants in `[t_from, t_end]`.
+fn max_diff_after(a: &Solution, b: &Solution, t_from: f64) -> (f64, f64) {
+    let (ta, tb) = (&a.trajectory, &b.trajectory);
+    assert_eq!(ta.t, tb.t, "different output grids");
+    let (mut dq, mut dv) = (0.0f64, 0.0f64);
+    for k in 0..ta.len() {
+        if ta.t[k] < t_from {
+            continue;
+        }
+        for i in 0..ta.n {
+            dq = dq.max((ta.q_at(k)[i] - tb.q_at(k)[i]).abs());
+            dv = dv.max((ta.qd_at(k)[i] - tb.qd_at(k)[i]).abs());
+        }
+    }
+    (dq, dv)
+}
+
+fn paper_run(d: &dyn Disturbance, method: Method, rtol: f64, atol: f64) -> Solution {
+    let mut plant = TwoLinkPaper::default();
+    let o = SimOptions {
+        method,
+        tol: ptc::sim::integrate::Tolerances { rtol, atol },
+        ..opts(50.0)
+    };
+    let sol = simulate(
+        &mut plant,
+        &mut paper_ptc(),
+        d,
+        &[0.0, 0.0],
+        &[0.0, 0.0],
+        &o,
+    )
+    .unwrap();
+    assert_eq!(sol.status, Status::Completed);
+    sol
+}
+
+#[test]
+fn auto_after_switching_is_accurate_and_takes_one_step_per_disturbance_sample() {
+    // The paper's disturbance: kinks every 10 ms restart the stiff transient after switching.
+    let d = integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 50.0, 3).unwrap();
+    let auto = paper_run(&d, Method::Auto, 1e-8, 1e-10);
+    let dopri = paper_run(&d, Method::Dopri5, 1e-8, 1e-10);
+    let reference = paper_run(&d, Method::Dopri5, 1e-13, 1e-15);
+    let (dq, dv) = max_diff_after(&auto, &reference, 19.0);
+    let (dq_dp, dv_dp) = max_diff_after(&dopri, &reference, 19.0);
+    println!(
+        "after switching: auto |Δq| {dq:e} |Δq̇| {dv:e} ({:?}); dopri5 |Δq| {dq_dp:e} |Δq̇| {dv_dp:e} \
+         ({} steps)",
+        auto.stats, dopri.stats.steps
+    );
+    assert!(dq < 1e-9 && dv < 1e-8, "auto: |Δq| {dq:e}, |Δq̇| {dv:e}");
+    assert!(auto.stats.matrix_functions > 0, "exprb32 was not used");
+    // 1900 samples before switching, 3100 after: Dormand–Prince alone needs ~36 000 steps.
+    assert!(
+        auto.stats.steps * 3 < dopri.stats.steps,
+        "auto {} steps vs dopri5 {}",
+        auto.stats.steps,
+        dopri.stats.steps
+    );
+}
+
+#[test]
+fn auto_hands_a_smooth_fast_disturbance_over_to_another_method() {
+    // A sinusoid makes exprb32's embedded estimate pessimistic (Prothero–Robinson type forcing);
+    // Auto must then not cost much more than Rodas4 throughout, and stay accurate.
+    let d = Sinusoid::new(vec![1.0, 0.5], vec![std::f64::consts::TAU, 3.0], vec![0.0, 1.0]).unwrap();
+    let auto = paper_run(&d, Method::Auto, 1e-8, 1e-10);
+    let rodas = paper_run(&d, Method::Rodas4, 1e-8, 1e-10);
+    let exprb = paper_run(&d, Method::Exprb32, 1e-8, 1e-10);
+    let reference = paper_run(&d, Method::Dopri5, 1e-12, 1e-14);
+    let (dq, dv) = max_diff_after(&auto, &reference, 19.0);
+    println!(
+        "sinusoid: auto {:?}, |Δq| {dq:e} |Δq̇| {dv:e}; rodas4 {} rhs; exprb32 {} rhs",
+        auto.stats, rodas.stats.rhs_evaluations, exprb.stats.rhs_evaluations
+    );
+    assert!(dq < 1e-9 && dv < 1e-8, "auto: |Δq| {dq:e}, |Δq̇| {dv:e}");
+    assert!(
+        auto.stats.rhs_evaluations < 2 * rodas.stats.rhs_evaluations,
+        "auto {} rhs vs rodas4 {}",
+        auto.stats.rhs_evaluations,
+        rodas.stats.rhs_evaluations
+    );
+    assert!(auto.stats.rhs_evaluations * 4 < exprb.stats.rhs_evaluations);
+}

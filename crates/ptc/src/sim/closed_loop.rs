@@ -1,7 +1,7 @@
 //! The closed-loop problem `M(q)q̈ + C(q̇,q)q̇ + g(q) = h(q̇, q, t) + d(t)` and its solution.
 
 use super::disturbance::Disturbance;
-use super::integrate::{Dopri5, OdeSystem, Rk4, Rodas4, SolverStats, Stepper, Tolerances};
+use super::integrate::{Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, SolverStats, Stepper, Tolerances};
 use crate::control::Controller;
 use crate::error::{check_all_finite, check_finite, check_positive, Error, Result};
 use crate::plant::{EulerLagrange, ForwardDynamics};
@@ -13,17 +13,18 @@ pub enum Method {
     Dopri5,
     /// Adaptive Rosenbrock (Rodas4, L-stable) throughout.
     Rodas4,
+    /// Adaptive exponential Rosenbrock method `exprb32` (order 3, Jacobian reused) throughout.
+    Exprb32,
     /// Fixed-step classical RK4 with step `h` (s): how a sampled real-time loop sees the plant.
     Rk4 {
         /// Step size (s).
         h: f64,
     },
-    /// Dormand–Prince 5(4) while the PTC's gains are moving; once they are frozen (after switching
-    /// the closed loop is stiff, with eigenvalues near −2000 1/s in the paper's example), each method
-    /// is tried on a short window and the run continues with the one that needed fewer right-hand-side
-    /// evaluations (plus one per LU decomposition) per simulated second, re-checked every 5 s. Without
-    /// disturbance the stiff Rodas4 wins by far; with a disturbance sampled every 10 ms, whose kinks
-    /// restart the stiff transients, the explicit method is often cheaper. The default.
+    /// Dormand–Prince 5(4) while the PTC's gains are moving, then the exponential Rosenbrock
+    /// method `exprb32` once they are frozen: after switching the closed loop is stiff (eigenvalues
+    /// near −2000 1/s in the paper's example) but its Jacobian hardly changes, and a disturbance
+    /// kink every 10 ms restarts the stiff transient, which `exprb32` integrates exactly in one
+    /// step where Dormand–Prince or Rodas4 need eight to ten. The default.
     Auto,
 }
 
@@ -365,33 +366,25 @@ impl<Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized
     }
 }
 
+/// The stepper of `method`; for [`Method::Auto`], `kind` is the selector's choice.
 fn make_stepper(
     method: Method,
-    stiff: bool,
+    kind: Kind,
     dim: usize,
     opts: &SimOptions,
 ) -> Result<Box<dyn Stepper>> {
-    let use_stiff = match method {
-        Method::Rodas4 => true,
-        Method::Auto => stiff,
-        _ => false,
+    let h_max = opts.max_step.unwrap_or(f64::INFINITY);
+    let kind = match method {
+        Method::Rk4 { h } => return Ok(Box::new(Rk4::new(dim, h)?)),
+        Method::Rodas4 => Kind::Rodas4,
+        Method::Exprb32 => Kind::Exprb32,
+        Method::Dopri5 => Kind::Dopri5,
+        Method::Auto => kind,
     };
-    Ok(match method {
-        Method::Rk4 { h } => Box::new(Rk4::new(dim, h)?),
-        _ if use_stiff => {
-            let mut s = Rodas4::new(dim, opts.tol)?;
-            if let Some(h) = opts.max_step {
-                s = s.with_max_step(h);
-            }
-            Box::new(s)
-        }
-        _ => {
-            let mut s = Dopri5::new(dim, opts.tol)?;
-            if let Some(h) = opts.max_step {
-                s = s.with_max_step(h);
-            }
-            Box::new(s)
-        }
+    Ok(match kind {
+        Kind::Dopri5 => Box::new(Dopri5::new(dim, opts.tol)?.with_max_step(h_max)),
+        Kind::Rodas4 => Box::new(Rodas4::new(dim, opts.tol)?.with_max_step(h_max)),
+        Kind::Exprb32 => Box::new(Exprb32::new(dim, opts.tol)?.with_max_step(h_max)),
     })
 }
 
@@ -434,8 +427,8 @@ where
     y0.extend_from_slice(q0);
     y0.extend_from_slice(qd0);
 
-    let mut sel = Selector::default();
-    let mut stepper = make_stepper(opts.method, false, dim, opts)?;
+    let mut sel: Option<Selector> = None;
+    let mut stepper = make_stepper(opts.method, Kind::Dopri5, dim, opts)?;
     let mut stats = SolverStats::default();
     stepper.reset(&mut sys, opts.t0, &y0);
 
@@ -488,7 +481,7 @@ where
                 stop = x;
             }
         };
-        if sel.active {
+        if let Some(sel) = &sel {
             consider(sel.window_end);
         }
         let k = sys.controller.kinks(&mut kinks);
@@ -505,6 +498,18 @@ where
         if let Some(kt) = next {
             consider(kt);
         }
+        // Output instants as stops (for steppers whose interpolant is weak), unless one is within
+        // round-off of a kink, which then stays the stop.
+        if stepper.prefers_output_stops() {
+            if let Some(&tg) = grid[next_out.min(grid.len())..]
+                .iter()
+                .find(|&&x| x > t + tol)
+            {
+                if tg < stop - 1e-12 * stop.abs().max(1.0) {
+                    stop = tg;
+                }
+            }
+        }
         if stop - t <= tol {
             // t_end itself is within round-off: done
             break;
@@ -520,6 +525,11 @@ where
             break;
         }
         let (t_prev, mut t_new) = (stepper.t_prev(), stepper.t());
+        if let Some(sel) = sel.as_mut() {
+            if t_new == stop {
+                sel.stopped += 1;
+            }
+        }
         // state-switching event
         let mut event_time = None;
         if let Some(g0) = event_before {
@@ -597,31 +607,33 @@ where
             h.dy.extend_from_slice(&dybuf);
         }
         // switching: latch, restart (and change method in Auto mode)
-        if let Some(te) = event_time {
+        let just_frozen = if let Some(te) = event_time {
             sys.controller.latch_switch(te);
             sys.invalidate();
-            if opts.method == Method::Auto && !sel.active {
-                sel.start(te, opts.t_end);
-                stats += stepper.stats();
-                stepper = make_stepper(opts.method, true, dim, opts)?;
-            }
             stepper.reset(&mut sys, te, &ybuf);
-        } else if opts.method == Method::Auto
-            && !sel.active
-            && sys.controller.switch_time(t_new).is_some()
-        {
-            sel.start(t_new, opts.t_end);
-            stats += stepper.stats();
-            stepper = make_stepper(opts.method, true, dim, opts)?;
-            stepper.reset(&mut sys, t_new, &ybuf);
-        } else if sel.active && t_new >= sel.window_end && t_new < opts.t_end {
-            let st = stepper.stats();
-            let cost = (st.rhs_evaluations + st.lu_decompositions) as f64
-                / (t_new - sel.window_start).max(1e-300);
-            if let Some(stiff) = sel.next(t_new, opts.t_end, cost) {
+            true
+        } else {
+            sys.controller.switch_time(t_new).is_some()
+        };
+        if opts.method == Method::Auto {
+            let next = match sel.as_mut() {
+                None if just_frozen => {
+                    let s0 = Selector::start(t_new, opts.t_end, stepper.stats());
+                    sel = Some(s0);
+                    Some(Kind::Exprb32)
+                }
+                Some(s) if t_new >= s.window_end && t_new < opts.t_end => {
+                    s.next(t_new, opts.t_end, stepper.stats(), dim)
+                }
+                _ => None,
+            };
+            if let Some(kind) = next {
                 stats += stepper.stats();
-                stepper = make_stepper(opts.method, stiff, dim, opts)?;
+                stepper = make_stepper(opts.method, kind, dim, opts)?;
                 stepper.reset(&mut sys, t_new, &ybuf);
+                if let Some(s) = sel.as_mut() {
+                    s.at_start = stepper.stats();
+                }
             }
         }
     }
@@ -646,62 +658,115 @@ where
     })
 }
 
-/// Method selection of [`Method::Auto`] after switching: probe Rodas4, then Dopri5, on short
-/// windows; continue with the cheaper; probe again every [`Selector::RECHECK`] seconds.
-#[derive(Debug, Default)]
+/// The steppers [`Method::Auto`] chooses between.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Dopri5,
+    Rodas4,
+    Exprb32,
+}
+
+/// Method selection of [`Method::Auto`] once the gains are frozen.
+///
+/// `exprb32` runs first. While it needs no more steps than the stops impose (kinks and outputs,
+/// at most 1.5 steps per stop plus 4 per window), no method can be cheaper: each needs a step per
+/// stop, and an `exprb32` step costs three right-hand-side evaluations against Dormand–Prince's
+/// six and Rodas4's six plus an LU decomposition. Otherwise (a smooth, fast input such as a
+/// sinusoidal disturbance, for which its embedded error estimate is pessimistic) Rodas4 and then
+/// Dormand–Prince are tried on a window each, and the run continues for 5 s with the method of
+/// least work per simulated second: right-hand-side evaluations + LU decompositions + (2n + 2)
+/// per evaluation of the matrix functions, `n` the state dimension. The count is of work, not of
+/// time, so the choice and the results are the same on every machine.
+#[derive(Debug)]
 struct Selector {
-    active: bool,
-    stiff: bool,
-    stage: u8,
+    stage: Stage,
     window_start: f64,
     window_end: f64,
-    cost_stiff: f64,
+    /// Statistics of the current stepper at the window's start.
+    at_start: SolverStats,
+    /// Steps of the window that ended on a stop.
+    stopped: u64,
+    /// Work per second of exprb32, Rodas4 in the last probes.
+    cost: [f64; 2],
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stage {
+    /// exprb32, watched.
+    Watch,
+    /// Trying Rodas4, then Dormand–Prince.
+    ProbeRodas,
+    ProbeDopri,
+    /// Running the chosen method until the next check.
+    Run,
 }
 
 impl Selector {
-    const PROBE: f64 = 0.25;
+    const WINDOW: f64 = 0.25;
     const RECHECK: f64 = 5.0;
 
-    fn probe_len(t: f64, t_end: f64) -> f64 {
-        Self::PROBE.min((t_end - t) / 20.0)
+    fn window(t: f64, t_end: f64) -> f64 {
+        Self::WINDOW.min((t_end - t) / 20.0)
     }
 
-    /// The gains have just been frozen at `t`: start probing with the stiff method.
-    fn start(&mut self, t: f64, t_end: f64) {
-        self.active = true;
-        self.stiff = true;
-        self.stage = 0;
-        self.window_start = t;
-        self.window_end = t + Self::probe_len(t, t_end);
-    }
-
-    /// A window ended at `t` with the given cost per simulated second; returns the method of the
-    /// next window if the stepper must change (`Some(stiff)`).
-    fn next(&mut self, t: f64, t_end: f64, cost: f64) -> Option<bool> {
-        self.window_start = t;
-        match self.stage {
-            0 => {
-                self.cost_stiff = cost;
-                self.stage = 1;
-                self.stiff = false;
-                self.window_end = t + Self::probe_len(t, t_end);
-                Some(false)
-            }
-            1 => {
-                self.stage = 2;
-                self.window_end = t + Self::RECHECK;
-                let stiff = self.cost_stiff <= cost;
-                let change = stiff != self.stiff;
-                self.stiff = stiff;
-                change.then_some(stiff)
-            }
-            _ => {
-                self.stage = 0;
-                self.stiff = true;
-                self.window_end = t + Self::probe_len(t, t_end);
-                Some(true)
-            }
+    /// The gains were frozen at `t`: watch exprb32.
+    fn start(t: f64, t_end: f64, at_start: SolverStats) -> Self {
+        Self {
+            stage: Stage::Watch,
+            window_start: t,
+            window_end: t + Self::window(t, t_end),
+            at_start,
+            stopped: 0,
+            cost: [0.0; 2],
         }
+    }
+
+    /// A window ended at `t` with the stepper's statistics `now`; returns the stepper of the next
+    /// window if it changes.
+    fn next(&mut self, t: f64, t_end: f64, now: SolverStats, dim: usize) -> Option<Kind> {
+        let d = |a: u64, b: u64| (a - b) as f64;
+        let work = d(now.rhs_evaluations, self.at_start.rhs_evaluations)
+            + d(now.lu_decompositions, self.at_start.lu_decompositions)
+            + (2 * dim + 2) as f64 * d(now.matrix_functions, self.at_start.matrix_functions);
+        let cost = work / (t - self.window_start).max(1e-300);
+        let steps = now.steps - self.at_start.steps;
+        let stopped = self.stopped;
+        self.window_start = t;
+        self.at_start = now;
+        self.stopped = 0;
+        let short = t + Self::window(t, t_end);
+        let (stage, end, kind) = match self.stage {
+            Stage::Watch if 2 * steps <= 3 * stopped + 8 => {
+                (Stage::Watch, t + Self::RECHECK.min(t_end - t), None)
+            }
+            Stage::Watch => {
+                self.cost[0] = cost;
+                (Stage::ProbeRodas, short, Some(Kind::Rodas4))
+            }
+            Stage::ProbeRodas => {
+                self.cost[1] = cost;
+                (Stage::ProbeDopri, short, Some(Kind::Dopri5))
+            }
+            Stage::ProbeDopri => {
+                let [e, r] = self.cost;
+                let best = if e <= r && e <= cost {
+                    Kind::Exprb32
+                } else if r <= cost {
+                    Kind::Rodas4
+                } else {
+                    Kind::Dopri5
+                };
+                (
+                    Stage::Run,
+                    t + Self::RECHECK,
+                    (best != Kind::Dopri5).then_some(best),
+                )
+            }
+            Stage::Run => (Stage::Watch, short, Some(Kind::Exprb32)),
+        };
+        self.stage = stage;
+        self.window_end = end;
+        kind
     }
 }
 

@@ -3,6 +3,8 @@
 // Index loops over several equally long buffers read more clearly than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
+use nalgebra::DMatrix;
+
 use super::{OdeSystem, SolverStats, Tolerances};
 use crate::error::{check_positive, Error};
 
@@ -96,6 +98,78 @@ pub(crate) fn hinit(
         (0.01 / der12).powf(1.0 / order as f64)
     };
     (100.0 * h).min(h1).min(h_max)
+}
+
+/// Forward-difference increment for a variable of value `x`: `sqrt(ε)·max(|x|, 1)`, the
+/// typical-size rule of Dennis & Schnabel (*Numerical Methods for Unconstrained Optimization and
+/// Nonlinear Equations*, 1983, Sec. 5.4) with typical size 1 (rad, rad/s, s). A closed loop whose
+/// gains are large evaluates `F` as a difference of large terms, with rounding noise far above
+/// `ε·|F|`; increments that shrink with `|x|` (a velocity near rest) would drown the difference in
+/// that noise (1–2 % error in the Jacobian of the PTC after switching, against 1e-5 here).
+#[inline]
+pub(crate) fn fd_delta(x: f64) -> f64 {
+    f64::EPSILON.sqrt() * x.abs().max(1.0)
+}
+
+/// `∂F/∂y (t, y)` into `jac`: from [`OdeSystem::jacobian`] if the system provides it, else by
+/// forward differences with `δⱼ = sqrt(ε)·max(|yⱼ|, 1)` (`n` evaluations). `f0 = F(t, y)`;
+/// `ytmp` and `ftmp` are work vectors. Returns `false` if an entry is non-finite.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn jacobian(
+    sys: &mut dyn OdeSystem,
+    t: f64,
+    y: &[f64],
+    f0: &[f64],
+    jac: &mut DMatrix<f64>,
+    ytmp: &mut [f64],
+    ftmp: &mut [f64],
+    stats: &mut SolverStats,
+) -> bool {
+    let n = y.len();
+    jac.fill(0.0);
+    if !sys.jacobian(t, y, jac) {
+        ytmp.copy_from_slice(y);
+        for j in 0..n {
+            let ysafe = ytmp[j];
+            let delt = fd_delta(ysafe);
+            ytmp[j] = ysafe + delt;
+            sys.rhs(t, ytmp, ftmp);
+            ytmp[j] = ysafe;
+            for i in 0..n {
+                jac[(i, j)] = (ftmp[i] - f0[i]) / delt;
+            }
+        }
+        stats.rhs_evaluations += n as u64;
+    }
+    stats.jacobian_evaluations += 1;
+    jac.iter().all(|x| x.is_finite())
+}
+
+/// `∂F/∂t (t, y)` into `fx`: from [`OdeSystem::time_derivative`] if the system provides it, else
+/// by a forward difference with `δ = sqrt(ε)·max(|t|, 1)`, kept inside `[t, t_limit]` (a kink
+/// may sit at `t_limit`; the derivative is the one from the right of `t`). `f0 = F(t, y)`; `ftmp`
+/// is a work vector. Returns `false` if an entry is non-finite.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn time_derivative(
+    sys: &mut dyn OdeSystem,
+    t: f64,
+    t_limit: f64,
+    y: &[f64],
+    f0: &[f64],
+    fx: &mut [f64],
+    ftmp: &mut [f64],
+    stats: &mut SolverStats,
+) -> bool {
+    if sys.time_derivative(t, y, fx) {
+        return all_finite(fx);
+    }
+    let delt = fd_delta(t).min(0.5 * (t_limit - t));
+    sys.rhs(t + delt, y, ftmp);
+    stats.rhs_evaluations += 1;
+    for i in 0..y.len() {
+        fx[i] = (ftmp[i] - f0[i]) / delt;
+    }
+    all_finite(fx)
 }
 
 /// In-place LU factorisation with partial pivoting of the row-major `n×n` matrix `a`

@@ -16,10 +16,13 @@ use nalgebra::DMatrix;
 
 mod common;
 mod dopri5;
+mod exprb;
+mod phi;
 mod rk4;
 mod rosenbrock;
 
 pub use dopri5::Dopri5;
+pub use exprb::Exprb32;
 pub use rk4::Rk4;
 pub use rosenbrock::{Rodas4, RodasCoefficients};
 
@@ -74,6 +77,8 @@ pub struct SolverStats {
     pub jacobian_evaluations: u64,
     /// LU decompositions.
     pub lu_decompositions: u64,
+    /// Evaluations of the matrix functions `φ_k(hJ)` (exponential methods).
+    pub matrix_functions: u64,
 }
 
 impl std::ops::AddAssign for SolverStats {
@@ -83,6 +88,7 @@ impl std::ops::AddAssign for SolverStats {
         self.rhs_evaluations += o.rhs_evaluations;
         self.jacobian_evaluations += o.jacobian_evaluations;
         self.lu_decompositions += o.lu_decompositions;
+        self.matrix_functions += o.matrix_functions;
     }
 }
 
@@ -138,6 +144,12 @@ pub trait Stepper: Send {
     fn interpolate(&self, t: f64, out: &mut [f64]);
     /// Work done so far.
     fn stats(&self) -> SolverStats;
+    /// `true` if output instants should be step boundaries because [`Stepper::interpolate`] is
+    /// not accurate inside long steps across which a stiff system is far from smooth (default
+    /// `false`).
+    fn prefers_output_stops(&self) -> bool {
+        false
+    }
 
     /// Steps until the current time reaches `t_end` exactly (the last step ends on it); does
     /// nothing if `t_end` is not after the current time. On error the stepper is left at the last

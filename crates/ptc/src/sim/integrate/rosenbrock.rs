@@ -13,7 +13,9 @@
 
 use nalgebra::DMatrix;
 
-use super::common::{all_finite, err_norm, h_min, hinit, lu_factor, lu_solve, validate};
+use super::common::{
+    all_finite, err_norm, h_min, hinit, jacobian, lu_factor, lu_solve, time_derivative, validate,
+};
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 
 /// Coefficients of a RODAS-type method in `ROCOE`'s transformed form.
@@ -211,9 +213,9 @@ const MAX_NONFINITE: u32 = 8;
 ///
 /// Six stages, five new right-hand-side evaluations per attempt; per accepted point also one
 /// evaluation of `F(t, y)`, one for `∂F/∂t` (forward difference with
-/// `δ = sqrt(ε·max(10⁻⁵, |t|))`, kept inside `[t, t_limit]`) and, unless
+/// `δ = sqrt(ε)·max(|t|, 1)`, kept inside `[t, t_limit]`) and, unless
 /// [`OdeSystem::jacobian`] provides `∂F/∂y`, `n` for a forward-difference Jacobian
-/// (`δⱼ = sqrt(ε·max(10⁻⁵, |yⱼ|))`). The Jacobian and `∂F/∂t` are reused across rejected
+/// (`δⱼ = sqrt(ε)·max(|yⱼ|, 1)`). The Jacobian and `∂F/∂t` are reused across rejected
 /// attempts at the same `t`; the iteration matrix `I/(hγ) − J` is factored (in place, partial
 /// pivoting) once per attempt. The error estimate is the last stage (difference of the stiffly
 /// accurate 4th-order solution and the embedded 3rd-order one) in the norm of
@@ -349,44 +351,34 @@ impl Rodas4 {
 
     /// `F(t, y)`, `∂F/∂y` and `∂F/∂t` at the current point; `false` if any is non-finite.
     fn prepare(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> bool {
-        let (t, n) = (self.t, self.n);
+        let t = self.t;
         sys.rhs(t, &self.y, &mut self.dy1);
         self.stats.rhs_evaluations += 1;
         if !all_finite(&self.dy1) {
             return false;
         }
-        self.jac.fill(0.0);
-        if !sys.jacobian(t, &self.y, &mut self.jac) {
-            self.ytmp.copy_from_slice(&self.y);
-            for j in 0..n {
-                let ysafe = self.ytmp[j];
-                let delt = (f64::EPSILON * ysafe.abs().max(1e-5)).sqrt();
-                self.ytmp[j] = ysafe + delt;
-                sys.rhs(t, &self.ytmp, &mut self.dy);
-                self.ytmp[j] = ysafe;
-                for i in 0..n {
-                    self.jac[(i, j)] = (self.dy[i] - self.dy1[i]) / delt;
-                }
-            }
-            self.stats.rhs_evaluations += n as u64;
-        }
-        self.stats.jacobian_evaluations += 1;
-        if !self.jac.iter().all(|x| x.is_finite()) {
+        if !jacobian(
+            sys,
+            t,
+            &self.y,
+            &self.dy1,
+            &mut self.jac,
+            &mut self.ytmp,
+            &mut self.dy,
+            &mut self.stats,
+        ) {
             return false;
         }
-        if sys.time_derivative(t, &self.y, &mut self.fx) {
-            return all_finite(&self.fx);
-        }
-        // Forward difference in t, not crossing t_limit (a kink may sit there).
-        let delt = (f64::EPSILON * t.abs().max(1e-5))
-            .sqrt()
-            .min(0.5 * (t_limit - t));
-        sys.rhs(t + delt, &self.y, &mut self.dy);
-        self.stats.rhs_evaluations += 1;
-        for i in 0..n {
-            self.fx[i] = (self.dy[i] - self.dy1[i]) / delt;
-        }
-        all_finite(&self.fx)
+        time_derivative(
+            sys,
+            t,
+            t_limit,
+            &self.y,
+            &self.dy1,
+            &mut self.fx,
+            &mut self.dy,
+            &mut self.stats,
+        )
     }
 
     /// Solves stage `s`: `(I/(hγ) − J)·ak_s = dy + hd·fx + Σⱼ (c_sj/h)·ak_j`, with `dy` the
