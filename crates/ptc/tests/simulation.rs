@@ -661,7 +661,12 @@ fn auto_after_switching_is_accurate_and_takes_one_step_per_disturbance_sample() 
 fn auto_hands_a_smooth_fast_disturbance_over_to_another_method() {
     // A sinusoid makes exprb32's embedded estimate pessimistic (Prothero–Robinson type forcing);
     // Auto must then not cost much more than Rodas4 throughout, and stay accurate.
-    let d = Sinusoid::new(vec![1.0, 0.5], vec![std::f64::consts::TAU, 3.0], vec![0.0, 1.0]).unwrap();
+    let d = Sinusoid::new(
+        vec![1.0, 0.5],
+        vec![std::f64::consts::TAU, 3.0],
+        vec![0.0, 1.0],
+    )
+    .unwrap();
     let auto = paper_run(&d, Method::Auto, 1e-8, 1e-10);
     let rodas = paper_run(&d, Method::Rodas4, 1e-8, 1e-10);
     let exprb = paper_run(&d, Method::Exprb32, 1e-8, 1e-10);
@@ -679,4 +684,68 @@ fn auto_hands_a_smooth_fast_disturbance_over_to_another_method() {
         rodas.stats.rhs_evaluations
     );
     assert!(auto.stats.rhs_evaluations * 4 < exprb.stats.rhs_evaluations);
+}
+
+#[test]
+fn disturbance_rates_are_right_derivatives() {
+    let mut r = [0.0; 2];
+    let mut lo = [0.0; 2];
+    let mut hi = [0.0; 2];
+    // piecewise linear: inside a piece, at a kink (the slope of the piece starting there), just
+    // before a kink within round-off (counts as passed), and outside the table
+    let p = PiecewiseLinear::from_csv("t,d1,d2\n0,0,1\n1,2,3\n3,4,-5\n", 2).unwrap();
+    assert!(p.rate(0.5, &mut r));
+    assert_eq!(r, [2.0, 2.0]);
+    assert!(p.rate(1.0, &mut r));
+    assert_eq!(r, [1.0, -4.0]);
+    assert!(p.rate(1.0 - 1e-15, &mut r));
+    assert_eq!(r, [1.0, -4.0]);
+    assert!(p.rate(5.0, &mut r));
+    assert_eq!(r, [0.0, 0.0]);
+    assert!(p.rate(-1.0, &mut r));
+    assert_eq!(r, [0.0, 0.0]);
+    // sinusoid against a central difference
+    let s = Sinusoid::new(vec![1.0, 2.0], vec![3.0, 0.5], vec![0.2, -1.0]).unwrap();
+    let (t, h) = (0.7, 1e-6);
+    assert!(s.rate(t, &mut r));
+    s.eval(t - h, &mut lo);
+    s.eval(t + h, &mut hi);
+    for i in 0..2 {
+        assert!((r[i] - (hi[i] - lo[i]) / (2.0 * h)).abs() < 1e-8);
+    }
+    let c = Constant::new(vec![1.0, 2.0]).unwrap();
+    assert!(c.rate(3.0, &mut r));
+    assert_eq!(r, [0.0, 0.0]);
+    assert!(NoDisturbance { n: 2 }.rate(3.0, &mut r));
+}
+
+#[test]
+fn closed_loop_time_derivative_is_exact_once_the_gains_are_frozen() {
+    use ptc::sim::integrate::OdeSystem;
+    let d = integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 50.0, 4).unwrap();
+    let mut plant = TwoLinkPaper::default();
+    let mut c = paper_ptc();
+    let mut sys = ClosedLoop::new(&mut plant, &mut c, &d).unwrap();
+    let y = [GOAL[0] + 1e-4, -2e-4, 3e-3, -1e-3];
+    let mut v = [0.0; 4];
+    // before switching the gains move with t: no exact derivative
+    assert!(!sys.time_derivative(10.0, &y, &mut v));
+    // after switching (t ≥ 19 s) ∂F/∂t = [0; M⁻¹ḋ]: compare with a central difference inside a
+    // disturbance sample
+    let t = 30.005;
+    assert!(sys.time_derivative(t, &y, &mut v));
+    let h = 1e-4;
+    let (mut f0, mut f1) = ([0.0; 4], [0.0; 4]);
+    sys.rhs(t - h, &y, &mut f0);
+    sys.rhs(t + h, &y, &mut f1);
+    for i in 0..4 {
+        let fd = (f1[i] - f0[i]) / (2.0 * h);
+        assert!(
+            (v[i] - fd).abs() < 1e-6 * fd.abs().max(1e-3),
+            "component {i}: {} vs {fd}",
+            v[i]
+        );
+    }
+    assert_eq!(v[0], 0.0);
+    assert!(v[2] != 0.0);
 }

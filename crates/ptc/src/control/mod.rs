@@ -138,6 +138,13 @@ pub trait Controller: Send {
         let _ = out;
         0
     }
+    /// `true` if, from `t` to the next kink, [`Controller::torque_frozen`] does not depend on time
+    /// (the gains are frozen, or there is no time scaling): then `∂u/∂t = 0` and a simulator can
+    /// compute `∂F/∂t` exactly. The default, `false`, is always safe.
+    fn time_invariant_at(&self, t: f64) -> bool {
+        let _ = t;
+        false
+    }
     /// `‖[q − q_d; q̇]‖ − σ` while a state switch is still possible at `t`, else `None`. The law
     /// switches when this becomes negative.
     fn switching_event(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<f64> {
@@ -173,6 +180,9 @@ impl Controller for Box<dyn Controller> {
     }
     fn kinks(&self, out: &mut [f64; 2]) -> usize {
         (**self).kinks(out)
+    }
+    fn time_invariant_at(&self, t: f64) -> bool {
+        (**self).time_invariant_at(t)
     }
     fn switching_event(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<f64> {
         (**self).switching_event(t, q, qd)

@@ -168,6 +168,9 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Controller for PrescribedTime<P,
     fn kinks(&self, out: &mut [f64; 2]) -> usize {
         self.clock.kinks(out)
     }
+    fn time_invariant_at(&self, t: f64) -> bool {
+        !matches!(self.clock.phase(t), Phase::Scaled { frozen: false, .. })
+    }
     fn switching_event(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<f64> {
         if self.clock.state_switch_pending(t) {
             self.clock
@@ -229,6 +232,9 @@ impl<P: EulerLagrange, F: Itc<P>> Controller for ItcController<P, F> {
     }
     fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.torque(t, q, qd, out);
+    }
+    fn time_invariant_at(&self, _t: f64) -> bool {
+        true
     }
     fn status(&self) -> ControllerStatus {
         ControllerStatus {

@@ -46,6 +46,21 @@ impl ForwardDynamics {
         qdd.copy_from_slice(self.rhs.as_slice());
         true
     }
+
+    /// Solves `M(q)·x = b` into `x` (Cholesky, in place). Returns `false` if `M(q)` is not positive
+    /// definite. Does not allocate.
+    pub fn solve_mass<P: EulerLagrange + ?Sized>(
+        &mut self,
+        plant: &mut P,
+        q: &[f64],
+        b: &[f64],
+        x: &mut [f64],
+    ) -> bool {
+        plant.mass_matrix(q, &mut self.m);
+        x.copy_from_slice(b);
+        let n = x.len();
+        cholesky_solve_in_place(n, self.m.as_mut_slice(), x)
+    }
 }
 
 /// Solves `A x = b` for symmetric positive definite `A` (column-major `n × n`, only its lower

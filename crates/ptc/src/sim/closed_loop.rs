@@ -279,6 +279,8 @@ pub struct ClosedLoop<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
     fd: ForwardDynamics,
     u: Vec<f64>,
     d: Vec<f64>,
+    /// `ḋ` (for `∂F/∂t`).
+    d_rate: Vec<f64>,
     tau: Vec<f64>,
     singular: bool,
     /// `(t, y)` of the last evaluation of `u` and `d`, to reuse them at the same point.
@@ -309,6 +311,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?S
             fd: ForwardDynamics::new(n),
             u: vec![0.0; n],
             d: vec![0.0; n],
+            d_rate: vec![0.0; n],
             tau: vec![0.0; n],
             singular: false,
             last_t: f64::NAN,
@@ -363,6 +366,23 @@ impl<Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized
             self.singular = true;
             dy[n..].fill(f64::NAN);
         }
+    }
+    /// `∂F/∂t = [0; M(q)⁻¹·ḋ(t)]` where the controller is time-invariant
+    /// ([`Controller::time_invariant_at`]) and the disturbance gives its rate; else `false`.
+    fn time_derivative(&mut self, t: f64, y: &[f64], dfdt: &mut [f64]) -> bool {
+        let n = self.n();
+        if !self.controller.time_invariant_at(t) || !self.disturbance.rate(t, &mut self.d_rate) {
+            return false;
+        }
+        dfdt[..n].fill(0.0);
+        if !self
+            .fd
+            .solve_mass(self.plant, &y[..n], &self.d_rate, &mut dfdt[n..])
+        {
+            self.singular = true;
+            dfdt[n..].fill(f64::NAN);
+        }
+        true
     }
 }
 

@@ -21,6 +21,14 @@ pub trait Disturbance: Send + Sync {
         let _ = t;
         None
     }
+    /// Writes the derivative `ḋ` on the right of `t` into `out` and returns `true`, or returns
+    /// `false` if the disturbance does not provide it (the default). At a kink it is the slope of
+    /// the piece that starts there; a kink within round-off after `t` (1e-12 relative, the
+    /// simulator's tolerance for stops) counts as passed.
+    fn rate(&self, t: f64, out: &mut [f64]) -> bool {
+        let _ = (t, out);
+        false
+    }
 }
 
 /// No disturbance, `d = 0`.
@@ -36,6 +44,10 @@ impl Disturbance for NoDisturbance {
     }
     fn eval(&self, _t: f64, out: &mut [f64]) {
         out.fill(0.0);
+    }
+    fn rate(&self, _t: f64, out: &mut [f64]) -> bool {
+        out.fill(0.0);
+        true
     }
 }
 
@@ -59,6 +71,10 @@ impl Disturbance for Constant {
     }
     fn eval(&self, _t: f64, out: &mut [f64]) {
         out.copy_from_slice(&self.d0);
+    }
+    fn rate(&self, _t: f64, out: &mut [f64]) -> bool {
+        out.fill(0.0);
+        true
     }
 }
 
@@ -99,6 +115,12 @@ impl Disturbance for Sinusoid {
         for (i, o) in out.iter_mut().enumerate() {
             *o = self.amplitude[i] * (self.omega[i] * t + self.phase[i]).sin();
         }
+    }
+    fn rate(&self, t: f64, out: &mut [f64]) -> bool {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.amplitude[i] * self.omega[i] * (self.omega[i] * t + self.phase[i]).cos();
+        }
+        true
     }
 }
 
@@ -263,6 +285,25 @@ impl Disturbance for PiecewiseLinear {
             return Some(self.t[0]);
         }
         Some(self.t[self.segment(t) + 1])
+    }
+    fn rate(&self, t: f64, out: &mut [f64]) -> bool {
+        let n = self.n;
+        let last = self.t.len() - 1;
+        let t = t + 1e-12 * t.abs().max(1.0);
+        if t < self.t[0] || t >= self.t[last] {
+            out.fill(0.0);
+            return true;
+        }
+        let k = self.segment(t);
+        let h = self.t[k + 1] - self.t[k];
+        let (a, b) = (
+            &self.d[k * n..(k + 1) * n],
+            &self.d[(k + 1) * n..(k + 2) * n],
+        );
+        for ((o, a), b) in out.iter_mut().zip(a).zip(b) {
+            *o = (b - a) / h;
+        }
+        true
     }
 }
 
