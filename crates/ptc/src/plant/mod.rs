@@ -62,16 +62,51 @@ impl PartialEq for Trig2 {
     }
 }
 
+/// The trig values of the last `q` computed on this thread, shared by all two-link models: the
+/// true plant and the controller's nominal model are evaluated at the same `q` in every
+/// right-hand side of a closed loop, and `sin`/`cos` are a quarter of its cost. A pure function of
+/// `q`, so sharing it cannot change a result.
+#[derive(Clone, Copy)]
+struct SharedTrig {
+    valid: bool,
+    q: [u64; 2],
+    v: [f64; 6],
+}
+
+thread_local! {
+    static LAST_TRIG: std::cell::Cell<SharedTrig> = const {
+        std::cell::Cell::new(SharedTrig {
+            valid: false,
+            q: [0, 0],
+            v: [0.0; 6],
+        })
+    };
+}
+
 impl Trig2 {
     #[inline]
     pub fn at(&mut self, q: &[f64]) -> &Self {
         let key = [q[0].to_bits(), q[1].to_bits()];
         if !self.valid || key != self.q {
-            (self.s1, self.c1) = q[0].sin_cos();
-            (self.s12, self.c12) = (q[0] + q[1]).sin_cos();
-            // q2 = (q1 + q2) − q1 by the angle-difference identities: two sin_cos calls, not three
-            self.s2 = self.s12 * self.c1 - self.c12 * self.s1;
-            self.c2 = self.c12 * self.c1 + self.s12 * self.s1;
+            let shared = LAST_TRIG.with(|c| c.get());
+            if shared.valid && shared.q == key {
+                [self.s1, self.c1, self.s2, self.c2, self.s12, self.c12] = shared.v;
+            } else {
+                (self.s1, self.c1) = q[0].sin_cos();
+                (self.s12, self.c12) = (q[0] + q[1]).sin_cos();
+                // q2 = (q1 + q2) − q1 by the angle-difference identities: two sin_cos calls, not
+                // three
+                self.s2 = self.s12 * self.c1 - self.c12 * self.s1;
+                self.c2 = self.c12 * self.c1 + self.s12 * self.s1;
+                let v = [self.s1, self.c1, self.s2, self.c2, self.s12, self.c12];
+                LAST_TRIG.with(|c| {
+                    c.set(SharedTrig {
+                        valid: true,
+                        q: key,
+                        v,
+                    })
+                });
+            }
             self.q = key;
             self.valid = true;
         }

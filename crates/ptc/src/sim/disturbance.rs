@@ -235,8 +235,9 @@ impl PiecewiseLinear {
     fn segment(&self, t: f64) -> usize {
         let last = self.t.len() - 1;
         if let Some((t0, h)) = self.uniform {
-            let k = ((t - t0) / h).floor();
-            let mut k = if k < 0.0 { 0 } else { (k as usize).min(last) };
+            // `as usize` truncates (= floor for x ≥ 0) and saturates; no libm call
+            let x = (t - t0) / h;
+            let mut k = if x > 0.0 { (x as usize).min(last) } else { 0 };
             // guard against round-off at the boundaries
             while k > 0 && self.t[k] > t {
                 k -= 1;
