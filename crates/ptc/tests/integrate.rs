@@ -713,15 +713,17 @@ fn robertson_against_tight_references() {
     }
 }
 
+/// Van der Pol's oscillator with μ = 1000 (stiff, Jacobian changing by orders of magnitude).
+fn vdp() -> FnSys<impl FnMut(f64, &[f64], &mut [f64])> {
+    const MU: f64 = 1000.0;
+    sys(2, |_, y, dy| {
+        dy[0] = y[1];
+        dy[1] = MU * (1.0 - y[0] * y[0]) * y[1] - y[0];
+    })
+}
+
 #[test]
 fn van_der_pol_stiff_with_finite_difference_jacobian() {
-    const MU: f64 = 1000.0;
-    let vdp = || {
-        sys(2, |_, y, dy| {
-            dy[0] = y[1];
-            dy[1] = MU * (1.0 - y[0] * y[0]) * y[1] - y[0];
-        })
-    };
     let y0 = [2.0, 0.0];
     let outputs = [100.0, 500.0, 1000.0, 2000.0, 3000.0];
     let mut reference = Rodas4::new(2, tol(1e-11, 1e-11)).unwrap();
@@ -1004,13 +1006,6 @@ fn exprb32_on_the_stiff_linear_system() {
 fn exprb32_renews_a_stale_jacobian() {
     // Van der Pol with μ = 1000 changes its Jacobian by orders of magnitude along the limit
     // cycle; the steps must stay accurate against a tight Rodas4 reference.
-    const MU: f64 = 1000.0;
-    let vdp = || {
-        sys(2, |_, y, dy| {
-            dy[0] = y[1];
-            dy[1] = MU * (1.0 - y[0] * y[0]) * y[1] - y[0];
-        })
-    };
     let y0 = [2.0, 0.0];
     let mut reference = Rodas4::new(2, tol(1e-11, 1e-11)).unwrap();
     let mut st = Exprb32::new(2, tol(1e-7, 1e-7)).unwrap();
