@@ -21,11 +21,12 @@ type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoor
 const REF_HEIGHT: f64 = 1000.0;
 
 /// Writes `fig` as a PNG file at `png_path` and as an SVG file at
-/// `svg_path`, both of `fig.size` pixels. Missing parent directories are
-/// created.
+/// `svg_path`, both of `fig.size` pixels, drawing the two at once on the
+/// current rayon pool. Missing parent directories are created.
 pub fn render(fig: &Figure, png_path: &Path, svg_path: &Path) -> anyhow::Result<()> {
-    render_png(fig, png_path)?;
-    render_svg(fig, svg_path)
+    font::ensure_registered()?;
+    let (png, svg) = rayon::join(|| render_png(fig, png_path), || render_svg(fig, svg_path));
+    png.and(svg)
 }
 
 /// Writes `fig` as a PNG file of `fig.size` pixels.
