@@ -1,6 +1,7 @@
 //! Integrators for `ẏ = F(t, y)`: an adaptive Dormand–Prince 5(4) with dense output, a fixed-step
-//! classical RK4 (how a sampled real-time loop sees the plant) and an L-stable Rosenbrock method for the
-//! stiff phase after the PTC's gains are frozen.
+//! classical RK4 (how a sampled real-time loop sees the plant), an L-stable Rosenbrock method
+//! (Rodas4) and an exponential Rosenbrock method (`exprb32`) for the stiff phase after the PTC's
+//! gains are frozen.
 //!
 //! A problem ([`OdeSystem`]) is kept apart from the solver ([`Stepper`]) that advances it, as in
 //! SciPy's `solve_ivp` or DifferentialEquations.jl. The caller drives the stepper one accepted step at
@@ -10,7 +11,9 @@
 //! No crate fitted all of: step boundaries at caller-chosen instants, dense output of the last step,
 //! restart after an event, statistics, and no heap allocation per step; so the methods are written here
 //! from their published tableaux (Hairer, Nørsett & Wanner, *Solving ODEs I*; Hairer & Wanner,
-//! *Solving ODEs II*).
+//! *Solving ODEs II*; Hochbruck & Ostermann, *Acta Numerica* 2010). The exponential method needs
+//! the matrix functions `φ_k(hJ)` of small dense matrices, with a workspace reused across steps;
+//! nalgebra's `exp` allocates per call and gives `φ_0` only, so they are computed here too.
 
 use nalgebra::DMatrix;
 
