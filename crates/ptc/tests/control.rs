@@ -371,3 +371,38 @@ fn paper_example_mapping_numbers() {
     assert!((e.kd - 400.0).abs() < 1e-10);
     assert!((e.kdd / e.kd - 2.0).abs() < 1e-12);
 }
+
+#[test]
+fn laws_say_when_they_do_not_depend_on_time() {
+    use ptc::control::*;
+    use ptc::mapping::FractionalPolynomial;
+    use ptc::plant::TwoLinkPaper;
+    let deg = std::f64::consts::PI / 180.0;
+    let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &[90.0 * deg, 0.0], true).unwrap();
+    let time_sw = PrescribedTime::new(
+        TwoLinkPaper::default(),
+        pd.clone(),
+        FractionalPolynomial::paper_example(),
+        0.0,
+        Switching::time(1.0),
+    )
+    .unwrap();
+    assert!(!time_sw.time_invariant_at(10.0));
+    assert!(!time_sw.time_invariant_at(18.999));
+    assert!(time_sw.time_invariant_at(19.0));
+    assert!(time_sw.time_invariant_at(40.0));
+    // state switching: time-varying until latched
+    let mut state_sw = PrescribedTime::new(
+        TwoLinkPaper::default(),
+        pd.clone(),
+        FractionalPolynomial::paper_example(),
+        0.0,
+        Switching::state(1e-3),
+    )
+    .unwrap();
+    assert!(!state_sw.time_invariant_at(15.0));
+    state_sw.latch_switch(15.0);
+    assert!(state_sw.time_invariant_at(15.0));
+    let itc = ItcController::new(TwoLinkPaper::default(), pd).unwrap();
+    assert!(itc.time_invariant_at(3.0));
+}

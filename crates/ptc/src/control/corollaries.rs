@@ -106,6 +106,9 @@ macro_rules! controller_plumbing {
         fn kinks(&self, out: &mut [f64; 2]) -> usize {
             self.c.clock.kinks(out)
         }
+        fn time_invariant_at(&self, t: f64) -> bool {
+            self.c.clock.time_invariant_at(t)
+        }
         fn switching_event(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<f64> {
             if self.c.clock.state_switch_pending(t) {
                 self.c

@@ -169,7 +169,7 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Controller for PrescribedTime<P,
         self.clock.kinks(out)
     }
     fn time_invariant_at(&self, t: f64) -> bool {
-        !matches!(self.clock.phase(t), Phase::Scaled { frozen: false, .. })
+        self.clock.time_invariant_at(t)
     }
     fn switching_event(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<f64> {
         if self.clock.state_switch_pending(t) {

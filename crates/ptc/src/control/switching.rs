@@ -142,6 +142,12 @@ impl SwitchClock {
         }
     }
 
+    /// `true` if the law does not depend on `t` from `t` on: the gains are frozen (`Δt_s`) or the
+    /// law is `f` itself (`t ≥ t0 + τ` without switching).
+    pub fn time_invariant_at(&self, t: f64) -> bool {
+        !matches!(self.phase(t), Phase::Scaled { frozen: false, .. })
+    }
+
     /// Real-time update: latches `t_s` if the state has left `S` at time `t`, given
     /// `err_norm = ‖[q − q_d; q̇]‖`; returns the branch to use.
     #[inline]

@@ -164,6 +164,9 @@ impl<P: EulerLagrange, F: Itc<P> + ?Sized> Controller for BorrowedItc<'_, P, F> 
     fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.torque(t, q, qd, out);
     }
+    fn time_invariant_at(&self, _t: f64) -> bool {
+        true
+    }
     fn status(&self) -> ControllerStatus {
         ControllerStatus {
             kappa_dot: 1.0,
