@@ -162,6 +162,12 @@ fn real_main() -> Result<std::process::ExitCode> {
         } => {
             let mut sc = load_scenario(scenario.as_deref())?;
             if let Some(r) = runs {
+                if r == 0 && sc.cases.disturbed {
+                    bail!(
+                        "--runs 0: must be at least 1, because the disturbed cases are run 0 \
+                         (set `disturbed = false` in the scenario's [cases] for no disturbed runs)"
+                    );
+                }
                 sc.monte_carlo.runs = r;
             }
             if let Some(s) = seed {

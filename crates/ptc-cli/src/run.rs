@@ -200,7 +200,7 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
     let random = sc.disturbance_is_random();
     let runs = if sc.cases.disturbed {
         if random {
-            sc.monte_carlo.runs.max(1)
+            sc.monte_carlo.runs
         } else {
             1
         }

@@ -585,6 +585,12 @@ impl Scenario {
                 self.monte_carlo.runs
             );
         }
+        if self.monte_carlo.runs == 0 && self.cases.disturbed {
+            bail!(
+                "in [monte_carlo]: `runs` = 0 must be at least 1: the disturbed cases are run 0 \
+                 (set `disturbed = false` in [cases] for no disturbed runs)"
+            );
+        }
         Ok(())
     }
 

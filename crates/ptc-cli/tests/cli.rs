@@ -211,6 +211,11 @@ fn bad_scenarios_name_the_file_and_the_field() {
             show_paper().replace("t_end = 50.0", "t_end = \"late\""),
             "t_end",
         ),
+        (
+            "runs",
+            show_paper().replace("runs = 20", "runs = 0"),
+            "`runs` = 0 must be at least 1",
+        ),
     ];
     for (name, text, needle) in cases {
         let file = dir.join(format!("{name}.toml"));
@@ -235,6 +240,13 @@ fn bad_scenarios_name_the_file_and_the_field() {
     }
     let out = ptc().args(["run", "no-such-scenario"]).output().unwrap();
     assert!(!out.status.success());
+    let out = ptc()
+        .args(["run", "--runs", "0", "--quiet", "--out"])
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--runs 0"));
 }
 
 #[test]
