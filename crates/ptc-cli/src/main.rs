@@ -39,7 +39,7 @@ enum Command {
     Run {
         /// Scenario file (TOML), or the name of a built-in scenario (see `ptc scenarios`).
         scenario: Option<String>,
-        /// Output directory (default: ptc-out/<scenario name>).
+        /// Output directory (default: ptc-out/SCENARIO-NAME).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Number of disturbed Monte Carlo runs per controller (overrides the scenario).
@@ -94,7 +94,7 @@ enum Command {
         /// Accuracy ‖[q − q_d; q̇]‖ at which the gains stop growing (becomes σ).
         #[arg(long)]
         accuracy: Option<f64>,
-        /// Where to write the designed scenario (default: ptc-out/<name>-designed.toml).
+        /// Where to write the designed scenario (default: ptc-out/NAME-designed.toml).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Horizon (s) of the ITC run on which Assumption 1 is checked (default: from the
@@ -108,7 +108,7 @@ enum Command {
     Assess {
         /// Scenario file (TOML), or the name of a built-in scenario.
         scenario: String,
-        /// Output directory (default: ptc-out/<scenario name>/assess).
+        /// Output directory (default: ptc-out/SCENARIO-NAME/assess).
         #[arg(long)]
         out: Option<PathBuf>,
     },

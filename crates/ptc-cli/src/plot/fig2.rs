@@ -16,9 +16,9 @@ pub struct Fig2Case {
     pub controller_is_ptc: bool,
     /// `true` for a run with disturbances / parameter errors, `false` for the nominal run.
     pub disturbed: bool,
-    /// Sample times [s].
+    /// Sample times (s).
     pub t: Vec<f64>,
-    /// Joint angles `[q1, q2]` [rad].
+    /// Joint angles `[q1, q2]` (rad).
     pub q: Vec<[f64; 2]>,
     /// Joint rates `[q̇1, q̇2]` [rad/s].
     pub dq: Vec<[f64; 2]>,
@@ -52,9 +52,9 @@ const DISTURBED_QUANTILES: (f64, f64) = (0.005, 0.995);
 
 /// Builds the paper's Fig. 2 from simulated runs.
 ///
-/// Layout: 2 × 3 panels, top row q1 [deg], q̇1 [deg/s] (labelled
+/// Layout: 2 × 3 panels, top row q1 (deg), q̇1 (deg/s) (labelled
 /// "dq₁/dt": plotters' glyph layout cannot place combining accents), u1
-/// [N·m], bottom row the same for joint 2, all over t [s]. Angles and rates are converted
+/// (N·m), bottom row the same for joint 2, all over t (s). Angles and rates are converted
 /// from rad to degrees. ITC nominal is black, ITC disturbed runs gray, PTC
 /// nominal dark blue, PTC disturbed runs light blue; disturbed runs are
 /// drawn first so the nominal curves stay on top. A dashed vertical line

@@ -3,7 +3,7 @@
 //!
 //! A [`Figure`] is a grid of [`Panel`]s, each holding [`Series`] (polylines),
 //! vertical/horizontal [`Marker`]s and, for x–y panels, [`CircleShape`]s
-//! (obstacles). [`render`] writes a figure as PNG and SVG; [`fig2`] builds
+//! (obstacles). [`render()`] writes a figure as PNG and SVG; [`fig2()`] builds
 //! the paper's Fig. 2 layout from simulated runs.
 //!
 //! Text is drawn with DejaVu Sans embedded in the binary (see [`font`]), so
