@@ -122,9 +122,17 @@ struct CaseSummary {
     steps: u64,
     rejected_steps: u64,
     rhs_evaluations: u64,
+    /// The integrators used and from when (`method = "auto"` changes them after switching).
+    integrators: Vec<IntegratorUse>,
     wall_seconds: f64,
     status: String,
     csv: Option<String>,
+}
+
+#[derive(Serialize)]
+struct IntegratorUse {
+    from: f64,
+    method: &'static str,
 }
 
 #[derive(Serialize)]
@@ -317,6 +325,12 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
             steps: c.solution.stats.steps,
             rejected_steps: c.solution.stats.rejected,
             rhs_evaluations: c.solution.stats.rhs_evaluations,
+            integrators: c
+                .solution
+                .integrators
+                .iter()
+                .map(|&(from, method)| IntegratorUse { from, method })
+                .collect(),
             wall_seconds: c.wall_seconds,
             status: match &c.solution.status {
                 Status::Completed => "completed".into(),

@@ -84,6 +84,13 @@ fn run_paper_fig2_writes_every_output() {
         .unwrap();
     assert!(ptc_nom["error_at_switch"].as_f64().unwrap() < 1e-8);
     assert!(ptc_nom["seed"].is_null());
+    let used: Vec<(f64, &str)> = ptc_nom["integrators"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|u| (u["from"].as_f64().unwrap(), u["method"].as_str().unwrap()))
+        .collect();
+    assert_eq!(used, vec![(0.0, "dopri5"), (19.0, "exprb32")]);
     let itc_nom = cases
         .iter()
         .find(|c| c["controller"] == "itc" && c["disturbed"] == false)

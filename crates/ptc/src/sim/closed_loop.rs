@@ -249,6 +249,10 @@ pub struct Solution {
     pub max_abs_torque: Vec<f64>,
     /// Accepted steps, if [`SimOptions::keep_steps`].
     pub steps: Option<StepHistory>,
+    /// The integrators used, as `(from time (s), name)` in order: one entry for a fixed method;
+    /// for [`Method::Auto`] also each change after switching (`"dopri5"`, `"exprb32"`,
+    /// `"rodas4"`).
+    pub integrators: Vec<(f64, &'static str)>,
 }
 
 impl Solution {
@@ -449,6 +453,7 @@ where
 
     let mut sel: Option<Selector> = None;
     let mut stepper = make_stepper(opts.method, Kind::Dopri5, dim, opts)?;
+    let mut integrators = vec![(opts.t0, stepper_name(opts.method, Kind::Dopri5))];
     let mut stats = SolverStats::default();
     stepper.reset(&mut sys, opts.t0, &y0);
 
@@ -650,6 +655,7 @@ where
             if let Some(kind) = next {
                 stats += stepper.stats();
                 stepper = make_stepper(opts.method, kind, dim, opts)?;
+                integrators.push((t_new, stepper_name(opts.method, kind)));
                 stepper.reset(&mut sys, t_new, &ybuf);
                 if let Some(s) = sel.as_mut() {
                     s.at_start = stepper.stats();
@@ -675,6 +681,7 @@ where
         status,
         max_abs_torque: max_u,
         steps: history,
+        integrators,
     })
 }
 
@@ -684,6 +691,16 @@ enum Kind {
     Dopri5,
     Rodas4,
     Exprb32,
+}
+
+/// The name of the stepper `make_stepper(method, kind, ..)` builds.
+fn stepper_name(method: Method, kind: Kind) -> &'static str {
+    match (method, kind) {
+        (Method::Rk4 { .. }, _) => "rk4",
+        (Method::Dopri5, _) | (Method::Auto, Kind::Dopri5) => "dopri5",
+        (Method::Rodas4, _) | (Method::Auto, Kind::Rodas4) => "rodas4",
+        (Method::Exprb32, _) | (Method::Auto, Kind::Exprb32) => "exprb32",
+    }
 }
 
 /// Method selection of [`Method::Auto`] once the gains are frozen.
