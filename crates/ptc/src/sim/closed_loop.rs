@@ -499,7 +499,7 @@ where
         // The next stop: the end, the controller's kinks, the disturbance's next sample instant.
         // Stops within `tol` of `t` count as reached, so that two instants one rounding error apart
         // (a switching time and a sample instant, say) do not force a step of 1e-16 s.
-        let tol = 1e-12 * t.abs().max(1.0);
+        let tol = super::stop_tolerance(t);
         let mut stop = opts.t_end;
         let mut consider = |x: f64| {
             if x > t + tol && x < stop {
@@ -530,7 +530,7 @@ where
                 .iter()
                 .find(|&&x| x > t + tol)
             {
-                if tg < stop - 1e-12 * stop.abs().max(1.0) {
+                if tg < stop - super::stop_tolerance(stop) {
                     stop = tg;
                 }
             }

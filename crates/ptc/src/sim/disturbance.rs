@@ -290,7 +290,7 @@ impl Disturbance for PiecewiseLinear {
     fn rate(&self, t: f64, out: &mut [f64]) -> bool {
         let n = self.n;
         let last = self.t.len() - 1;
-        let t = t + 1e-12 * t.abs().max(1.0);
+        let t = t + super::stop_tolerance(t);
         if t < self.t[0] || t >= self.t[last] {
             out.fill(0.0);
             return true;

@@ -8,6 +8,57 @@ use nalgebra::DMatrix;
 use super::{OdeSystem, SolverStats, Tolerances};
 use crate::error::{check_positive, Error};
 
+/// The step-size options and accessors every adaptive stepper offers (`with_max_step`,
+/// `with_initial_step`, `tolerances`, `proposed_step`), for a type with fields `h_max: f64`,
+/// `h_init: Option<f64>`, `tol: Tolerances` and `h: f64`. `$order` is the order Hairer's
+/// automatic initial step (`HINIT`) is used with.
+macro_rules! step_size_options {
+    ($ty:ident, $order:literal) => {
+        /// Sets the largest step size (s); `f64::INFINITY` (the default) means no limit.
+        ///
+        /// # Panics
+        /// If `h_max` is not `> 0` (NaN included).
+        pub fn with_max_step(mut self, h_max: f64) -> Self {
+            assert!(
+                h_max > 0.0,
+                concat!(stringify!($ty), "::with_max_step: h_max = {} must be > 0"),
+                h_max
+            );
+            self.h_max = h_max;
+            self
+        }
+
+        #[doc = concat!(
+            "Sets the first step size after each reset (s) instead of the automatic choice ",
+            "(Hairer's `HINIT` with order ", stringify!($order), ").\n\n",
+            "# Panics\nIf `h0` is not a finite number `> 0`."
+        )]
+        pub fn with_initial_step(mut self, h0: f64) -> Self {
+            assert!(
+                h0.is_finite() && h0 > 0.0,
+                concat!(
+                    stringify!($ty),
+                    "::with_initial_step: h0 = {} must be a finite number > 0"
+                ),
+                h0
+            );
+            self.h_init = Some(h0);
+            self
+        }
+
+        /// The tolerances.
+        pub fn tolerances(&self) -> Tolerances {
+            self.tol
+        }
+
+        /// The step size the controller proposes for the next step (0 before the first step).
+        pub fn proposed_step(&self) -> f64 {
+            self.h
+        }
+    };
+}
+pub(crate) use step_size_options;
+
 /// Validates the dimension and the tolerances of an adaptive method.
 pub(crate) fn validate(dim: usize, tol: &Tolerances) -> crate::Result<()> {
     if dim == 0 {

@@ -8,7 +8,7 @@
 // Index loops over several equally long buffers read more clearly than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
-use super::common::{all_finite, err_norm, h_min, hinit, validate};
+use super::common::{all_finite, err_norm, h_min, hinit, step_size_options, validate};
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 
 const C2: f64 = 0.2;
@@ -125,41 +125,7 @@ impl Dopri5 {
         })
     }
 
-    /// Sets the largest step size (s); `f64::INFINITY` (the default) means no limit.
-    ///
-    /// # Panics
-    /// If `h_max` is not `> 0` (NaN included).
-    pub fn with_max_step(mut self, h_max: f64) -> Self {
-        assert!(
-            h_max > 0.0,
-            "Dopri5::with_max_step: h_max = {h_max} must be > 0"
-        );
-        self.h_max = h_max;
-        self
-    }
-
-    /// Sets the first step size after each reset (s) instead of Hairer's automatic choice.
-    ///
-    /// # Panics
-    /// If `h0` is not a finite number `> 0`.
-    pub fn with_initial_step(mut self, h0: f64) -> Self {
-        assert!(
-            h0.is_finite() && h0 > 0.0,
-            "Dopri5::with_initial_step: h0 = {h0} must be a finite number > 0"
-        );
-        self.h_init = Some(h0);
-        self
-    }
-
-    /// The tolerances.
-    pub fn tolerances(&self) -> Tolerances {
-        self.tol
-    }
-
-    /// The step size the controller proposes for the next step (0 before the first step).
-    pub fn proposed_step(&self) -> f64 {
-        self.h
-    }
+    step_size_options!(Dopri5, 5);
 
     /// Evaluates `F(t, y)` into `k[dst]`; `y` is `ytmp` (or `ynew` for the last stage).
     #[inline]

@@ -22,7 +22,9 @@
 
 use nalgebra::DMatrix;
 
-use super::common::{all_finite, err_norm, h_min, hinit, jacobian, time_derivative, validate};
+use super::common::{
+    all_finite, err_norm, h_min, hinit, jacobian, step_size_options, time_derivative, validate,
+};
 use super::phi::PhiFunctions;
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 
@@ -136,42 +138,7 @@ impl Exprb32 {
         })
     }
 
-    /// Sets the largest step size (s); `f64::INFINITY` (the default) means no limit.
-    ///
-    /// # Panics
-    /// If `h_max` is not `> 0` (NaN included).
-    pub fn with_max_step(mut self, h_max: f64) -> Self {
-        assert!(
-            h_max > 0.0,
-            "Exprb32::with_max_step: h_max = {h_max} must be > 0"
-        );
-        self.h_max = h_max;
-        self
-    }
-
-    /// Sets the first step size after each reset (s) instead of the automatic choice (Hairer's
-    /// `HINIT` with order 3).
-    ///
-    /// # Panics
-    /// If `h0` is not a finite number `> 0`.
-    pub fn with_initial_step(mut self, h0: f64) -> Self {
-        assert!(
-            h0.is_finite() && h0 > 0.0,
-            "Exprb32::with_initial_step: h0 = {h0} must be a finite number > 0"
-        );
-        self.h_init = Some(h0);
-        self
-    }
-
-    /// The tolerances.
-    pub fn tolerances(&self) -> Tolerances {
-        self.tol
-    }
-
-    /// The step size the controller proposes for the next step (0 before the first step).
-    pub fn proposed_step(&self) -> f64 {
-        self.h
-    }
+    step_size_options!(Exprb32, 3);
 
     /// Evaluates the Jacobian at the current point and forgets the stored `φ_k`.
     fn refresh_jacobian(&mut self, sys: &mut dyn OdeSystem) -> bool {

@@ -14,7 +14,8 @@
 use nalgebra::DMatrix;
 
 use super::common::{
-    all_finite, err_norm, h_min, hinit, jacobian, lu_factor, lu_solve, time_derivative, validate,
+    all_finite, err_norm, h_min, hinit, jacobian, lu_factor, lu_solve, step_size_options,
+    time_derivative, validate,
 };
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 
@@ -300,32 +301,7 @@ impl Rodas4 {
         })
     }
 
-    /// Sets the largest step size (s); `f64::INFINITY` (the default) means no limit.
-    ///
-    /// # Panics
-    /// If `h_max` is not `> 0` (NaN included).
-    pub fn with_max_step(mut self, h_max: f64) -> Self {
-        assert!(
-            h_max > 0.0,
-            "Rodas4::with_max_step: h_max = {h_max} must be > 0"
-        );
-        self.h_max = h_max;
-        self
-    }
-
-    /// Sets the first step size after each reset (s) instead of the automatic choice (Hairer's
-    /// `HINIT` with order 4).
-    ///
-    /// # Panics
-    /// If `h0` is not a finite number `> 0`.
-    pub fn with_initial_step(mut self, h0: f64) -> Self {
-        assert!(
-            h0.is_finite() && h0 > 0.0,
-            "Rodas4::with_initial_step: h0 = {h0} must be a finite number > 0"
-        );
-        self.h_init = Some(h0);
-        self
-    }
+    step_size_options!(Rodas4, 4);
 
     /// Selects the coefficient set (default [`RodasCoefficients::Steinebach`]).
     pub fn with_coefficients(mut self, c: RodasCoefficients) -> Self {
@@ -337,16 +313,6 @@ impl Rodas4 {
     /// The coefficient set in use.
     pub fn coefficients(&self) -> RodasCoefficients {
         self.coef_kind
-    }
-
-    /// The tolerances.
-    pub fn tolerances(&self) -> Tolerances {
-        self.tol
-    }
-
-    /// The step size the controller proposes for the next step (0 before the first step).
-    pub fn proposed_step(&self) -> f64 {
-        self.h
     }
 
     /// `F(t, y)`, `∂F/∂y` and `∂F/∂t` at the current point; `false` if any is non-finite.
