@@ -1,16 +1,13 @@
 //! `ptc design` (Algorithm 1) and `ptc assess` (Theorem 3 and the torque bound of the Remark after
 //! it): design tools that work on a scenario's nominal model and ITC.
 
+use crate::files;
 use crate::plot::{self, Color, Figure, Marker, Panel, Series, SeriesStyle};
-use crate::scenario::{FracTerm, ItcKind, MappingSpec, PlantSpec, Scenario, TanTerm};
 use anyhow::{Context, Result};
-use ptc::control::{ComputedTorque, PrescribedTime};
-use ptc::design::{
-    assess, design_ptc, Assessment, DesignOptions, DesignReport, MappingChoice, DESIGN_TOLERANCES,
-};
-use ptc::plant::EulerLagrange;
-use ptc::sim::disturbance::NoDisturbance;
+use ptc::design::{assess, design_ptc, Assessment, DesignOptions, DesignReport, DESIGN_TOLERANCES};
+use ptc::scenario::{BuiltScenario, DisturbanceSpec, PlantSpec, Scenario};
 use ptc::sim::{simulate, Solution, Status};
+use ptc::study::peak_torque_split;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -30,54 +27,27 @@ pub struct DesignArgs {
     pub itc_horizon: Option<f64>,
 }
 
-/// The scenario's mapping spec for a designed time-scale function.
-pub fn mapping_spec(m: &MappingChoice) -> MappingSpec {
-    match m {
-        MappingChoice::Exponential { alpha, x_norm } => MappingSpec::Exponential {
-            alpha: *alpha,
-            x_norm: *x_norm,
-        },
-        MappingChoice::Logarithmic { a } => MappingSpec::Logarithmic { a: vec![*a] },
-        MappingChoice::Fractional { terms } => MappingSpec::Fractional {
-            terms: terms
-                .iter()
-                .map(|&(a, b, c)| FracTerm { a, b, c })
-                .collect(),
-        },
-        MappingChoice::Tangent { terms } => MappingSpec::Tangent {
-            terms: terms.iter().map(|&(a, b)| TanTerm { a, b }).collect(),
-        },
-    }
-}
-
-/// Algorithm 1's options from a scenario: `τ`, `t0`, and Corollary 2's exact `Q` when the ITC is a
-/// plain computed-torque law.
-pub fn design_options(sc: &Scenario, args: &DesignArgs) -> Result<DesignOptions> {
-    let tau = args.tau.unwrap_or(sc.ptc.tau);
-    let mut o = DesignOptions::new(tau);
+/// Algorithm 1's options from a scenario: `τ`, `t0`, and the command's limits.
+pub fn design_options(built: &BuiltScenario, args: &DesignArgs) -> DesignOptions {
+    let mut o = DesignOptions::new(args.tau.unwrap_or(built.spec().ptc.tau));
     o.itc_horizon = args.itc_horizon;
-    o.t0 = sc.ptc_t0();
+    o.t0 = built.ptc_t0();
     o.torque_limit = args.torque_limit;
     o.accuracy = args.accuracy;
-    if sc.itc.kind == ItcKind::ComputedTorque && sc.itc.joint_limits.is_empty() {
-        let n = sc.initial.q.len();
-        let ct = ComputedTorque::new(
-            sc.itc.p.matrix("p", n)?,
-            sc.itc.d.matrix("d", n)?,
-            &sc.itc.goal,
-        )?;
-        o.closed_loop_matrix = Some(ct.closed_loop_matrix());
-    }
-    Ok(o)
+    o
 }
 
 /// Runs Algorithm 1 on a scenario's nominal model and ITC; returns the report.
-pub fn run_design(sc: &Scenario, args: &DesignArgs) -> Result<DesignReport> {
-    let model = sc.build_nominal().context("in [nominal]")?;
-    let itc = sc.build_itc(model.dof()).context("in [itc]")?;
-    let opts = design_options(sc, args)?;
-    let d = design_ptc(model, itc, &sc.initial.q, &sc.initial.dq, &opts)
-        .context("Algorithm 1 (PTC design) failed")?;
+pub fn run_design(built: &BuiltScenario, args: &DesignArgs) -> Result<DesignReport> {
+    let opts = design_options(built, args);
+    let d = design_ptc(
+        built.nominal().clone(),
+        built.itc().clone(),
+        built.q0(),
+        built.dq0(),
+        &opts,
+    )
+    .context("Algorithm 1 (PTC design) failed")?;
     Ok(d.report)
 }
 
@@ -97,7 +67,7 @@ pub fn designed_scenario(sc: &Scenario, r: &DesignReport) -> Scenario {
         r.sigma.map_or(String::new(), |s| format!(", σ = {s}"))
     );
     d.ptc.tau = r.tau;
-    d.ptc.mapping = mapping_spec(&r.mapping);
+    d.ptc.mapping = r.mapping.clone();
     d.ptc.scale_to_k1 = false;
     d.ptc.switching.epsilon = Some(r.epsilon);
     d.ptc.switching.sigma = r.sigma;
@@ -111,15 +81,16 @@ pub fn designed_scenario(sc: &Scenario, r: &DesignReport) -> Scenario {
             abs(file);
         }
     }
-    if let crate::scenario::DisturbanceSpec::Csv { file } = &mut d.disturbance {
+    if let DisturbanceSpec::Csv { file } = &mut d.disturbance {
         abs(file);
     }
     d
 }
 
 /// `ptc design`: prints the report and writes the designed scenario.
-pub fn design(sc: &Scenario, args: &DesignArgs) -> Result<PathBuf> {
-    let report = run_design(sc, args)?;
+pub fn design(built: &BuiltScenario, args: &DesignArgs) -> Result<PathBuf> {
+    let sc = built.spec();
+    let report = run_design(built, args)?;
     print!("{report}");
     let designed = designed_scenario(sc, &report);
     let text = designed.to_toml()?;
@@ -136,10 +107,10 @@ pub fn design(sc: &Scenario, args: &DesignArgs) -> Result<PathBuf> {
         sc.name,
         out.display()
     );
-    std::fs::write(&out, header + &text)
-        .with_context(|| format!("cannot write {}", out.display()))?;
+    files::write_text(&out, &(header + &text))?;
     // the written file must load
     let loaded = Scenario::from_file(&out)
+        .and_then(|s| s.build())
         .with_context(|| format!("the designed scenario {} does not load", out.display()))?;
     post_switch_check(&loaded, &report, args.torque_limit)?;
     println!("designed scenario written to {}", out.display());
@@ -149,33 +120,22 @@ pub fn design(sc: &Scenario, args: &DesignArgs) -> Result<PathBuf> {
 /// Simulates the designed PTC on the nominal model over the scenario's horizon and prints its peak
 /// torque before and after the switch: the prediction covers only the time before it (after it
 /// the gains are frozen and Theorem 3's mapping no longer holds).
-fn post_switch_check(sc: &Scenario, r: &DesignReport, limit: Option<f64>) -> Result<()> {
-    let model = sc.build_nominal()?;
-    let n = model.dof();
-    let mut plant = model.clone();
-    let mut ctrl = sc.build_controller(true)?;
-    let mut opts = sc.sim_options()?;
+fn post_switch_check(built: &BuiltScenario, r: &DesignReport, limit: Option<f64>) -> Result<()> {
+    let mut plant = built.nominal().clone();
+    let mut ctrl = built.ptc_controller()?;
+    let mut opts = built.sim_options().clone();
     opts.tol = DESIGN_TOLERANCES;
-    opts.t_end = opts.t_end.max(sc.ptc_t0() + sc.ptc.tau);
+    opts.t_end = opts.t_end.max(built.t_tau());
     let sol = simulate(
         &mut plant,
         &mut ctrl,
-        &NoDisturbance { n },
-        &sc.initial.q,
-        &sc.initial.dq,
+        &built.no_disturbance(),
+        built.q0(),
+        built.dq0(),
         &opts,
     )?;
     let ts = sol.t_switch.or(r.t_switch()).unwrap_or(f64::INFINITY);
-    let tr = &sol.trajectory;
-    let (mut before, mut after) = (0.0f64, 0.0f64);
-    for k in 0..tr.len() {
-        let m = tr.u_at(k).iter().fold(0.0f64, |a, x| a.max(x.abs()));
-        if tr.t[k] <= ts {
-            before = before.max(m);
-        } else {
-            after = after.max(m);
-        }
-    }
+    let (before, after) = peak_torque_split(&sol.trajectory, ts);
     println!(
         "check   designed PTC simulated on the nominal model to t = {} s: peak torque {before:.6} N·m before the switch, \
          {after:.6} N·m after it (frozen gains, not predicted)",
@@ -224,59 +184,37 @@ pub struct AssessSummary {
 }
 
 fn write_predicted_csv(path: &Path, a: &Assessment) -> Result<()> {
-    let f =
-        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-    let mut w = std::io::BufWriter::new(f);
-    let n = a.n;
-    let mut h = vec!["t".to_string(), "t_itc".into(), "kappa_dot".into()];
-    for p in ["q", "dq", "u"] {
-        for i in 1..=n {
-            h.push(format!("{p}{i}"));
+    files::write_atomic(path, |w| {
+        let n = a.n;
+        let mut h = vec!["t".to_string(), "t_itc".into(), "kappa_dot".into()];
+        for p in ["q", "dq", "u"] {
+            for i in 1..=n {
+                h.push(format!("{p}{i}"));
+            }
         }
-    }
-    h.extend(
-        ["u_bound", "l_tilde_norm", "l_tilde_bound", "error_norm"]
-            .iter()
-            .map(|s| s.to_string()),
-    );
-    writeln!(w, "{}", h.join(","))?;
-    for k in 0..a.len() {
-        write!(w, "{},{},{}", a.s[k], a.t_itc[k], a.kappa_dot[k])?;
-        for v in a.q_at(k).iter().chain(a.qd_at(k)).chain(a.u_at(k)) {
-            write!(w, ",{v}")?;
+        h.extend(
+            ["u_bound", "l_tilde_norm", "l_tilde_bound", "error_norm"]
+                .iter()
+                .map(|s| s.to_string()),
+        );
+        writeln!(w, "{}", h.join(","))?;
+        for k in 0..a.len() {
+            write!(w, "{},{},{}", a.s[k], a.t_itc[k], a.kappa_dot[k])?;
+            for v in a.q_at(k).iter().chain(a.qd_at(k)).chain(a.u_at(k)) {
+                write!(w, ",{v}")?;
+            }
+            writeln!(
+                w,
+                ",{},{},{},{}",
+                a.u_bound[k], a.l_tilde_norm[k], a.l_tilde_bound[k], a.error_norm[k]
+            )?;
         }
-        writeln!(
-            w,
-            ",{},{},{},{}",
-            a.u_bound[k], a.l_tilde_norm[k], a.l_tilde_bound[k], a.error_norm[k]
-        )?;
-    }
-    w.flush()
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+        Ok(())
+    })
 }
 
-/// Compares the assessment with the direct simulation on their common samples.
-fn compare(a: &Assessment, sol: &Solution) -> (usize, f64, f64, f64) {
-    let tr = &sol.trajectory;
-    let (mut count, mut eq, mut edq, mut peak) = (0, 0.0f64, 0.0f64, 0.0f64);
-    for k in 0..a.len() {
-        let s = a.s[k];
-        let j = tr.t.partition_point(|&t| t < s - 1e-12);
-        if j >= tr.len() || (tr.t[j] - s).abs() > 1e-9 * s.abs().max(1.0) {
-            continue;
-        }
-        count += 1;
-        for i in 0..a.n {
-            eq = eq.max((a.q_at(k)[i] - tr.q_at(j)[i]).abs());
-            edq = edq.max((a.qd_at(k)[i] - tr.qd_at(j)[i]).abs());
-            peak = peak.max(tr.u_at(j)[i].abs());
-        }
-    }
-    (count, eq, edq, peak)
-}
-
-fn assess_figure(sc: &Scenario, a: &Assessment, sol: &Solution) -> Figure {
+fn assess_figure(built: &BuiltScenario, a: &Assessment, sol: &Solution) -> Figure {
+    let sc = built.spec();
     let n = a.n.min(4);
     let tr = &sol.trajectory;
     let deg = 180.0 / std::f64::consts::PI;
@@ -360,13 +298,13 @@ fn assess_figure(sc: &Scenario, a: &Assessment, sol: &Solution) -> Figure {
 /// `ptc assess`: simulates the nominal ITC once, predicts the PTC (Theorem 3) and its torque bound,
 /// simulates the PTC directly for comparison (on the nominal model, with the design tolerances),
 /// and writes `predicted-ptc.csv`, `simulated-ptc.csv`, `assess.json` and `assess.png`/`.svg`.
-pub fn assess_cmd(sc: &Scenario, out: &Path) -> Result<AssessSummary> {
+pub fn assess_cmd(built: &BuiltScenario, out: &Path) -> Result<AssessSummary> {
+    let sc = built.spec();
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create output directory {}", out.display()))?;
-    let model = sc.build_nominal().context("in [nominal]")?;
-    let n = model.dof();
-    let kappa = sc.build_mapping().context("in [ptc.mapping]")?;
-    let t0 = sc.ptc_t0();
+    let model = built.nominal().clone();
+    let kappa = built.kappa()?;
+    let t0 = built.ptc_t0();
     if t0 != sc.simulation.t0 {
         anyhow::bail!(
             "`ptc assess` needs the PTC to start with the simulation (ptc.t0 = {t0} s, simulation.t0 = {} s): \
@@ -374,19 +312,18 @@ pub fn assess_cmd(sc: &Scenario, out: &Path) -> Result<AssessSummary> {
             sc.simulation.t0
         );
     }
-    let sw = sc.switching();
+    let sw = built.switching();
     // direct PTC simulation on the nominal model
-    let mut opts = sc.sim_options()?;
+    let mut opts = built.sim_options().clone();
     opts.tol = DESIGN_TOLERANCES;
     let mut plant = model.clone();
-    let mut ptc = PrescribedTime::new(model.clone(), sc.build_itc(n)?, sc.build_mapping()?, t0, sw)
-        .context("in [ptc]")?;
+    let mut ptc = built.ptc_controller()?;
     let sol = simulate(
         &mut plant,
         &mut ptc,
-        &NoDisturbance { n },
-        &sc.initial.q,
-        &sc.initial.dq,
+        &built.no_disturbance(),
+        built.q0(),
+        built.dq0(),
         &opts,
     )?;
     if let Status::Failed { t, reason } = &sol.status {
@@ -399,20 +336,26 @@ pub fn assess_cmd(sc: &Scenario, out: &Path) -> Result<AssessSummary> {
         .copied()
         .filter(|&s| s >= t0)
         .collect();
-    let mut itc = sc.build_itc(n)?;
+    let mut itc = built.itc().clone();
     let a = assess(
         &model,
         &mut itc,
         kappa.as_ref(),
         t0,
         sw,
-        &sc.initial.q,
-        &sc.initial.dq,
+        built.q0(),
+        built.dq0(),
         &grid,
         DESIGN_TOLERANCES,
     )
     .context("output assessment (Theorem 3) failed")?;
-    let (samples, eq, edq, sim_peak) = compare(&a, &sol);
+    let cmp = a.compare(&sol.trajectory);
+    let (samples, eq, edq, sim_peak) = (
+        cmp.samples,
+        cmp.max_q_error,
+        cmp.max_dq_error,
+        cmp.simulated_peak_torque,
+    );
     let summary = AssessSummary {
         scenario: sc.name.clone(),
         tau: sc.ptc.tau,
@@ -430,13 +373,10 @@ pub fn assess_cmd(sc: &Scenario, out: &Path) -> Result<AssessSummary> {
         torque_bound: a.bound_peak,
     };
     write_predicted_csv(&out.join("predicted-ptc.csv"), &a)?;
-    crate::run::write_csv(&out.join("simulated-ptc.csv"), &sol.trajectory)?;
-    std::fs::write(
-        out.join("assess.json"),
-        serde_json::to_string_pretty(&summary)?,
-    )?;
+    files::write_trajectory(&out.join("simulated-ptc.csv"), &sol.trajectory)?;
+    files::write_json(&out.join("assess.json"), &summary)?;
     plot::render(
-        &assess_figure(sc, &a, &sol),
+        &assess_figure(built, &a, &sol),
         &out.join("assess.png"),
         &out.join("assess.svg"),
     )?;

@@ -5,16 +5,15 @@
 
 mod design_cmd;
 mod figures;
+mod files;
 mod model_cmd;
 mod obstacle_outputs;
 mod plot;
-mod robots;
 mod run;
-mod scenario;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use scenario::Scenario;
+use ptc::scenario::{self, BuiltScenario, Scenario};
 use std::path::PathBuf;
 
 /// Prescribed-time control of Euler–Lagrange systems (Shakouri & Assadian).
@@ -123,20 +122,32 @@ enum ScenarioAction {
     },
 }
 
-fn load_scenario(arg: Option<&str>) -> Result<Scenario> {
-    match arg {
-        None => Scenario::builtin("paper-fig2"),
+/// A scenario file or built-in, and the name errors give it.
+fn load_scenario(arg: Option<&str>) -> Result<(Scenario, String)> {
+    let (sc, origin) = match arg {
+        None => (
+            Scenario::builtin("paper-fig2"),
+            "builtin:paper-fig2".to_string(),
+        ),
         Some(s) => {
             let p = PathBuf::from(s);
             if p.exists() {
-                Scenario::from_file(&p)
-            } else if scenario::BUILTIN.iter().any(|(n, _)| *n == s) {
-                Scenario::builtin(s)
+                (Scenario::from_file(&p), p.display().to_string())
+            } else if scenario::builtin_names().contains(&s) {
+                (Scenario::builtin(s), format!("builtin:{s}"))
             } else {
                 bail!("`{s}` is neither a scenario file nor a built-in scenario (see `ptc scenarios`)")
             }
         }
-    }
+    };
+    let sc = sc.with_context(|| format!("in scenario file {origin}"))?;
+    Ok((sc, origin))
+}
+
+/// Builds a scenario; errors name its file.
+fn build(sc: &Scenario, origin: &str) -> Result<BuiltScenario> {
+    sc.build()
+        .with_context(|| format!("in scenario file {origin}"))
 }
 
 fn main() -> std::process::ExitCode {
@@ -160,7 +171,7 @@ fn real_main() -> Result<std::process::ExitCode> {
             threads,
             quiet,
         } => {
-            let mut sc = load_scenario(scenario.as_deref())?;
+            let (mut sc, origin) = load_scenario(scenario.as_deref())?;
             if let Some(r) = runs {
                 if r == 0 && sc.cases.disturbed {
                     bail!(
@@ -182,19 +193,21 @@ fn real_main() -> Result<std::process::ExitCode> {
                 pool = pool.num_threads(t);
             }
             let pool = pool.build().context("cannot start the worker threads")?;
-            let res = pool.install(|| run::run(&sc, &run::RunOptions { out, quiet }))?;
-            if res.failures.is_empty() {
+            let built = build(&sc, &origin)?;
+            let res = pool.install(|| run::run(&built, &run::RunOptions { out, quiet }))?;
+            let failures = res.failures();
+            if failures.is_empty() {
                 Ok(std::process::ExitCode::SUCCESS)
             } else {
-                for f in &res.failures {
+                for f in &failures {
                     eprintln!("error: {f} (the trajectory up to then is written)");
                 }
                 Ok(std::process::ExitCode::from(1))
             }
         }
         Command::Scenarios => {
-            for (name, text) in scenario::BUILTIN {
-                let sc = Scenario::from_toml(text, name, std::path::Path::new("."))?;
+            for name in scenario::builtin_names() {
+                let sc = Scenario::builtin(name)?;
                 println!("{name:<18} {}", sc.description);
             }
             Ok(std::process::ExitCode::SUCCESS)
@@ -202,17 +215,7 @@ fn real_main() -> Result<std::process::ExitCode> {
         Command::Scenario {
             action: ScenarioAction::Show { name },
         } => {
-            match scenario::BUILTIN.iter().find(|(n, _)| *n == name) {
-                Some((_, text)) => print!("{text}"),
-                None => bail!(
-                    "no built-in scenario `{name}`; the built-ins are: {}",
-                    scenario::BUILTIN
-                        .iter()
-                        .map(|(n, _)| *n)
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            }
+            print!("{}", scenario::builtin_text(&name)?);
             Ok(std::process::ExitCode::SUCCESS)
         }
         Command::Design {
@@ -223,9 +226,9 @@ fn real_main() -> Result<std::process::ExitCode> {
             out,
             itc_horizon,
         } => {
-            let sc = load_scenario(Some(&scenario))?;
+            let (sc, origin) = load_scenario(Some(&scenario))?;
             design_cmd::design(
-                &sc,
+                &build(&sc, &origin)?,
                 &design_cmd::DesignArgs {
                     tau,
                     torque_limit,
@@ -237,13 +240,13 @@ fn real_main() -> Result<std::process::ExitCode> {
             Ok(std::process::ExitCode::SUCCESS)
         }
         Command::Assess { scenario, out } => {
-            let sc = load_scenario(Some(&scenario))?;
+            let (sc, origin) = load_scenario(Some(&scenario))?;
             let out = out.unwrap_or_else(|| PathBuf::from("ptc-out").join(&sc.name).join("assess"));
-            design_cmd::assess_cmd(&sc, &out)?;
+            design_cmd::assess_cmd(&build(&sc, &origin)?, &out)?;
             Ok(std::process::ExitCode::SUCCESS)
         }
         Command::Model { urdf, check, tol } => {
-            let model = robots::load(&urdf, std::path::Path::new("."))?;
+            let model = scenario::load_urdf(&urdf, std::path::Path::new("."))?;
             print!("{}", model_cmd::describe(&model));
             if let Some(reference) = check {
                 let report = model_cmd::check(&model, &reference, tol)?;

@@ -1,319 +1,45 @@
-//! Obstacle avoidance in scenarios: the `[[itc.obstacles]]`, `[[itc.link_segments]]`,
-//! `itc.end_effector` and `itc.joint_limits_from_urdf` entries, the ITC terms they build, and the
-//! outputs of a run with obstacles (clearance and end-effector path CSVs, `obstacles.json`, and
-//! `obstacles.png`/`.svg`).
+//! The outputs of a run with obstacles: `<case>-clearance.csv` and `<case>-path.csv` for every
+//! written case, `obstacles.json` (the library's workspace summary) and `obstacles.png`/`.svg`.
 
+use crate::files;
 use crate::plot::{self, CircleShape, Color, Figure, Marker, Panel, PanelKind, Series};
 use crate::plot::{SeriesStyle, ShapeStyle};
-use crate::run::CaseRun;
-use crate::scenario::Scenario;
-use anyhow::{bail, Context, Result};
+use anyhow::Result;
 use nalgebra::Vector3;
-use ptc::control::ObstacleShape;
-use ptc::control::{link_by_name, JointLimit, LinkSegment, Obstacle, ObstacleAvoidance};
-use ptc::plant::{AnyPlant, EulerLagrange, Kinematics};
-use serde::{Deserialize, Serialize};
-use std::io::Write;
+use ptc::control::{ObstacleAvoidance, ObstacleShape};
+use ptc::plant::{AnyPlant, Kinematics};
+use ptc::scenario::{BuiltScenario, ControllerKind};
+use ptc::study::obstacles::{obstacle_report, CaseWorkspace as Workspace};
+use ptc::study::{CaseRun, StudyResult};
 use std::path::Path;
-
-/// A fixed obstacle (Khatib potential `U = ½ η (1/ρ − 1/ρ0)²` within `influence` of its surface).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ObstacleSpec {
-    /// `sphere` (needs `center`) or `capsule` (needs `a` and `b`, the ends of its axis).
-    #[serde(default = "sphere")]
-    pub shape: String,
-    /// Centre of a sphere (m), `[x, y, z]` or `[x, y]` (then `z = 0`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub center: Option<Vec<f64>>,
-    /// One end of a capsule's axis (m).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub a: Option<Vec<f64>>,
-    /// The other end of a capsule's axis (m).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub b: Option<Vec<f64>>,
-    /// Radius (m), `> 0`.
-    pub radius: f64,
-    /// Influence distance `ρ0` (m), `> 0`.
-    pub influence: f64,
-    /// Gain `η`, `> 0`.
-    pub gain: f64,
-    /// Links whose segments it acts on (names); empty: all segments.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub links: Vec<String>,
-}
-
-fn sphere() -> String {
-    "sphere".into()
-}
-
-/// A segment fixed on a link, swept by a sphere: the robot's geometry the obstacles act on.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LinkSegmentSpec {
-    /// Link name (`link1`, `link2` for the two-link arms; URDF link names).
-    pub link: String,
-    /// One end, in the link frame (m).
-    pub from: Vec<f64>,
-    /// The other end (m); absent: a single control point at `from`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub to: Option<Vec<f64>>,
-    /// Radius around the segment (m), `≥ 0`.
-    #[serde(default)]
-    pub radius: f64,
-}
-
-/// The end-effector point whose path is written and drawn.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EndEffectorSpec {
-    /// Link name.
-    pub link: String,
-    /// Point in the link frame (m).
-    #[serde(default)]
-    pub point: Vec<f64>,
-}
-
-/// Eq. 37 for every joint with finite limits in the URDF.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct UrdfLimitsSpec {
-    /// Influence distance `ρ` (rad or m), `> 0`.
-    pub rho: f64,
-    /// Gain `η`, `> 0`.
-    pub eta: f64,
-}
-
-fn vec3(field: &str, v: &[f64]) -> Result<[f64; 3]> {
-    match v {
-        [x, y] => Ok([*x, *y, 0.0]),
-        [x, y, z] => Ok([*x, *y, *z]),
-        _ => bail!(
-            "`{field}` has {} entries, expected 3 ([x, y, z]) or 2 ([x, y], z = 0)",
-            v.len()
-        ),
-    }
-}
-
-/// The joint-limit terms (eq. 37) for the joints of a URDF model that have finite limits
-/// (0-based joint indices). Errors if the model is not a URDF one.
-pub fn joint_limits_from_urdf(model: &AnyPlant, spec: &UrdfLimitsSpec) -> Result<Vec<JointLimit>> {
-    let AnyPlant::Robot(r) = model else {
-        bail!("`joint_limits_from_urdf` needs a URDF model in [plant]/[nominal]");
-    };
-    Ok(r.model()
-        .joint_limits()
-        .iter()
-        .enumerate()
-        .filter(|(_, l)| l.lower.is_finite() && l.upper.is_finite() && l.lower < l.upper)
-        .map(|(i, l)| JointLimit {
-            joint: i,
-            q_min: l.lower,
-            q_max: l.upper,
-            rho: spec.rho,
-            eta: spec.eta,
-        })
-        .collect())
-}
-
-/// The obstacle-avoidance term of a scenario for `model`, or `None` without obstacles.
-///
-/// Also checks that the goal is outside every obstacle's influence (else `q_d` is not an
-/// equilibrium of the ITC) and that the initial configuration is collision-free.
-pub fn build_avoidance(sc: &Scenario, model: &AnyPlant) -> Result<Option<ObstacleAvoidance>> {
-    let s = &sc.itc;
-    if s.obstacles.is_empty() {
-        if !s.link_segments.is_empty() {
-            bail!("`link_segments` are given but there are no `obstacles`");
-        }
-        return Ok(None);
-    }
-    let mut segments = Vec::new();
-    for (j, l) in s.link_segments.iter().enumerate() {
-        let link = link_by_name(model, &format!("link_segments[{j}].link"), &l.link)?;
-        let a = vec3(&format!("link_segments[{j}].from"), &l.from)?;
-        let b = match &l.to {
-            Some(t) => vec3(&format!("link_segments[{j}].to"), t)?,
-            None => a,
-        };
-        segments.push(LinkSegment::new(link, a, b, l.radius));
-    }
-    let mut obstacles = Vec::new();
-    for (k, o) in s.obstacles.iter().enumerate() {
-        let f = |x: &str| format!("obstacles[{k}].{x}");
-        let get = |name: &str, v: &Option<Vec<f64>>| -> Result<[f64; 3]> {
-            match v {
-                Some(v) => vec3(&f(name), v),
-                None => bail!("`{}` is required for shape = \"{}\"", f(name), o.shape),
-            }
-        };
-        let mut ob = match o.shape.as_str() {
-            "sphere" => {
-                if o.a.is_some() || o.b.is_some() {
-                    bail!("`{}`: a sphere has a `center`, not `a`/`b`", f("shape"));
-                }
-                Obstacle::sphere(get("center", &o.center)?, o.radius, o.influence, o.gain)
-            }
-            "capsule" => {
-                if o.center.is_some() {
-                    bail!("`{}`: a capsule has `a` and `b`, not `center`", f("shape"));
-                }
-                Obstacle::capsule(
-                    get("a", &o.a)?,
-                    get("b", &o.b)?,
-                    o.radius,
-                    o.influence,
-                    o.gain,
-                )
-            }
-            other => bail!(
-                "`{}` = \"{other}\" is not one of \"sphere\", \"capsule\"",
-                f("shape")
-            ),
-        };
-        for (i, name) in o.links.iter().enumerate() {
-            ob.links
-                .push(link_by_name(model, &f(&format!("links[{i}]")), name)?);
-        }
-        obstacles.push(ob);
-    }
-    let mut av = ObstacleAvoidance::new(model, obstacles, segments)?;
-    let mut m = model.clone();
-    let mut c = vec![0.0; av.obstacles().len()];
-    if sc.itc.goal.len() == m.dof() {
-        av.clearances(&mut m, &sc.itc.goal, &mut c);
-        for (k, (c, o)) in c.iter().zip(av.obstacles()).enumerate() {
-            if *c < o.influence {
-                bail!(
-                    "the goal is within the influence of obstacles[{k}] (clearance {c:.4} m < \
-                     influence {} m): q_d would not be an equilibrium of the ITC",
-                    o.influence
-                );
-            }
-        }
-    }
-    if sc.initial.q.len() == m.dof() {
-        av.clearances(&mut m, &sc.initial.q, &mut c);
-        for (k, c) in c.iter().enumerate() {
-            if *c <= 0.0 {
-                bail!("the initial configuration intersects obstacles[{k}] (clearance {c:.4} m)");
-            }
-        }
-    }
-    Ok(Some(av))
-}
-
-/// The end-effector link and point of a scenario.
-pub fn end_effector(sc: &Scenario, model: &AnyPlant) -> Result<(usize, Vector3<f64>)> {
-    match &sc.itc.end_effector {
-        Some(e) => {
-            let link = link_by_name(model, "end_effector.link", &e.link)?;
-            let p = if e.point.is_empty() {
-                [0.0; 3]
-            } else {
-                vec3("end_effector.point", &e.point)?
-            };
-            Ok((link, Vector3::from(p)))
-        }
-        None => model
-            .end_effector_point()
-            .context("the model has no links: give `itc.end_effector`"),
-    }
-}
-
-/// Clearances (one row per output sample, one column per obstacle) and end-effector positions.
-struct Workspace {
-    t: Vec<f64>,
-    clearance: Vec<Vec<f64>>,
-    ee: Vec<[f64; 3]>,
-}
-
-fn workspace_of(
-    c: &CaseRun,
-    av: &mut ObstacleAvoidance,
-    model: &mut AnyPlant,
-    ee: &(usize, Vector3<f64>),
-) -> Workspace {
-    let tr = &c.solution.trajectory;
-    let k = av.obstacles().len();
-    let mut out = Workspace {
-        t: tr.t.clone(),
-        clearance: Vec::with_capacity(tr.len()),
-        ee: Vec::with_capacity(tr.len()),
-    };
-    let mut row = vec![0.0; k];
-    for i in 0..tr.len() {
-        let q = tr.q_at(i);
-        av.clearances(model, q, &mut row);
-        out.clearance.push(row.clone());
-        let p = model.link_pose(q, ee.0) * nalgebra::Point3::from(ee.1);
-        out.ee.push([p.x, p.y, p.z]);
-    }
-    out
-}
-
-fn write_rows(path: &Path, header: &str, rows: impl Iterator<Item = String>) -> Result<()> {
-    let f =
-        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-    let mut w = std::io::BufWriter::new(f);
-    writeln!(w, "{header}")?;
-    for r in rows {
-        writeln!(w, "{r}")?;
-    }
-    w.flush()
-        .with_context(|| format!("cannot write {}", path.display()))
-}
-
-#[derive(Serialize)]
-struct CaseClearance {
-    name: String,
-    /// Smallest clearance to each obstacle (m).
-    min_clearance: Vec<f64>,
-    /// When it occurred (s).
-    t_min_clearance: Vec<f64>,
-    /// End-effector position at `t0 + τ` and at the end (m).
-    end_effector_at_tau: Option<[f64; 3]>,
-    end_effector_at_end: Option<[f64; 3]>,
-    clearance_csv: String,
-    path_csv: String,
-}
-
-#[derive(Serialize)]
-struct ObstacleSummary {
-    obstacles: Vec<ObstacleSpec>,
-    goal_end_effector: [f64; 3],
-    cases: Vec<CaseClearance>,
-}
 
 /// Writes, for every written case (nominal, and disturbed run 0), `<case>-clearance.csv`
 /// (`t,clearance1..k`, m) and `<case>-path.csv` (`t,x,y,z` of the end effector, m), then
 /// `obstacles.json` (smallest clearances) and, if figures are on, `obstacles.png`/`.svg`.
-pub fn write(sc: &Scenario, cases: &[CaseRun], out: &Path, quiet: bool) -> Result<()> {
-    let mut model = sc.build_plant()?;
-    let Some(mut av) = build_avoidance(sc, &model)? else {
+/// Does nothing for a scenario without obstacles.
+pub fn write(built: &BuiltScenario, result: &StudyResult, out: &Path, quiet: bool) -> Result<()> {
+    let Some(mut report) = obstacle_report(built, result) else {
         return Ok(());
     };
-    let ee = end_effector(sc, &model)?;
-    let written: Vec<&CaseRun> = cases
-        .iter()
-        .filter(|c| c.index.is_none() || c.index == Some(0))
-        .collect();
-    let mut ws = Vec::new();
-    let mut summary = Vec::new();
-    let tau_t = sc.ptc_t0() + sc.ptc.tau;
-    for c in &written {
-        let w = workspace_of(c, &mut av, &mut model, &ee);
-        let name = c.name();
-        let cpath = format!("{name}-clearance.csv");
-        let ppath = format!("{name}-path.csv");
+    let sc = built.spec();
+    let written: Vec<&CaseRun> = result.written().collect();
+    for (c, (w, s)) in written.iter().zip(
+        report
+            .workspaces
+            .iter()
+            .zip(report.summary.cases.iter_mut()),
+    ) {
+        let name = c.case.name();
+        s.clearance_csv = format!("{name}-clearance.csv");
+        s.path_csv = format!("{name}-path.csv");
         if sc.output.csv {
-            let k = av.obstacles().len();
+            let k = w.clearance.first().map_or(0, Vec::len);
             let header = std::iter::once("t".to_string())
                 .chain((1..=k).map(|i| format!("clearance{i}")))
                 .collect::<Vec<_>>()
                 .join(",");
-            write_rows(
-                &out.join(&cpath),
+            files::write_rows(
+                &out.join(&s.clearance_csv),
                 &header,
                 w.t.iter().zip(&w.clearance).map(|(t, r)| {
                     let mut s = t.to_string();
@@ -323,61 +49,34 @@ pub fn write(sc: &Scenario, cases: &[CaseRun], out: &Path, quiet: bool) -> Resul
                     s
                 }),
             )?;
-            write_rows(
-                &out.join(&ppath),
+            files::write_rows(
+                &out.join(&s.path_csv),
                 "t,x,y,z",
                 w.t.iter()
-                    .zip(&w.ee)
+                    .zip(&w.end_effector)
                     .map(|(t, p)| format!("{t},{},{},{}", p[0], p[1], p[2])),
             )?;
         }
-        let k = av.obstacles().len();
-        let mut min_c = vec![f64::INFINITY; k];
-        let mut t_min = vec![f64::NAN; k];
-        for (t, r) in w.t.iter().zip(&w.clearance) {
-            for j in 0..k {
-                if r[j] < min_c[j] {
-                    min_c[j] = r[j];
-                    t_min[j] = *t;
-                }
-            }
-        }
-        let at = |t: f64| {
-            w.t.iter()
-                .position(|&x| (x - t).abs() <= 1e-9 * t.abs().max(1.0))
-                .map(|i| w.ee[i])
-        };
-        summary.push(CaseClearance {
-            name: name.clone(),
-            min_clearance: min_c,
-            t_min_clearance: t_min,
-            end_effector_at_tau: at(tau_t),
-            end_effector_at_end: w
-                .t
-                .last()
-                .filter(|&&t| t >= sc.simulation.t_end)
-                .and_then(|_| w.ee.last().copied()),
-            clearance_csv: cpath,
-            path_csv: ppath,
-        });
-        ws.push((*c, w));
     }
-    let g = model.link_pose(&sc.itc.goal, ee.0) * nalgebra::Point3::from(ee.1);
-    let s = ObstacleSummary {
-        obstacles: sc.itc.obstacles.clone(),
-        goal_end_effector: [g.x, g.y, g.z],
-        cases: summary,
-    };
-    let path = out.join("obstacles.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&s)? + "\n")
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    files::write_json(&out.join("obstacles.json"), &report.summary)?;
     if sc.output.figure {
-        let fig = figure(sc, &ws, &mut av, &mut model, &ee);
+        let ws: Vec<(&CaseRun, Workspace)> = written
+            .iter()
+            .copied()
+            .zip(report.workspaces.iter().cloned())
+            .collect();
+        // a report exists only with obstacles, which have an end effector
+        let (Some(mut av), Some(ee)) = (built.itc().avoidance().cloned(), built.end_effector())
+        else {
+            return Ok(());
+        };
+        let mut model = built.plant().clone();
+        let fig = figure(built, &ws, &mut av, &mut model, &ee);
         plot::render(&fig, &out.join("obstacles.png"), &out.join("obstacles.svg"))?;
     }
     if !quiet {
         println!("obstacles: smallest clearance (m) to each obstacle");
-        for c in &s.cases {
+        for c in &report.summary.cases {
             let v: Vec<String> = c
                 .min_clearance
                 .iter()
@@ -401,7 +100,7 @@ fn style_of(ptc: bool, disturbed: bool) -> SeriesStyle {
 
 /// Draw order: disturbed runs first, nominal on top (PTC dashed over the ITC: the same path).
 fn order_key(c: &CaseRun) -> u8 {
-    match (c.controller == "ptc", c.disturbed) {
+    match (c.case.controller == ControllerKind::Ptc, c.case.disturbed) {
         (false, true) => 0,
         (true, true) => 1,
         (false, false) => 2,
@@ -416,7 +115,7 @@ const ARM: Color = Color::rgb(120, 160, 90);
 /// and the end-effector path — `x`–`y` for a planar model, `x`–`y` and `x`–`z` for a 3-D one —
 /// with the obstacles and the arm at the start and goal configurations.
 fn figure(
-    sc: &Scenario,
+    built: &BuiltScenario,
     ws: &[(&CaseRun, Workspace)],
     av: &mut ObstacleAvoidance,
     model: &mut AnyPlant,
@@ -424,6 +123,7 @@ fn figure(
 ) -> Figure {
     let mut ws: Vec<&(&CaseRun, Workspace)> = ws.iter().collect();
     ws.sort_by_key(|(c, _)| order_key(c));
+    let sc = built.spec();
     let k = av.obstacles().len();
     let planar = matches!(model, AnyPlant::Planar(_) | AnyPlant::Paper(_));
     let tau_t = sc.ptc_t0() + sc.ptc.tau;
@@ -448,7 +148,7 @@ fn figure(
             r.iter().copied().fold(f64::INFINITY, f64::min)
         }
     };
-    let kappa = sc.build_mapping().ok();
+    let kappa = built.kappa().ok();
     let t0p = sc.ptc_t0();
     // Row 1: clearance over t; row 2: clearance over the ITC's time, the PTC drawn at
     // s = t0 + κ(t − t0) before switching (Theorem 1: the same curve).
@@ -499,7 +199,7 @@ fn figure(
                 style: SeriesStyle::solid(OBSTACLE, 1),
             });
             for (c, w) in &ws {
-                let is_ptc = c.controller == "ptc";
+                let is_ptc = c.case.controller == ControllerKind::Ptc;
                 let mut t = w.t.clone();
                 let mut y: Vec<f64> = w.clearance.iter().map(|r| clearance_of(r, j)).collect();
                 if retimed && is_ptc {
@@ -515,7 +215,7 @@ fn figure(
                 p.series.push(Series {
                     t,
                     y,
-                    style: style_of(is_ptc, c.disturbed),
+                    style: style_of(is_ptc, c.case.disturbed),
                 });
             }
             let ymax = ws
@@ -613,9 +313,9 @@ fn figure(
         }
         for (c, w) in &ws {
             p.series.push(Series {
-                t: w.ee.iter().map(|e| e[ix]).collect(),
-                y: w.ee.iter().map(|e| e[iy]).collect(),
-                style: style_of(c.controller == "ptc", c.disturbed),
+                t: w.end_effector.iter().map(|e| e[ix]).collect(),
+                y: w.end_effector.iter().map(|e| e[iy]).collect(),
+                style: style_of(c.case.controller == ControllerKind::Ptc, c.case.disturbed),
             });
         }
         let gp = [g.x, g.y, g.z];
@@ -657,7 +357,7 @@ fn figure(
 }
 
 /// The path in joint space (`q1`–`q2`, degrees): ITC and PTC overlaid.
-fn joint_path_panel(sc: &Scenario, ws: &[&(&CaseRun, Workspace)]) -> Panel {
+fn joint_path_panel(sc: &ptc::scenario::Scenario, ws: &[&(&CaseRun, Workspace)]) -> Panel {
     let deg = 180.0 / std::f64::consts::PI;
     let mut p = Panel {
         kind: PanelKind::Xy,
@@ -675,7 +375,7 @@ fn joint_path_panel(sc: &Scenario, ws: &[&(&CaseRun, Workspace)]) -> Panel {
         p.series.push(Series {
             t: (0..tr.len()).map(|k| tr.q_at(k)[0] * deg).collect(),
             y: (0..tr.len()).map(|k| tr.q_at(k)[1] * deg).collect(),
-            style: style_of(c.controller == "ptc", c.disturbed),
+            style: style_of(c.case.controller == ControllerKind::Ptc, c.case.disturbed),
         });
     }
     if sc.itc.goal.len() >= 2 {

@@ -186,7 +186,7 @@ fn bad_scenarios_name_the_file_and_the_field() {
         (
             "eps",
             show_paper().replace("epsilon = 1.0", "epsilon = 25.0"),
-            "switching.epsilon",
+            "`ptc.switching.epsilon`",
         ),
         (
             "tau",
@@ -196,12 +196,12 @@ fn bad_scenarios_name_the_file_and_the_field() {
         (
             "gain",
             show_paper().replace("p = [-0.1, -0.1]", "p = [-0.1, 0.1]"),
-            "`P`",
+            "`itc.P`",
         ),
         (
             "dims",
             show_paper().replace("q = [0.0, 0.0]", "q = [0.0]"),
-            "`q`",
+            "`initial.q`",
         ),
         (
             "method",
@@ -221,7 +221,7 @@ fn bad_scenarios_name_the_file_and_the_field() {
         (
             "runs",
             show_paper().replace("runs = 20", "runs = 0"),
-            "`runs` = 0 must be at least 1",
+            "`monte_carlo.runs` = 0: must be at least 1",
         ),
     ];
     for (name, text, needle) in cases {

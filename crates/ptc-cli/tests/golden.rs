@@ -149,7 +149,7 @@ fn compare_csv(a: &str, b: &str, file: &str, errs: &mut Vec<String>) {
             if !close(p, q) {
                 bad += 1;
                 let d = (p - q).abs() / q.abs().max(1.0);
-                if !(d <= worst.0) {
+                if d > worst.0 || d.is_nan() {
                     worst = (
                         d,
                         format!("{file}:{} field {}: {p}, golden {q}", k + 1, j + 1),

@@ -61,6 +61,33 @@ pub enum Error {
     /// Input data (a CSV file, a reference file, ...) is malformed.
     #[error("{0}")]
     Data(String),
+    /// A scenario (TOML) could not be parsed: a field of the wrong type, an unknown field or
+    /// variant, a missing field, malformed TOML.
+    #[error("{}{message}", if field.is_empty() { String::new() } else { format!("in `{field}`: ") })]
+    Parse {
+        /// The path of the field, e.g. `simulation.t_end` or `itc.obstacles[0].shape` (empty
+        /// when the text itself is malformed).
+        field: String,
+        /// What was wrong and what was expected.
+        message: String,
+    },
+    /// A file could not be read.
+    #[error("cannot read {path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// An error raised while building one part of a scenario (a robot model, a time-scale
+    /// function, a disturbance file, ...).
+    #[error("in [{section}]: {source}")]
+    In {
+        /// The part, e.g. `plant` or `ptc.mapping`.
+        section: String,
+        /// The error.
+        source: Box<Error>,
+    },
 }
 
 impl Error {
@@ -74,6 +101,68 @@ impl Error {
             field: field.into(),
             value: value.to_string(),
             allowed: allowed.into(),
+        }
+    }
+
+    /// The error as raised inside the part `section` of a larger input (a scenario): the field
+    /// of [`Error::InvalidParameter`], [`Error::DimensionMismatch`] and [`Error::Parse`] gets
+    /// the prefix `section.` (`epsilon` inside `ptc` becomes `ptc.epsilon`); other errors are
+    /// wrapped in [`Error::In`].
+    #[must_use]
+    pub fn within(self, section: &str) -> Self {
+        let join = |f: String| {
+            if f.is_empty() {
+                section.to_string()
+            } else if f.starts_with(&format!("{section}.")) {
+                f
+            } else {
+                format!("{section}.{f}")
+            }
+        };
+        match self {
+            Error::InvalidParameter {
+                field,
+                value,
+                allowed,
+            } => Error::InvalidParameter {
+                field: join(field),
+                value,
+                allowed,
+            },
+            Error::DimensionMismatch {
+                field,
+                expected,
+                got,
+            } => Error::DimensionMismatch {
+                field: join(field),
+                expected,
+                got,
+            },
+            Error::Parse { field, message } => Error::Parse {
+                field: join(field),
+                message,
+            },
+            Error::In { section: s, source } => Error::In {
+                section: join(s),
+                source,
+            },
+            e => Error::In {
+                section: section.to_string(),
+                source: Box::new(e),
+            },
+        }
+    }
+
+    /// The name of the field this error is about, if it names one.
+    #[must_use]
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            Error::InvalidParameter { field, .. }
+            | Error::DimensionMismatch { field, .. }
+            | Error::NotHurwitz { field, .. }
+            | Error::Parse { field, .. } => Some(field),
+            Error::In { source, .. } => source.field(),
+            _ => None,
         }
     }
 

@@ -16,6 +16,10 @@
 //! - [`sim`]: closed-loop simulation, disturbances, integrators, Monte Carlo.
 //! - [`design`]: Lyapunov equation, Godunov's bound (Lemma A-1), eq. A-7, Assumption 1,
 //!   output assessment (Theorem 3), torque bounds and Algorithm 1.
+//! - [`scenario`] (feature `serde`, on by default): every parameter of a run in one value, read
+//!   from and written to TOML, validated and built once.
+//! - [`study`] (feature `serde`): the cases of a scenario, its Monte Carlo runs in parallel, and
+//!   their metrics and summary.
 //!
 //! Everything is in SI units: angles in rad, time in s, torque in N·m.
 #![warn(missing_docs)]
@@ -25,6 +29,10 @@ pub mod design;
 pub mod error;
 pub mod mapping;
 pub mod plant;
+#[cfg(feature = "serde")]
+pub mod scenario;
 pub mod sim;
+#[cfg(feature = "serde")]
+pub mod study;
 
 pub use error::{Error, Result};

@@ -4,7 +4,7 @@
 use nalgebra::DMatrix;
 use ptc::control::*;
 use ptc::design::*;
-use ptc::mapping::{check_k1, FractionalPolynomial, Logarithmic, TimeScale};
+use ptc::mapping::{check_k1, FractionalPolynomial, Logarithmic, MappingSpec, TimeScale};
 use ptc::plant::{EulerLagrange, TwoLinkPaper, TwoLinkPlanar};
 use ptc::sim::disturbance::NoDisturbance;
 use ptc::sim::integrate::Tolerances;
@@ -479,7 +479,7 @@ fn algorithm1_exponential_branch() {
     assert_eq!(r.branch, Branch::Exponential);
     assert!(r.exponentially_stable);
     match r.mapping {
-        MappingChoice::Exponential { alpha, x_norm } => {
+        MappingSpec::Exponential { alpha, x_norm } => {
             assert!((x_norm - 1.140_869_6).abs() < 1e-6);
             assert!((alpha - x_norm / 5.0).abs() < 1e-15);
         }

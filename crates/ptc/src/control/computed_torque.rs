@@ -93,4 +93,8 @@ impl<P: EulerLagrange + ?Sized> Itc<P> for ComputedTorque {
             *o += c;
         }
     }
+    /// Corollary 2: on the nominal model the closed loop is `q̈ = P q_e + D q̇` exactly.
+    fn exact_closed_loop_matrix(&self) -> Option<nalgebra::DMatrix<f64>> {
+        Some(self.closed_loop_matrix())
+    }
 }

@@ -83,6 +83,38 @@ impl JointLimits {
         Ok(Self { n, limits })
     }
 
+    /// Eq. 37 for every joint of a URDF model whose limits are finite with `lower < upper`
+    /// (revolute and prismatic joints; continuous joints have none), with influence distance
+    /// `rho` and gain `eta` for all of them. Joint indices are the model's (0-based).
+    #[must_use]
+    pub fn urdf_limits(
+        model: &crate::plant::urdf::RobotModel,
+        rho: f64,
+        eta: f64,
+    ) -> Vec<JointLimit> {
+        model
+            .joint_limits()
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.lower.is_finite() && l.upper.is_finite() && l.lower < l.upper)
+            .map(|(i, l)| JointLimit {
+                joint: i,
+                q_min: l.lower,
+                q_max: l.upper,
+                rho,
+                eta,
+            })
+            .collect()
+    }
+
+    /// Eq. 37 with the limits of a URDF model (see [`JointLimits::urdf_limits`]); errors as
+    /// [`JointLimits::new`] (`rho`, `eta` finite and `> 0`).
+    pub fn from_urdf(model: &crate::plant::urdf::RobotModel, rho: f64, eta: f64) -> Result<Self> {
+        check_positive("rho", rho)?;
+        check_positive("eta", eta)?;
+        Self::new(model.dof(), Self::urdf_limits(model, rho, eta))
+    }
+
     /// The limits.
     pub fn limits(&self) -> &[JointLimit] {
         &self.limits

@@ -44,6 +44,13 @@ pub trait Itc<P: EulerLagrange + ?Sized>: Send {
         out.fill(0.0);
         self.add_torque(model, q, qd, out);
     }
+    /// The state matrix `Q` of the nominal closed loop, `d/dt [q − q_d; q̇] = Q [q − q_d; q̇]`,
+    /// when this ITC makes it exactly linear (Corollary 2's computed torque: `[[0, I], [P, D]]`),
+    /// else `None` (the default). The design tools use it instead of a numerical linearisation,
+    /// and an exactly linear closed loop needs no numerical check of Assumption 1.
+    fn exact_closed_loop_matrix(&self) -> Option<nalgebra::DMatrix<f64>> {
+        None
+    }
 }
 
 /// Composition of ITC terms by addition: `a.plus(b)` is `f = f_a + f_b` (e.g. eq. 36 = PD + g + γ).
@@ -88,6 +95,9 @@ impl<P: EulerLagrange + ?Sized> Itc<P> for Box<dyn Itc<P>> {
     fn add_torque(&mut self, model: &mut P, q: &[f64], qd: &[f64], out: &mut [f64]) {
         (**self).add_torque(model, q, qd, out)
     }
+    fn exact_closed_loop_matrix(&self) -> Option<nalgebra::DMatrix<f64>> {
+        (**self).exact_closed_loop_matrix()
+    }
 }
 
 impl<P: EulerLagrange + ?Sized> Itc<P> for Vec<Box<dyn Itc<P>>> {
@@ -100,6 +110,13 @@ impl<P: EulerLagrange + ?Sized> Itc<P> for Vec<Box<dyn Itc<P>>> {
     fn add_torque(&mut self, model: &mut P, q: &[f64], qd: &[f64], out: &mut [f64]) {
         for f in self.iter_mut() {
             f.add_torque(model, q, qd, out);
+        }
+    }
+    /// A single term's; `None` for a sum of several (their sum is not known to be linear).
+    fn exact_closed_loop_matrix(&self) -> Option<nalgebra::DMatrix<f64>> {
+        match self.as_slice() {
+            [f] => f.exact_closed_loop_matrix(),
+            _ => None,
         }
     }
 }

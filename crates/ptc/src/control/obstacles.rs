@@ -336,6 +336,54 @@ impl ObstacleAvoidance {
         })
     }
 
+    /// Checks that the goal `q_d` is outside every obstacle's influence: inside it the repulsion
+    /// is not zero and `q_d` is not an equilibrium of the ITC. The error names `goal` and the
+    /// obstacle.
+    pub fn check_goal<K: Kinematics + ?Sized>(
+        &mut self,
+        model: &mut K,
+        goal: &[f64],
+    ) -> Result<()> {
+        let mut c = vec![0.0; self.obstacles.len()];
+        self.clearances(model, goal, &mut c);
+        for (k, (c, o)) in c.iter().zip(&self.obstacles).enumerate() {
+            if *c < o.influence {
+                return Err(Error::param(
+                    "goal",
+                    format!("{goal:?}"),
+                    format!(
+                        "outside the influence of obstacles[{k}] (its clearance is {c:.4} m < influence {} m): \
+                         else q_d is not an equilibrium of the ITC",
+                        o.influence
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that the configuration `q` (e.g. the initial one) does not intersect an obstacle.
+    /// The error names `field` and the obstacle.
+    pub fn check_collision_free<K: Kinematics + ?Sized>(
+        &mut self,
+        model: &mut K,
+        field: &str,
+        q: &[f64],
+    ) -> Result<()> {
+        let mut c = vec![0.0; self.obstacles.len()];
+        self.clearances(model, q, &mut c);
+        for (k, c) in c.iter().enumerate() {
+            if *c <= 0.0 {
+                return Err(Error::param(
+                    field,
+                    format!("{q:?}"),
+                    format!("a configuration that does not intersect obstacles[{k}] (clearance {c:.4} m)"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// The obstacles.
     pub fn obstacles(&self) -> &[Obstacle] {
         &self.obstacles

@@ -9,99 +9,23 @@ use super::lyapunov::Godunov;
 use super::response::{simulate_itc, DESIGN_TOLERANCES};
 use crate::control::{Itc, PrescribedTime, Switching};
 use crate::error::{check_all_finite, check_finite, check_positive, Error, Result};
-use crate::mapping::{Exponential, FractionalPolynomial, Logarithmic, Tangent, TimeScale};
+use crate::mapping::{MappingSpec, TimeScale};
 use crate::plant::EulerLagrange;
 use crate::sim::integrate::Tolerances;
 use nalgebra::DMatrix;
 use std::fmt;
 
-/// A time-scale function chosen by Algorithm 1, as parameters (so it can be written to a file).
-/// Every variant here is built with `κ̇(0) = 1`, i.e. of class `K1` (Definition 1.2).
-#[derive(Debug, Clone, PartialEq)]
-pub enum MappingChoice {
-    /// Eq. A-7, `μ(s) = τ(1 − exp(−α s/‖X‖))`, with `α = ‖X‖/τ` (step 2).
-    Exponential {
-        /// `α ∈ (0, 0.5)`.
-        alpha: f64,
-        /// `‖X‖₂` of eq. A-2.
-        x_norm: f64,
-    },
-    /// Eq. 30, `κ(t) = −a ln(1 − t/τ)`, `a = τ`.
-    Logarithmic {
-        /// The gain `a`.
-        a: f64,
-    },
-    /// Eq. 29, `κ(t) = Σ a t^b/(τ − t)^c`.
-    Fractional {
-        /// Terms `(a, b, c)`.
-        terms: Vec<(f64, f64, f64)>,
-    },
-    /// Eq. 30p, `κ(t) = Σ a tan^b(π t/(2τ))`.
-    Tangent {
-        /// Terms `(a, b)`.
-        terms: Vec<(f64, f64)>,
-    },
-}
-
-impl MappingChoice {
-    /// Builds the time-scale function for horizon `τ`.
-    pub fn build(&self, tau: f64) -> Result<Box<dyn TimeScale>> {
-        Ok(match self {
-            MappingChoice::Exponential { alpha, x_norm } => {
-                Box::new(Exponential::new(tau, *alpha, *x_norm)?)
-            }
-            MappingChoice::Logarithmic { a } => Box::new(Logarithmic::new(tau, &[*a])?),
-            MappingChoice::Fractional { terms } => Box::new(FractionalPolynomial::new(tau, terms)?),
-            MappingChoice::Tangent { terms } => Box::new(Tangent::new(tau, terms)?),
-        })
-    }
-}
-
-impl fmt::Display for MappingChoice {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            MappingChoice::Exponential { alpha, x_norm } => write!(
-                f,
-                "eq. A-7 exponential, α = {alpha:.6}, ‖X‖ = {x_norm:.6} (μ(s) = τ(1 − e^(−αs/‖X‖)))"
-            ),
-            MappingChoice::Logarithmic { a } => {
-                write!(f, "eq. 30 logarithmic, κ(t) = −{a} ln(1 − t/τ)")
-            }
-            MappingChoice::Fractional { terms } => {
-                write!(f, "eq. 29 fractional, κ(t) =")?;
-                for (i, (a, b, c)) in terms.iter().enumerate() {
-                    let sep = if i == 0 { " " } else { " + " };
-                    write!(f, "{sep}{a:.6} t^{b}/(τ − t)^{c}")?;
-                }
-                Ok(())
-            }
-            MappingChoice::Tangent { terms } => {
-                write!(f, "eq. 30p tangent, κ(t) =")?;
-                for (i, (a, b)) in terms.iter().enumerate() {
-                    let sep = if i == 0 { " " } else { " + " };
-                    write!(f, "{sep}{a:.6} tan^{b}(πt/2τ)")?;
-                }
-                Ok(())
-            }
-        }
-    }
-}
-
 /// The class-`K1` candidates of steps 3–4, in order of decreasing decay rate of `μ̇` (each is
 /// "slower" than the one before): eq. 30 with `a = τ` (`μ̇ = e^{−s/τ}`), eq. 29 with `b = 1`,
 /// `a = τ^c` for `c = 0.5, 1` (`μ̇ ~ s^{−1−1/c}`), eq. 30p with `a = 2τ/π`, `b = 1` (`μ̇ ~ s^{−2}`),
 /// and eq. 29 with `c = 2, 4`.
-pub fn family_candidates(tau: f64) -> Vec<MappingChoice> {
-    let frac = |c: f64| MappingChoice::Fractional {
-        terms: vec![(tau.powf(c), 1.0, c)],
-    };
+pub fn family_candidates(tau: f64) -> Vec<MappingSpec> {
+    let frac = |c: f64| MappingSpec::fractional(tau.powf(c), 1.0, c);
     vec![
-        MappingChoice::Logarithmic { a: tau },
+        MappingSpec::Logarithmic { a: vec![tau] },
         frac(0.5),
         frac(1.0),
-        MappingChoice::Tangent {
-            terms: vec![(2.0 * tau / std::f64::consts::PI, 1.0)],
-        },
+        MappingSpec::tangent(2.0 * tau / std::f64::consts::PI, 1.0),
         frac(2.0),
         frac(4.0),
     ]
@@ -120,7 +44,9 @@ pub struct DesignOptions {
     /// `None`: time switching only.
     pub accuracy: Option<f64>,
     /// The exact state matrix `Q` of the linearised ITC closed loop, if known (Corollary 2's
-    /// `[[0, I], [P, D]]`); `None`: numerical linearisation.
+    /// `[[0, I], [P, D]]`); `None`: the ITC's own
+    /// ([`Itc::exact_closed_loop_matrix`](crate::control::Itc::exact_closed_loop_matrix)), or a
+    /// numerical linearisation if it has none.
     pub closed_loop_matrix: Option<DMatrix<f64>>,
     /// Horizon of the ITC run used for Assumption 1 (s); `None`: `40/|max Re λ(Q)|` clamped to
     /// `[10, 5000]` s (2000 s for a marginal linearisation).
@@ -165,7 +91,7 @@ pub enum Branch {
 #[derive(Debug, Clone, PartialEq)]
 pub struct CandidateReport {
     /// The candidate.
-    pub mapping: MappingChoice,
+    pub mapping: MappingSpec,
     /// Assumption 1 along the nominal ITC run.
     pub assumption: Assumption1Check,
 }
@@ -188,7 +114,7 @@ pub struct DesignReport {
     /// Every candidate tried, in order, with its Assumption 1 verdict.
     pub candidates: Vec<CandidateReport>,
     /// The chosen time-scale function.
-    pub mapping: MappingChoice,
+    pub mapping: MappingSpec,
     /// Assumption 1 for the chosen one.
     pub assumption: Assumption1Check,
     /// Horizon of the ITC run used for Assumption 1 (s).
@@ -485,7 +411,11 @@ where
             ),
         ));
     }
-    if let Some(q) = &opts.closed_loop_matrix {
+    let exact_q = opts
+        .closed_loop_matrix
+        .clone()
+        .or_else(|| itc.exact_closed_loop_matrix());
+    if let Some(q) = &exact_q {
         if q.nrows() != 2 * n || q.ncols() != 2 * n {
             return Err(Error::dim("closed_loop_matrix (2n × 2n)", 2 * n, q.nrows()));
         }
@@ -531,11 +461,11 @@ where
     )?;
 
     let mut candidates = Vec::new();
-    let mut chosen: Option<(MappingChoice, Assumption1Check, Branch)> = None;
+    let mut chosen: Option<(MappingSpec, Assumption1Check, Branch)> = None;
     if let Some(g) = &godunov {
         match ExponentialDesign::from_matrix(&lin.q, tau, AlphaRule::K1) {
             Ok(d) => {
-                let choice = MappingChoice::Exponential {
+                let choice = MappingSpec::Exponential {
                     alpha: d.alpha,
                     x_norm: d.x_norm(),
                 };

@@ -121,7 +121,49 @@ pub struct Assessment {
     pub itc: ItcResponse,
 }
 
+/// How well an [`Assessment`] (the PTC predicted from one ITC run, Theorem 3) matches a direct
+/// simulation of the PTC, on their common samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Comparison {
+    /// Samples compared (the assessment's instants that are output instants of the simulation).
+    pub samples: usize,
+    /// Largest `|q_pred − q_sim|` (rad).
+    pub max_q_error: f64,
+    /// Largest `|q̇_pred − q̇_sim|` (rad/s).
+    pub max_dq_error: f64,
+    /// The simulated peak `max_i |u_i|` on the same samples (N·m).
+    pub simulated_peak_torque: f64,
+}
+
 impl Assessment {
+    /// Compares the prediction with a simulated PTC trajectory on their common samples (instants
+    /// equal to `1e-9` relative).
+    #[must_use]
+    pub fn compare(&self, tr: &crate::sim::Trajectory) -> Comparison {
+        let mut c = Comparison {
+            samples: 0,
+            max_q_error: 0.0,
+            max_dq_error: 0.0,
+            simulated_peak_torque: 0.0,
+        };
+        for k in 0..self.len() {
+            let s = self.s[k];
+            let j = tr.t.partition_point(|&t| t < s - 1e-12);
+            if j >= tr.len() || (tr.t[j] - s).abs() > 1e-9 * s.abs().max(1.0) {
+                continue;
+            }
+            c.samples += 1;
+            for i in 0..self.n {
+                c.max_q_error = c.max_q_error.max((self.q_at(k)[i] - tr.q_at(j)[i]).abs());
+                c.max_dq_error = c
+                    .max_dq_error
+                    .max((self.qd_at(k)[i] - tr.qd_at(j)[i]).abs());
+                c.simulated_peak_torque = c.simulated_peak_torque.max(tr.u_at(j)[i].abs());
+            }
+        }
+        c
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.s.len()

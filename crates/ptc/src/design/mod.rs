@@ -24,11 +24,10 @@ mod response;
 
 pub use algorithm::{
     design_ptc, family_candidates, Branch, CandidateReport, Design, DesignOptions, DesignReport,
-    MappingChoice,
 };
 pub use assessment::{
     assess, itc_output, itc_velocity_from_ptc, ptc_output, ptc_velocity_from_itc, Assessment,
-    SwitchKind,
+    Comparison, SwitchKind,
 };
 pub use assumption::{check_assumption1, Assumption1Check, Assumption1Sample, MU_DOT_SQ_FLOOR};
 pub use bounds::{

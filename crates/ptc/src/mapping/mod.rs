@@ -20,6 +20,7 @@ mod inverse;
 mod logarithmic;
 mod mean;
 mod scaled;
+mod spec;
 mod sum;
 mod tangent;
 
@@ -29,6 +30,7 @@ pub use fractional::FractionalPolynomial;
 pub use logarithmic::Logarithmic;
 pub use mean::MeanOfM;
 pub use scaled::Scaled;
+pub use spec::{FracTerm, MappingSpec, TanTerm};
 pub use sum::Sum;
 pub use tangent::Tangent;
 

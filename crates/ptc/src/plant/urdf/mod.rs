@@ -24,6 +24,7 @@
 //! # Ok::<(), ptc::Error>(())
 //! ```
 
+mod builtin;
 pub mod coriolis;
 pub mod crba;
 mod data;
@@ -37,6 +38,7 @@ mod spatial;
 #[doc(no_inline)]
 pub use nalgebra;
 
+pub use builtin::BUILTIN_URDF;
 pub use data::RobotData;
 pub use model::{JointInfo, JointLimits, JointType, LinkInfo, RobotModel};
 pub use robot::Robot;

@@ -1,0 +1,705 @@
+//! A scenario built once: every part validated and constructed, ready for any number of runs.
+
+use super::schema::*;
+use crate::control::{
+    link_by_name, ComputedTorque, Controller, Itc, ItcController, JointLimit, JointLimits,
+    LinkSegment, Obstacle, ObstacleAvoidance, PdGravity, PrescribedTime, Switching,
+};
+use crate::error::{Error, Result};
+use crate::mapping::{Scaled, TimeScale};
+use crate::plant::urdf::{Robot, RobotModel};
+use crate::plant::{
+    AnyPlant, EulerLagrange, Kinematics, TwoLinkPaper, TwoLinkParams, TwoLinkPlanar,
+};
+use crate::sim::disturbance::{
+    self, Constant, Disturbance, NoDisturbance, NoiseModel, PiecewiseLinear, Sinusoid,
+};
+use crate::sim::{integrate::Tolerances, Method, SimOptions};
+use nalgebra::{DMatrix, Vector3};
+use std::path::Path;
+
+/// The largest number of Monte Carlo runs a scenario may ask for.
+pub const MAX_RUNS: usize = 1_000_000;
+
+/// The ITC of a scenario: the base law (eq. 36's PD + g, a PD, or Corollary 2's computed torque),
+/// plus the joint-limit potentials (eq. 37) and obstacle avoidance, added in this order.
+#[derive(Debug, Clone)]
+pub struct ScenarioItc {
+    base: BaseItc,
+    limits: Option<JointLimits>,
+    avoidance: Option<ObstacleAvoidance>,
+}
+
+#[derive(Debug, Clone)]
+enum BaseItc {
+    Pd(PdGravity),
+    ComputedTorque(ComputedTorque),
+}
+
+impl ScenarioItc {
+    /// The joint-limit term (eq. 37), if any.
+    #[must_use]
+    pub fn joint_limits(&self) -> Option<&JointLimits> {
+        self.limits.as_ref()
+    }
+    /// The obstacle-avoidance term, if any.
+    #[must_use]
+    pub fn avoidance(&self) -> Option<&ObstacleAvoidance> {
+        self.avoidance.as_ref()
+    }
+}
+
+impl Itc<AnyPlant> for ScenarioItc {
+    fn dof(&self) -> usize {
+        match &self.base {
+            BaseItc::Pd(p) => Itc::<AnyPlant>::dof(p),
+            BaseItc::ComputedTorque(c) => Itc::<AnyPlant>::dof(c),
+        }
+    }
+    fn goal(&self) -> Option<&[f64]> {
+        match &self.base {
+            BaseItc::Pd(p) => Itc::<AnyPlant>::goal(p),
+            BaseItc::ComputedTorque(c) => Itc::<AnyPlant>::goal(c),
+        }
+    }
+    fn add_torque(&mut self, model: &mut AnyPlant, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        match &mut self.base {
+            BaseItc::Pd(p) => p.add_torque(model, q, qd, out),
+            BaseItc::ComputedTorque(c) => c.add_torque(model, q, qd, out),
+        }
+        if let Some(l) = &mut self.limits {
+            l.add_torque(model, q, qd, out);
+        }
+        if let Some(a) = &mut self.avoidance {
+            a.add_torque(model, q, qd, out);
+        }
+    }
+    /// Corollary 2's `Q` for a computed-torque ITC without potentials; else `None`.
+    fn exact_closed_loop_matrix(&self) -> Option<DMatrix<f64>> {
+        match (&self.base, &self.limits, &self.avoidance) {
+            (BaseItc::ComputedTorque(c), None, None) => {
+                Itc::<AnyPlant>::exact_closed_loop_matrix(c)
+            }
+            _ => None,
+        }
+    }
+}
+
+/// Where the disturbed cases' disturbance comes from.
+#[derive(Debug, Clone)]
+enum DisturbanceSource {
+    None,
+    Noise {
+        model: NoiseModel,
+        sigma: f64,
+        sample_period: f64,
+    },
+    Constant(Constant),
+    Sinusoid(Sinusoid),
+    Table(PiecewiseLinear),
+}
+
+/// A scenario with every part validated and built once (see [`Scenario::build`]).
+///
+/// The true plant, the nominal model, the ITC and the disturbance table of a CSV file are built
+/// here; each run clones what it needs (a URDF model is shared, not copied) and builds its own
+/// controller and its seeded disturbance, so runs share nothing mutable and can run in parallel.
+#[derive(Debug, Clone)]
+pub struct BuiltScenario {
+    spec: Scenario,
+    plant: AnyPlant,
+    nominal: AnyPlant,
+    itc: ScenarioItc,
+    switching: Switching,
+    options: SimOptions,
+    disturbance: DisturbanceSource,
+    end_effector: Option<(usize, Vector3<f64>)>,
+}
+
+/// Adds the section to an error.
+trait Within<T> {
+    fn within(self, section: &str) -> Result<T>;
+}
+
+impl<T> Within<T> for Result<T> {
+    fn within(self, section: &str) -> Result<T> {
+        self.map_err(|e| e.within(section))
+    }
+}
+
+impl BuiltScenario {
+    pub(super) fn new(spec: Scenario) -> Result<Self> {
+        let plant = build_plant(&spec.plant, &spec.base_dir).within("plant")?;
+        let n = plant.dof();
+        if n == 0 {
+            return Err(Error::param(
+                "plant",
+                "a model with 0 degrees of freedom",
+                "a model with at least one joint that is not locked",
+            ));
+        }
+        let nominal = match &spec.nominal {
+            Some(m) => {
+                let m = build_plant(m, &spec.base_dir).within("nominal")?;
+                if m.dof() != n {
+                    return Err(Error::dim(
+                        "nominal (degrees of freedom, as [plant])",
+                        n,
+                        m.dof(),
+                    ));
+                }
+                m
+            }
+            None => plant.clone(),
+        };
+        if spec.initial.q.len() != n {
+            return Err(Error::dim("initial.q", n, spec.initial.q.len()));
+        }
+        if spec.initial.dq.len() != n {
+            return Err(Error::dim("initial.dq", n, spec.initial.dq.len()));
+        }
+        crate::error::check_all_finite("initial.q", &spec.initial.q)?;
+        crate::error::check_all_finite("initial.dq", &spec.initial.dq)?;
+        let itc = build_itc(&spec, &nominal).within("itc")?;
+        if let Some(av) = itc.avoidance() {
+            av.clone()
+                .check_collision_free(&mut nominal.clone(), "initial.q", &spec.initial.q)?;
+        }
+        let switching = Switching {
+            epsilon: spec.ptc.switching.epsilon,
+            sigma: spec.ptc.switching.sigma,
+        };
+        let options = sim_options(&spec).within("simulation")?;
+        let disturbance = build_disturbance(&spec, n).within("disturbance")?;
+        let end_effector = if spec.itc.obstacles.is_empty() {
+            None
+        } else {
+            Some(end_effector(&spec.itc, &nominal).within("itc")?)
+        };
+        let mc = &spec.monte_carlo;
+        if mc.runs > MAX_RUNS {
+            return Err(Error::param(
+                "monte_carlo.runs",
+                mc.runs,
+                format!("at most {MAX_RUNS}"),
+            ));
+        }
+        if mc.runs == 0 && spec.cases.disturbed {
+            return Err(Error::param(
+                "monte_carlo.runs",
+                0,
+                "at least 1: the disturbed cases are run 0 (set `disturbed = false` in [cases] \
+                 for no disturbed runs)",
+            ));
+        }
+        let built = Self {
+            spec,
+            plant,
+            nominal,
+            itc,
+            switching,
+            options,
+            disturbance,
+            end_effector,
+        };
+        // The PTC's own checks: κ of class K1 (ptc.mapping), ε ∈ (0, τ), σ ≥ 0 (ptc.switching).
+        built.ptc_controller()?;
+        built.disturbance(0)?;
+        Ok(built)
+    }
+
+    /// The scenario this was built from.
+    #[must_use]
+    pub fn spec(&self) -> &Scenario {
+        &self.spec
+    }
+    /// The scenario's name.
+    #[must_use]
+    pub fn name(&self) -> &str {
+        &self.spec.name
+    }
+    /// Degrees of freedom.
+    #[must_use]
+    pub fn dof(&self) -> usize {
+        self.plant.dof()
+    }
+    /// The simulated (true) plant, as built (clone it for a run).
+    #[must_use]
+    pub fn plant(&self) -> &AnyPlant {
+        &self.plant
+    }
+    /// The controller's nominal model.
+    #[must_use]
+    pub fn nominal(&self) -> &AnyPlant {
+        &self.nominal
+    }
+    /// The ITC.
+    #[must_use]
+    pub fn itc(&self) -> &ScenarioItc {
+        &self.itc
+    }
+    /// The goal `q_d` (rad).
+    #[must_use]
+    pub fn goal(&self) -> &[f64] {
+        &self.spec.itc.goal
+    }
+    /// The initial positions (rad).
+    #[must_use]
+    pub fn q0(&self) -> &[f64] {
+        &self.spec.initial.q
+    }
+    /// The initial velocities (rad/s).
+    #[must_use]
+    pub fn dq0(&self) -> &[f64] {
+        &self.spec.initial.dq
+    }
+    /// The switching rule (eq. 26pp).
+    #[must_use]
+    pub fn switching(&self) -> Switching {
+        self.switching
+    }
+    /// The PTC's start time `t0` (s).
+    #[must_use]
+    pub fn ptc_t0(&self) -> f64 {
+        self.spec.ptc_t0()
+    }
+    /// The prescribed instant `t0 + τ` (s).
+    #[must_use]
+    pub fn t_tau(&self) -> f64 {
+        self.ptc_t0() + self.spec.ptc.tau
+    }
+    /// The time-switching instant `t0 + τ − ε` (s), if `ε` is set.
+    #[must_use]
+    pub fn t_epsilon(&self) -> Option<f64> {
+        self.switching.epsilon.map(|e| self.t_tau() - e)
+    }
+    /// The simulation options (with `t0 + τ − ε` and `t0 + τ` among the output instants).
+    #[must_use]
+    pub fn sim_options(&self) -> &SimOptions {
+        &self.options
+    }
+    /// The end-effector link and point of a scenario with obstacles (whose path is reported).
+    #[must_use]
+    pub fn end_effector(&self) -> Option<(usize, Vector3<f64>)> {
+        self.end_effector
+    }
+    /// Whether the disturbed cases are a seeded Monte Carlo study.
+    #[must_use]
+    pub fn disturbance_is_random(&self) -> bool {
+        self.spec.disturbance_is_random()
+    }
+
+    /// The time-scale function `κ` (divided by `κ̇(0)` if `ptc.scale_to_k1`).
+    pub fn kappa(&self) -> Result<Box<dyn TimeScale>> {
+        let k = self
+            .spec
+            .ptc
+            .mapping
+            .build(self.spec.ptc.tau)
+            .within("ptc.mapping")?;
+        Ok(if self.spec.ptc.scale_to_k1 {
+            Box::new(Scaled::new(k).within("ptc.mapping")?)
+        } else {
+            k
+        })
+    }
+
+    /// The ITC on its own, as a controller.
+    pub fn itc_controller(&self) -> Result<ItcController<AnyPlant, ScenarioItc>> {
+        ItcController::new(self.nominal.clone(), self.itc.clone()).within("itc")
+    }
+
+    /// The PTC: eq. 19 on the scenario's ITC, nominal model and `κ`, with the switching of
+    /// eq. 26p.
+    pub fn ptc_controller(
+        &self,
+    ) -> Result<PrescribedTime<AnyPlant, ScenarioItc, Box<dyn TimeScale>>> {
+        PrescribedTime::new(
+            self.nominal.clone(),
+            self.itc.clone(),
+            self.kappa()?,
+            self.ptc_t0(),
+            self.switching,
+        )
+        .within("ptc")
+    }
+
+    /// The ITC or the PTC, as a trait object.
+    pub fn controller(&self, kind: ControllerKind) -> Result<Box<dyn Controller>> {
+        Ok(match kind {
+            ControllerKind::Itc => Box::new(self.itc_controller()?),
+            ControllerKind::Ptc => Box::new(self.ptc_controller()?),
+        })
+    }
+
+    /// The disturbance of the disturbed run whose seed is `seed` (random disturbances draw from
+    /// it; the others ignore it).
+    pub fn disturbance(&self, seed: u64) -> Result<Box<dyn Disturbance>> {
+        let n = self.dof();
+        let (t0, t_end) = (self.spec.simulation.t0, self.spec.simulation.t_end);
+        Ok(match &self.disturbance {
+            DisturbanceSource::None => Box::new(NoDisturbance { n }),
+            DisturbanceSource::Noise {
+                model,
+                sigma,
+                sample_period,
+            } => Box::new(
+                disturbance::integrated_noise(*model, n, *sigma, *sample_period, t0, t_end, seed)
+                    .within("disturbance")?,
+            ),
+            DisturbanceSource::Constant(c) => Box::new(c.clone()),
+            DisturbanceSource::Sinusoid(s) => Box::new(s.clone()),
+            DisturbanceSource::Table(t) => Box::new(t.clone()),
+        })
+    }
+
+    /// No disturbance (the nominal cases).
+    #[must_use]
+    pub fn no_disturbance(&self) -> NoDisturbance {
+        NoDisturbance { n: self.dof() }
+    }
+
+    /// Runs the scenario's study: its cases and Monte Carlo runs, in parallel on the current
+    /// rayon pool (see [`crate::study::run`]).
+    pub fn run(&self) -> Result<crate::study::StudyResult> {
+        crate::study::run(self, &crate::study::StudyOptions::default())
+    }
+}
+
+/// Builds a plant model.
+fn build_plant(spec: &PlantSpec, base: &Path) -> Result<AnyPlant> {
+    Ok(match spec {
+        PlantSpec::TwoLinkPaper { g0 } => AnyPlant::Paper(TwoLinkPaper::new(*g0)?),
+        PlantSpec::TwoLinkPlanar {
+            l1,
+            l2,
+            lc1,
+            lc2,
+            m1,
+            m2,
+            i1,
+            i2,
+            g0,
+        } => AnyPlant::Planar(TwoLinkPlanar::new(TwoLinkParams {
+            l1: *l1,
+            l2: *l2,
+            lc1: *lc1,
+            lc2: *lc2,
+            m1: *m1,
+            m2: *m2,
+            i1: *i1,
+            i2: *i2,
+            g0: *g0,
+        })?),
+        PlantSpec::Urdf {
+            file,
+            lock,
+            gravity,
+        } => {
+            let model = load_urdf(file, base).map_err(|e| e.within("file"))?;
+            let mut model = if lock.is_empty() {
+                model
+            } else {
+                let l: Vec<(&str, f64)> =
+                    lock.iter().map(|l| (l.joint.as_str(), l.value)).collect();
+                model.lock_joints(&l).within("lock")?
+            };
+            if let Some(g) = gravity {
+                crate::error::check_all_finite("gravity", g)?;
+                model.set_gravity(Vector3::new(g[0], g[1], g[2]));
+            }
+            AnyPlant::Robot(Box::new(Robot::new(model)))
+        }
+    })
+}
+
+/// Loads `builtin:NAME` (see [`RobotModel::builtin`]) or a URDF file, relative paths against
+/// `base`.
+pub fn load_urdf(file: &str, base: &Path) -> Result<RobotModel> {
+    if let Some(name) = file.strip_prefix("builtin:") {
+        return RobotModel::builtin(name);
+    }
+    let path = base.join(file);
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    RobotModel::from_urdf_str(&text).map_err(|e| Error::In {
+        section: format!("URDF file {}", path.display()),
+        source: Box::new(e),
+    })
+}
+
+/// The ITC terms for the nominal model.
+fn build_itc(sc: &Scenario, model: &AnyPlant) -> Result<ScenarioItc> {
+    let s = &sc.itc;
+    let n = model.dof();
+    let p = s.p.matrix("p", n)?;
+    let d = s.d.matrix("d", n)?;
+    if s.goal.len() != n {
+        return Err(Error::dim("goal", n, s.goal.len()));
+    }
+    let base = match s.kind {
+        ItcKind::PdGravity => BaseItc::Pd(PdGravity::new(p, d, &s.goal, true)?),
+        ItcKind::Pd => BaseItc::Pd(PdGravity::new(p, d, &s.goal, false)?),
+        ItcKind::ComputedTorque => BaseItc::ComputedTorque(ComputedTorque::new(p, d, &s.goal)?),
+    };
+    let mut from_urdf = match (&s.joint_limits_from_urdf, model) {
+        (None, _) => Vec::new(),
+        (Some(l), AnyPlant::Robot(r)) => JointLimits::urdf_limits(r.model(), l.rho, l.eta),
+        (Some(_), _) => {
+            return Err(Error::param(
+                "joint_limits_from_urdf",
+                "set",
+                "unset unless [plant] (or [nominal]) is a URDF model",
+            ))
+        }
+    };
+    let limits = if !s.joint_limits.is_empty() || !from_urdf.is_empty() {
+        let mut v = Vec::new();
+        for (k, l) in s.joint_limits.iter().enumerate() {
+            if l.joint == 0 || l.joint > n {
+                return Err(Error::param(
+                    format!("joint_limits[{k}].joint"),
+                    l.joint,
+                    format!("a joint number in 1..={n}"),
+                ));
+            }
+            v.push(JointLimit {
+                joint: l.joint - 1,
+                q_min: l.q_min,
+                q_max: l.q_max,
+                rho: l.rho,
+                eta: l.eta,
+            });
+        }
+        from_urdf.retain(|u| !v.iter().any(|l| l.joint == u.joint));
+        v.extend(from_urdf);
+        Some(
+            JointLimits::new(n, v).map_err(|e| match s.joint_limits_from_urdf {
+                Some(_) if s.joint_limits.is_empty() => e.within("joint_limits_from_urdf"),
+                _ => e,
+            })?,
+        )
+    } else {
+        None
+    };
+    let avoidance = build_avoidance(sc, model)?;
+    Ok(ScenarioItc {
+        base,
+        limits,
+        avoidance,
+    })
+}
+
+/// `[x, y, z]`, or `[x, y]` with `z = 0`.
+fn vec3(field: &str, v: &[f64]) -> Result<[f64; 3]> {
+    match v {
+        [x, y] => Ok([*x, *y, 0.0]),
+        [x, y, z] => Ok([*x, *y, *z]),
+        _ => Err(Error::param(
+            field,
+            format!("{v:?}"),
+            "3 coordinates [x, y, z], or 2 ([x, y], z = 0)",
+        )),
+    }
+}
+
+/// The obstacle-avoidance term, or `None` without obstacles; checks that the goal is outside
+/// every obstacle's influence.
+fn build_avoidance(sc: &Scenario, model: &AnyPlant) -> Result<Option<ObstacleAvoidance>> {
+    let s = &sc.itc;
+    if s.obstacles.is_empty() {
+        if !s.link_segments.is_empty() {
+            return Err(Error::param(
+                "link_segments",
+                format!("{} segments", s.link_segments.len()),
+                "empty unless there are `obstacles` for them to avoid",
+            ));
+        }
+        return Ok(None);
+    }
+    let mut segments = Vec::new();
+    for (j, l) in s.link_segments.iter().enumerate() {
+        let link = link_by_name(model, &format!("link_segments[{j}].link"), &l.link)?;
+        let a = vec3(&format!("link_segments[{j}].from"), &l.from)?;
+        let b = match &l.to {
+            Some(t) => vec3(&format!("link_segments[{j}].to"), t)?,
+            None => a,
+        };
+        segments.push(LinkSegment::new(link, a, b, l.radius));
+    }
+    let mut obstacles = Vec::new();
+    for (k, o) in s.obstacles.iter().enumerate() {
+        let f = |x: &str| format!("obstacles[{k}].{x}");
+        let shape = match o.shape {
+            ShapeKind::Sphere => "sphere",
+            ShapeKind::Capsule => "capsule",
+        };
+        let get = |name: &str, v: &Option<Vec<f64>>| -> Result<[f64; 3]> {
+            match v {
+                Some(v) => vec3(&f(name), v),
+                None => Err(Error::param(
+                    f(name),
+                    "absent",
+                    format!("given: a {shape} needs it"),
+                )),
+            }
+        };
+        let mut ob = match o.shape {
+            ShapeKind::Sphere => {
+                if o.a.is_some() || o.b.is_some() {
+                    return Err(Error::param(
+                        f("shape"),
+                        "\"sphere\"",
+                        "\"capsule\" for an obstacle with `a` and `b` (a sphere has a `center`)",
+                    ));
+                }
+                Obstacle::sphere(get("center", &o.center)?, o.radius, o.influence, o.gain)
+            }
+            ShapeKind::Capsule => {
+                if o.center.is_some() {
+                    return Err(Error::param(
+                        f("shape"),
+                        "\"capsule\"",
+                        "\"sphere\" for an obstacle with a `center` (a capsule has `a` and `b`)",
+                    ));
+                }
+                Obstacle::capsule(
+                    get("a", &o.a)?,
+                    get("b", &o.b)?,
+                    o.radius,
+                    o.influence,
+                    o.gain,
+                )
+            }
+        };
+        for (i, name) in o.links.iter().enumerate() {
+            ob.links
+                .push(link_by_name(model, &f(&format!("links[{i}]")), name)?);
+        }
+        obstacles.push(ob);
+    }
+    let mut av = ObstacleAvoidance::new(model, obstacles, segments)?;
+    let mut m = model.clone();
+    av.check_goal(&mut m, &s.goal)?;
+    Ok(Some(av))
+}
+
+/// The end-effector link and point of a scenario with obstacles.
+fn end_effector(s: &ItcSpec, model: &AnyPlant) -> Result<(usize, Vector3<f64>)> {
+    match &s.end_effector {
+        Some(e) => {
+            let link = link_by_name(model, "end_effector.link", &e.link)?;
+            let p = if e.point.is_empty() {
+                [0.0; 3]
+            } else {
+                vec3("end_effector.point", &e.point)?
+            };
+            Ok((link, Vector3::from(p)))
+        }
+        None => model.end_effector_point().ok_or_else(|| {
+            Error::param(
+                "end_effector",
+                "absent",
+                "given: the model has no links to take the tool point from",
+            )
+        }),
+    }
+}
+
+/// The simulation options, with `t0 + τ − ε` and `t0 + τ` on the output grid.
+fn sim_options(sc: &Scenario) -> Result<SimOptions> {
+    let s = &sc.simulation;
+    let method = match s.method {
+        MethodSpec::Auto => Method::Auto,
+        MethodSpec::Dopri5 => Method::Dopri5,
+        MethodSpec::Rodas4 => Method::Rodas4,
+        MethodSpec::Exprb32 => Method::Exprb32,
+        MethodSpec::Rk4 => Method::Rk4 {
+            h: s.h.ok_or_else(|| {
+                Error::param(
+                    "h",
+                    "absent",
+                    "the fixed step (s), required with method = \"rk4\"",
+                )
+            })?,
+        },
+    };
+    let t0p = sc.ptc_t0();
+    let mut extra = vec![t0p + sc.ptc.tau];
+    if let Some(e) = sc.ptc.switching.epsilon {
+        extra.push(t0p + sc.ptc.tau - e);
+    }
+    let o = SimOptions {
+        t0: s.t0,
+        t_end: s.t_end,
+        method,
+        tol: Tolerances {
+            rtol: s.rtol,
+            atol: s.atol,
+        },
+        output_dt: s.output_dt,
+        max_step: s.max_step,
+        extra_outputs: extra,
+        ..SimOptions::default()
+    };
+    o.validate()?;
+    Ok(o)
+}
+
+fn build_disturbance(sc: &Scenario, n: usize) -> Result<DisturbanceSource> {
+    Ok(match &sc.disturbance {
+        DisturbanceSpec::None => DisturbanceSource::None,
+        DisturbanceSpec::IntegratedNoise {
+            sigma,
+            sample_period,
+        } => DisturbanceSource::Noise {
+            model: NoiseModel::SampledIntegrated,
+            sigma: *sigma,
+            sample_period: *sample_period,
+        },
+        DisturbanceSpec::Wiener {
+            sigma,
+            sample_period,
+        } => DisturbanceSource::Noise {
+            model: NoiseModel::Wiener,
+            sigma: *sigma,
+            sample_period: *sample_period,
+        },
+        DisturbanceSpec::Constant { value } => {
+            if value.len() != n {
+                return Err(Error::dim("value", n, value.len()));
+            }
+            DisturbanceSource::Constant(Constant::new(value.clone())?)
+        }
+        DisturbanceSpec::Sinusoid {
+            amplitude,
+            omega,
+            phase,
+        } => {
+            if amplitude.len() != n {
+                return Err(Error::dim("amplitude", n, amplitude.len()));
+            }
+            let phase = if phase.is_empty() {
+                vec![0.0; n]
+            } else {
+                phase.clone()
+            };
+            DisturbanceSource::Sinusoid(Sinusoid::new(amplitude.clone(), omega.clone(), phase)?)
+        }
+        DisturbanceSpec::Csv { file } => {
+            let path = sc.base_dir.join(file);
+            let text = std::fs::read_to_string(&path).map_err(|e| Error::Io {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            })?;
+            DisturbanceSource::Table(PiecewiseLinear::from_csv(&text, n).map_err(|e| {
+                Error::In {
+                    section: format!("disturbance file {}", path.display()),
+                    source: Box::new(e),
+                }
+            })?)
+        }
+    })
+}

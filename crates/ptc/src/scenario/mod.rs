@@ -1,0 +1,134 @@
+//! Scenarios: every parameter of a run in one value, read from and written to TOML, and built
+//! once into the objects a study runs.
+//!
+//! ```
+//! # fn main() -> ptc::Result<()> {
+//! let built = ptc::scenario::Scenario::builtin("paper-fig2")?.build()?;
+//! let result = built.run()?;
+//! let ptc = result.summary.case("ptc-nominal").unwrap();
+//! println!("PTC error at τ: {:e} rad", ptc.error_at_tau.unwrap());
+//! assert!(ptc.error_at_tau.unwrap() < 1e-8);
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! [`Scenario`] is plain data (the schema of [`schema`], serde): change any field, then
+//! [`Scenario::build`] validates everything once, with [`Error`]s naming the field
+//! (`ptc.switching.epsilon`, `itc.obstacles[0].radius`, ...), and returns a [`BuiltScenario`]: the
+//! true plant and the nominal model (a URDF parsed once, its rigid-body model shared), the ITC, the
+//! time-scale function, the controllers and a disturbance per seed. [`crate::study`] runs its cases.
+
+mod build;
+pub mod schema;
+
+pub use build::{load_urdf, BuiltScenario, ScenarioItc, MAX_RUNS};
+pub use schema::*;
+
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// The built-in scenarios: name and TOML text.
+pub const BUILTIN: &[(&str, &str)] = &[
+    (
+        "paper-fig2",
+        include_str!("../../../../scenarios/paper-fig2.toml"),
+    ),
+    (
+        "planar-obstacle",
+        include_str!("../../../../scenarios/planar-obstacle.toml"),
+    ),
+    (
+        "panda-obstacle",
+        include_str!("../../../../scenarios/panda-obstacle.toml"),
+    ),
+    (
+        "textbook-fl",
+        include_str!("../../../../scenarios/textbook-fl.toml"),
+    ),
+];
+
+/// The names of the built-in scenarios.
+#[must_use]
+pub fn builtin_names() -> Vec<&'static str> {
+    BUILTIN.iter().map(|(n, _)| *n).collect()
+}
+
+/// The TOML text of a built-in scenario.
+pub fn builtin_text(name: &str) -> Result<&'static str> {
+    BUILTIN
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
+        .ok_or_else(|| {
+            Error::param(
+                "scenario",
+                format!("\"{name}\""),
+                format!(
+                    "one of the built-in scenarios: {}",
+                    builtin_names().join(", ")
+                ),
+            )
+        })
+}
+
+impl Scenario {
+    /// Parses a scenario from TOML text. Relative file paths in it (a URDF, a disturbance CSV)
+    /// are resolved against the current directory; set [`Scenario::base_dir`] to change that.
+    /// Errors name the field (e.g. `simulation.t_end`) and say what was expected; the ranges and
+    /// the consistency of the parts are checked by [`Scenario::build`].
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        let de = toml::Deserializer::new(text);
+        let s: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
+            let field = e.path().to_string();
+            Error::Parse {
+                field: if field == "." { String::new() } else { field },
+                message: e.into_inner().to_string().trim_end().to_string(),
+            }
+        })?;
+        Ok(s)
+    }
+
+    /// Reads a scenario file; relative paths in it are resolved against the file's directory.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let mut s = Self::from_toml_str(&text)?;
+        s.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Ok(s)
+    }
+
+    /// A built-in scenario by name (see [`builtin_names`]).
+    pub fn builtin(name: &str) -> Result<Self> {
+        Self::from_toml_str(builtin_text(name)?)
+    }
+
+    /// The scenario as TOML text, which [`Scenario::from_toml_str`] reads back to an equal value.
+    pub fn to_toml(&self) -> Result<String> {
+        toml::to_string(self)
+            .map_err(|e| Error::Data(format!("cannot write the scenario as TOML: {e}")))
+    }
+
+    /// The PTC's start time: `ptc.t0`, or the simulation's `t0`.
+    #[must_use]
+    pub fn ptc_t0(&self) -> f64 {
+        self.ptc.t0.unwrap_or(self.simulation.t0)
+    }
+
+    /// Whether the disturbance is random (seeded), so that the disturbed case is a Monte Carlo
+    /// study.
+    #[must_use]
+    pub fn disturbance_is_random(&self) -> bool {
+        matches!(
+            self.disturbance,
+            DisturbanceSpec::IntegratedNoise { .. } | DisturbanceSpec::Wiener { .. }
+        )
+    }
+
+    /// Validates every part once and builds them (see [`BuiltScenario`]).
+    pub fn build(&self) -> Result<BuiltScenario> {
+        BuiltScenario::new(self.clone())
+    }
+}

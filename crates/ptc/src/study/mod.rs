@@ -1,0 +1,212 @@
+//! Studies: the cases of a scenario (ITC and PTC, nominal and disturbed), its Monte Carlo runs in
+//! parallel, and the metrics reported on them.
+//!
+//! A study runs the [`Case`]s of a [`BuiltScenario`]: for each controller of `[cases]`, the nominal
+//! case and the disturbed runs `0..runs` (run 0 is "the" disturbed case that is written and
+//! drawn). Run `i` draws its disturbance from [`run_seed`]`(seed, i)`, and every run builds its own
+//! plant, controller and disturbance, so the results are bit-identical whatever the number of
+//! threads. The metrics ([`metrics`], [`obstacles`]) are plain functions of the solutions.
+
+pub mod metrics;
+pub mod obstacles;
+
+pub use metrics::{
+    error_at, peak_torque_split, percentiles, CaseSummary, IntegratorUse, MonteCarloSummary,
+    Percentiles, Summary,
+};
+
+use crate::error::Result;
+use crate::scenario::{BuiltScenario, ControllerKind};
+use crate::sim::{run_seed, simulate, Solution, Status};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// One simulation of a study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Case {
+    /// The controller.
+    pub controller: ControllerKind,
+    /// Whether the disturbance is applied.
+    pub disturbed: bool,
+    /// The Monte Carlo index of a disturbed run; `None` for the nominal case.
+    pub index: Option<usize>,
+    /// The seed of a random disturbance (`run_seed(study seed, index)`); `None` when the
+    /// disturbance is not random or not applied.
+    pub seed: Option<u64>,
+}
+
+impl Case {
+    /// `itc-nominal`, `ptc-disturbed`, ...: the file stem of a written case.
+    #[must_use]
+    pub fn name(&self) -> String {
+        format!(
+            "{}-{}",
+            self.controller,
+            if self.disturbed {
+                "disturbed"
+            } else {
+                "nominal"
+            }
+        )
+    }
+
+    /// Whether this case is written and reported on its own: the nominal cases and disturbed
+    /// run 0.
+    #[must_use]
+    pub fn is_written(&self) -> bool {
+        self.index.is_none_or(|i| i == 0)
+    }
+}
+
+/// A simulated case.
+#[derive(Debug, Clone)]
+pub struct CaseRun {
+    /// Which case.
+    pub case: Case,
+    /// Its solution (up to the failure, if it failed).
+    pub solution: Solution,
+    /// Wall-clock time of the simulation (s).
+    pub wall_seconds: f64,
+}
+
+impl CaseRun {
+    /// The failure, as a message naming the case (and its seed), if the run failed.
+    #[must_use]
+    pub fn failure(&self) -> Option<String> {
+        match &self.solution.status {
+            Status::Completed => None,
+            Status::Failed { t, reason } => Some(format!(
+                "{}{}: simulation stopped at t = {t} s: {reason}",
+                self.case.name(),
+                self.case
+                    .seed
+                    .map(|s| format!(" (seed {s})"))
+                    .unwrap_or_default()
+            )),
+        }
+    }
+}
+
+/// Options of [`run`].
+#[derive(Default)]
+pub struct StudyOptions<'a> {
+    /// Disturbed runs `0..k` record the whole output grid; the others only `t0`, the switching
+    /// time, `t0 + τ` and the end (what the summary needs). `None`: the scenario's
+    /// `monte_carlo.figure_runs` (at least 1).
+    pub full_output_runs: Option<usize>,
+    /// Called once per finished run (from the worker threads).
+    pub progress: Option<&'a (dyn Fn() + Sync)>,
+}
+
+/// What a study computed.
+#[derive(Debug, Clone)]
+pub struct StudyResult {
+    /// Every case, nominal first, then the disturbed runs in index order (each run's
+    /// controllers in the order of `[cases] controllers`).
+    pub cases: Vec<CaseRun>,
+    /// The summary: the metrics of the written cases and the Monte Carlo percentiles.
+    pub summary: Summary,
+}
+
+impl StudyResult {
+    /// The failed runs, as messages.
+    #[must_use]
+    pub fn failures(&self) -> Vec<String> {
+        self.cases.iter().filter_map(CaseRun::failure).collect()
+    }
+
+    /// The written cases (nominal, and disturbed run 0).
+    pub fn written(&self) -> impl Iterator<Item = &CaseRun> {
+        self.cases.iter().filter(|c| c.case.is_written())
+    }
+
+    /// The case named `name` (`ptc-nominal`, ...; disturbed: run 0).
+    #[must_use]
+    pub fn case(&self, name: &str) -> Option<&CaseRun> {
+        self.written().find(|c| c.case.name() == name)
+    }
+}
+
+/// The cases of a scenario, in the order they are reported.
+#[must_use]
+pub fn cases(built: &BuiltScenario) -> Vec<Case> {
+    let sc = built.spec();
+    let random = built.disturbance_is_random();
+    let runs = if sc.cases.disturbed {
+        if random {
+            sc.monte_carlo.runs
+        } else {
+            1
+        }
+    } else {
+        0
+    };
+    let mut v = Vec::new();
+    if sc.cases.nominal {
+        for &c in &sc.cases.controllers {
+            v.push(Case {
+                controller: c,
+                disturbed: false,
+                index: None,
+                seed: None,
+            });
+        }
+    }
+    for i in 0..runs {
+        for &c in &sc.cases.controllers {
+            v.push(Case {
+                controller: c,
+                disturbed: true,
+                index: Some(i),
+                seed: random.then(|| run_seed(sc.monte_carlo.seed, i as u64)),
+            });
+        }
+    }
+    v
+}
+
+/// Simulates one case. With `full_output = false` only `t0`, the switching time, `t0 + τ` and
+/// the end are recorded.
+pub fn run_case(built: &BuiltScenario, case: &Case, full_output: bool) -> Result<CaseRun> {
+    let mut plant = built.plant().clone();
+    let mut ctrl = built.controller(case.controller)?;
+    let mut opts = built.sim_options().clone();
+    if !full_output {
+        opts.output_dt = opts.t_end - opts.t0;
+    }
+    let start = Instant::now();
+    let d: Box<dyn crate::sim::disturbance::Disturbance> = if case.disturbed {
+        built.disturbance(case.seed.unwrap_or(0))?
+    } else {
+        Box::new(built.no_disturbance())
+    };
+    let solution = simulate(&mut plant, &mut ctrl, &d, built.q0(), built.dq0(), &opts)?;
+    Ok(CaseRun {
+        case: *case,
+        solution,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Runs every case of the scenario in parallel on the current rayon pool and summarises them.
+pub fn run(built: &BuiltScenario, opts: &StudyOptions) -> Result<StudyResult> {
+    let start = Instant::now();
+    let keep = opts
+        .full_output_runs
+        .unwrap_or(built.spec().monte_carlo.figure_runs.max(1));
+    let jobs = cases(built);
+    let results: Vec<Result<CaseRun>> = jobs
+        .par_iter()
+        .map(|c| {
+            let full = c.index.is_none_or(|i| i < keep);
+            let r = run_case(built, c, full);
+            if let Some(p) = opts.progress {
+                p();
+            }
+            r
+        })
+        .collect();
+    let cases: Vec<CaseRun> = results.into_iter().collect::<Result<_>>()?;
+    let summary = Summary::new(built, &cases, start.elapsed().as_secs_f64());
+    Ok(StudyResult { cases, summary })
+}
