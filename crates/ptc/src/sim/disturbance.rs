@@ -381,4 +381,7 @@ impl<T: Disturbance + ?Sized> Disturbance for Box<T> {
     fn next_kink(&self, t: f64) -> Option<f64> {
         (**self).next_kink(t)
     }
+    fn rate(&self, t: f64, out: &mut [f64]) -> bool {
+        (**self).rate(t, out)
+    }
 }
