@@ -1,0 +1,366 @@
+//! The scenario and study layers: round trips, validation errors naming their fields, building
+//! once, studies independent of the thread count.
+
+use ptc::control::Itc;
+use ptc::plant::AnyPlant;
+use ptc::scenario::*;
+use ptc::study::{self, StudyOptions};
+use ptc::Error;
+
+fn builtin(name: &str) -> Scenario {
+    Scenario::builtin(name).unwrap()
+}
+
+/// The error of building `sc`, with the field it names.
+fn build_err(sc: &Scenario) -> (Error, String) {
+    let Err(e) = sc.build() else {
+        panic!("accepted: {sc:?}")
+    };
+    let f = e.field().unwrap_or_default().to_string();
+    (e, f)
+}
+
+#[test]
+fn every_builtin_round_trips_through_toml_and_builds() {
+    for name in builtin_names() {
+        let sc = builtin(name);
+        let text = sc.to_toml().unwrap();
+        let back = Scenario::from_toml_str(&text).unwrap();
+        assert_eq!(back, sc, "{name}");
+        let built = sc.build().unwrap();
+        assert_eq!(built.name(), name);
+        assert_eq!(built.dof(), sc.initial.q.len());
+    }
+    assert!(Scenario::builtin("no-such").is_err());
+}
+
+#[test]
+fn changing_fields_changes_the_toml() {
+    let mut sc = builtin("paper-fig2");
+    sc.ptc.tau = 10.0;
+    sc.ptc.switching.epsilon = Some(0.5);
+    sc.simulation.method = MethodSpec::Dopri5;
+    sc.cases.controllers = vec![ControllerKind::Ptc];
+    sc.itc.obstacles.clear();
+    sc.ptc.mapping = MappingSpec::fractional(10.0, 1.0, 1.0);
+    let back = Scenario::from_toml_str(&sc.to_toml().unwrap()).unwrap();
+    assert_eq!(back, sc);
+    let built = back.build().unwrap();
+    assert_eq!(built.t_tau(), 10.0);
+    assert_eq!(built.t_epsilon(), Some(9.5));
+    assert_eq!(study::cases(&built).len(), 1 + sc.monte_carlo.runs);
+}
+
+#[test]
+fn validation_errors_name_their_field() {
+    type Edit = Box<dyn Fn(&mut Scenario)>;
+    let cases: Vec<(&str, &str, Edit)> = vec![
+        (
+            "paper-fig2",
+            "ptc.switching.epsilon",
+            Box::new(|s| s.ptc.switching.epsilon = Some(25.0)),
+        ),
+        (
+            "paper-fig2",
+            "ptc.switching.sigma",
+            Box::new(|s| s.ptc.switching.sigma = Some(-1.0)),
+        ),
+        (
+            "paper-fig2",
+            "ptc.mapping.tau",
+            Box::new(|s| s.ptc.tau = -1.0),
+        ),
+        (
+            "paper-fig2",
+            "initial.q",
+            Box::new(|s| s.initial.q = vec![0.0]),
+        ),
+        (
+            "paper-fig2",
+            "initial.dq",
+            Box::new(|s| s.initial.dq = vec![0.0, f64::NAN]),
+        ),
+        (
+            "paper-fig2",
+            "itc.goal",
+            Box::new(|s| s.itc.goal = vec![0.0; 3]),
+        ),
+        (
+            "paper-fig2",
+            "itc.P",
+            Box::new(|s| s.itc.p = GainSpec::Diagonal(vec![-0.1, 0.1])),
+        ),
+        (
+            "paper-fig2",
+            "itc.d",
+            Box::new(|s| s.itc.d = GainSpec::Diagonal(vec![-1.0])),
+        ),
+        (
+            "paper-fig2",
+            "itc.joint_limits[0].joint",
+            Box::new(|s| s.itc.joint_limits[0].joint = 3),
+        ),
+        (
+            "paper-fig2",
+            "itc.joint_limits[0].q_max",
+            Box::new(|s| s.itc.joint_limits[0].q_min = 0.1),
+        ),
+        (
+            "paper-fig2",
+            "monte_carlo.runs",
+            Box::new(|s| s.monte_carlo.runs = 0),
+        ),
+        (
+            "paper-fig2",
+            "monte_carlo.runs",
+            Box::new(|s| s.monte_carlo.runs = MAX_RUNS + 1),
+        ),
+        (
+            "paper-fig2",
+            "simulation.t_end",
+            Box::new(|s| s.simulation.t_end = -1.0),
+        ),
+        (
+            "paper-fig2",
+            "simulation.output_dt",
+            Box::new(|s| s.simulation.output_dt = 0.0),
+        ),
+        (
+            "paper-fig2",
+            "simulation.h",
+            Box::new(|s| s.simulation.method = MethodSpec::Rk4),
+        ),
+        (
+            "paper-fig2",
+            "disturbance.value",
+            Box::new(|s| s.disturbance = DisturbanceSpec::Constant { value: vec![1.0] }),
+        ),
+        (
+            "paper-fig2",
+            "disturbance.sigma",
+            Box::new(|s| {
+                s.disturbance = DisturbanceSpec::IntegratedNoise {
+                    sigma: -1.0,
+                    sample_period: 0.01,
+                }
+            }),
+        ),
+        (
+            "paper-fig2",
+            "nominal (degrees of freedom, as [plant])",
+            Box::new(|s| {
+                s.nominal = Some(PlantSpec::Urdf {
+                    file: "builtin:panda".into(),
+                    lock: vec![],
+                    gravity: None,
+                })
+            }),
+        ),
+        (
+            "paper-fig2",
+            "itc.joint_limits_from_urdf",
+            Box::new(|s| {
+                s.itc.joint_limits_from_urdf = Some(UrdfLimitsSpec { rho: 0.1, eta: 1.0 })
+            }),
+        ),
+        (
+            "planar-obstacle",
+            "itc.obstacles[0].radius",
+            Box::new(|s| s.itc.obstacles[0].radius = 0.0),
+        ),
+        (
+            "planar-obstacle",
+            "itc.obstacles[0].shape",
+            Box::new(|s| s.itc.obstacles[0].shape = ShapeKind::Capsule),
+        ),
+        (
+            "planar-obstacle",
+            "itc.link_segments[1].link",
+            Box::new(|s| s.itc.link_segments[1].link = "link7".into()),
+        ),
+        (
+            "planar-obstacle",
+            "itc.goal",
+            Box::new(|s| s.itc.goal = s.initial.q.clone()),
+        ),
+        // the end effector at the disc's centre (inverse kinematics of the 1 m + 1 m arm)
+        (
+            "planar-obstacle",
+            "initial.q",
+            Box::new(|s| s.initial.q = vec![0.056, 1.11]),
+        ),
+        (
+            "planar-obstacle",
+            "itc.link_segments",
+            Box::new(|s| s.itc.obstacles.clear()),
+        ),
+        (
+            "textbook-fl",
+            "plant.l1",
+            Box::new(|s| {
+                if let PlantSpec::TwoLinkPlanar { l1, .. } = &mut s.plant {
+                    *l1 = -1.0;
+                }
+            }),
+        ),
+    ];
+    for (name, field, edit) in cases {
+        let mut sc = builtin(name);
+        edit(&mut sc);
+        let (e, f) = build_err(&sc);
+        assert!(
+            f == field || e.to_string().contains(field),
+            "{name}: expected an error naming `{field}`, got `{f}`: {e}"
+        );
+    }
+}
+
+#[test]
+fn files_that_do_not_exist_are_named() {
+    let mut sc = builtin("panda-obstacle");
+    sc.plant = PlantSpec::Urdf {
+        file: "no/such/arm.urdf".into(),
+        lock: vec![],
+        gravity: None,
+    };
+    let e = sc.build().unwrap_err();
+    assert!(e.to_string().contains("no/such/arm.urdf"), "{e}");
+    let e = Scenario::from_file("no/such/scenario.toml").unwrap_err();
+    assert!(matches!(e, Error::Io { .. }), "{e}");
+}
+
+#[test]
+fn parse_errors_name_the_field_and_what_was_expected() {
+    let text = builtin_text("paper-fig2").unwrap();
+    for (from, to, field, what) in [
+        (
+            "t_end = 50.0",
+            "t_end = \"late\"",
+            "simulation.t_end",
+            "expected f64",
+        ),
+        (
+            "method = \"auto\"",
+            "method = \"euler\"",
+            "simulation.method",
+            "unknown variant",
+        ),
+        (
+            "[simulation]\n",
+            "[simulation]\nbogus = 1\n",
+            "simulation",
+            "bogus",
+        ),
+        (
+            "kind = \"pd-gravity\"",
+            "kind = \"lqr\"",
+            "itc.kind",
+            "computed-torque",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let e = Scenario::from_toml_str(&text.replacen(from, to, 1)).unwrap_err();
+        match &e {
+            Error::Parse { field: f, message } => {
+                assert!(f.starts_with(field), "{f} for {to}");
+                assert!(message.contains(what), "{message}");
+            }
+            e => panic!("{e:?}"),
+        }
+    }
+}
+
+#[test]
+fn a_urdf_is_parsed_once_and_shared() {
+    let built = builtin("panda-obstacle").build().unwrap();
+    let (AnyPlant::Robot(a), AnyPlant::Robot(b)) = (built.plant(), built.nominal()) else {
+        panic!("not a URDF model");
+    };
+    assert!(std::sync::Arc::ptr_eq(a.model(), b.model()));
+    let AnyPlant::Robot(c) = built.ptc_controller().unwrap().model().clone() else {
+        panic!()
+    };
+    assert!(std::sync::Arc::ptr_eq(a.model(), c.model()));
+    // eq. 37 from the URDF: every arm joint has finite limits
+    assert_eq!(built.itc().joint_limits().unwrap().limits().len(), 7);
+}
+
+#[test]
+fn only_a_plain_computed_torque_itc_has_an_exact_linear_closed_loop() {
+    let fl = builtin("textbook-fl").build().unwrap();
+    let q = fl.itc().exact_closed_loop_matrix().expect("Corollary 2");
+    assert_eq!(q.nrows(), 4);
+    assert_eq!(q[(2, 0)], -4.0);
+    assert!(builtin("paper-fig2")
+        .build()
+        .unwrap()
+        .itc()
+        .exact_closed_loop_matrix()
+        .is_none());
+    let mut limited = builtin("textbook-fl");
+    limited.itc.joint_limits = builtin("paper-fig2").itc.joint_limits;
+    let limited = limited.build().unwrap();
+    assert!(limited.itc().exact_closed_loop_matrix().is_none());
+}
+
+#[test]
+fn a_study_is_the_same_on_one_and_two_threads() {
+    let mut sc = builtin("paper-fig2");
+    sc.monte_carlo.runs = 4;
+    let built = sc.build().unwrap();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| study::run(&built, &StudyOptions::default()).unwrap())
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.cases.len(), 2 + 2 * 4);
+    for (x, y) in a.cases.iter().zip(&b.cases) {
+        assert_eq!(x.case, y.case);
+        assert_eq!(x.solution.trajectory, y.solution.trajectory);
+        assert_eq!(x.solution.stats, y.solution.stats);
+    }
+    let mut sa = a.summary.clone();
+    let mut sb = b.summary.clone();
+    sa.wall_seconds = 0.0;
+    sb.wall_seconds = 0.0;
+    for s in [&mut sa, &mut sb] {
+        for c in &mut s.cases {
+            c.wall_seconds = 0.0;
+        }
+        if let Some(m) = &mut s.monte_carlo {
+            m.wall_seconds = 0.0;
+        }
+    }
+    assert_eq!(sa, sb);
+    // the paper's claims, read from the summary
+    let ptc = sa.case("ptc-nominal").unwrap();
+    assert!(ptc.error_at_switch.unwrap() < 1e-8);
+    assert!(sa.case("itc-nominal").unwrap().error_at_tau.unwrap() > 0.1);
+    let mc = sa.monte_carlo.as_ref().unwrap();
+    assert_eq!(mc.runs, 4);
+    assert!(mc.ptc.unwrap().max.unwrap() < 1e-4);
+    assert!(mc.itc.unwrap().p50.unwrap() > 1e-2);
+    assert!(a.failures().is_empty());
+}
+
+#[test]
+fn runs_that_are_not_drawn_record_only_what_the_summary_needs() {
+    let mut sc = builtin("textbook-fl");
+    sc.monte_carlo.runs = 3;
+    sc.monte_carlo.figure_runs = 1;
+    let r = sc.build().unwrap().run().unwrap();
+    let disturbed: Vec<_> = r.cases.iter().filter(|c| c.case.disturbed).collect();
+    assert_eq!(disturbed.len(), 6);
+    for c in disturbed {
+        let len = c.solution.trajectory.len();
+        if c.case.index == Some(0) {
+            assert!(len > 100, "{len}");
+        } else {
+            // t0, t_s, t0 + τ, t_end
+            assert!(len <= 4, "{len}");
+        }
+    }
+}
