@@ -5,7 +5,7 @@ use crate::files;
 use crate::plot::{self, Color, Figure, Marker, Panel, Series, SeriesStyle};
 use anyhow::{Context, Result};
 use ptc::design::{assess, design_ptc, Assessment, DesignOptions, DesignReport, DESIGN_TOLERANCES};
-use ptc::scenario::{BuiltScenario, DisturbanceSpec, PlantSpec, Scenario};
+use ptc::scenario::{BuiltScenario, Scenario};
 use ptc::sim::{simulate, Solution, Status};
 use ptc::study::peak_torque_split;
 use serde::Serialize;
@@ -51,48 +51,12 @@ pub fn run_design(built: &BuiltScenario, args: &DesignArgs) -> Result<DesignRepo
     Ok(d.report)
 }
 
-/// The scenario with the designed PTC (`[ptc]` replaced), with relative file paths made absolute
-/// so the file can be written anywhere.
-pub fn designed_scenario(sc: &Scenario, r: &DesignReport) -> Scenario {
-    let mut d = sc.clone();
-    d.name = format!("{}-designed", sc.name.trim_end_matches("-designed"));
-    d.description = format!(
-        "{} [PTC designed by Algorithm 1 ({}); ε = {} s{}]",
-        sc.description,
-        match r.branch {
-            ptc::design::Branch::Exponential => "eq. A-7",
-            ptc::design::Branch::FamilySearch => "family search",
-        },
-        r.epsilon,
-        r.sigma.map_or(String::new(), |s| format!(", σ = {s}"))
-    );
-    d.ptc.tau = r.tau;
-    d.ptc.mapping = r.mapping.clone();
-    d.ptc.scale_to_k1 = false;
-    d.ptc.switching.epsilon = Some(r.epsilon);
-    d.ptc.switching.sigma = r.sigma;
-    let abs = |f: &mut String| {
-        if !f.starts_with("builtin:") && Path::new(f.as_str()).is_relative() {
-            *f = sc.base_dir.join(&*f).display().to_string();
-        }
-    };
-    for p in std::iter::once(&mut d.plant).chain(d.nominal.as_mut()) {
-        if let PlantSpec::Urdf { file, .. } = p {
-            abs(file);
-        }
-    }
-    if let DisturbanceSpec::Csv { file } = &mut d.disturbance {
-        abs(file);
-    }
-    d
-}
-
 /// `ptc design`: prints the report and writes the designed scenario.
 pub fn design(built: &BuiltScenario, args: &DesignArgs) -> Result<PathBuf> {
     let sc = built.spec();
     let report = run_design(built, args)?;
     print!("{report}");
-    let designed = designed_scenario(sc, &report);
+    let designed = sc.with_designed_ptc(&report);
     let text = designed.to_toml()?;
     let out = args
         .out

@@ -127,6 +127,45 @@ impl Scenario {
         )
     }
 
+    /// This scenario with the PTC designed by Algorithm 1 (`[ptc]` replaced by the report's `τ`,
+    /// time-scale function, `ε` and `σ`; the name gets `-designed`), with relative file paths
+    /// made absolute so that it can be written anywhere.
+    #[must_use]
+    pub fn with_designed_ptc(&self, r: &crate::design::DesignReport) -> Scenario {
+        let sc = self;
+        let mut d = sc.clone();
+        d.name = format!("{}-designed", sc.name.trim_end_matches("-designed"));
+        d.description = format!(
+            "{} [PTC designed by Algorithm 1 ({}); ε = {} s{}]",
+            sc.description,
+            match r.branch {
+                crate::design::Branch::Exponential => "eq. A-7",
+                crate::design::Branch::FamilySearch => "family search",
+            },
+            r.epsilon,
+            r.sigma.map_or(String::new(), |s| format!(", σ = {s}"))
+        );
+        d.ptc.tau = r.tau;
+        d.ptc.mapping = r.mapping.clone();
+        d.ptc.scale_to_k1 = false;
+        d.ptc.switching.epsilon = Some(r.epsilon);
+        d.ptc.switching.sigma = r.sigma;
+        let abs = |f: &mut String| {
+            if !f.starts_with("builtin:") && Path::new(f.as_str()).is_relative() {
+                *f = sc.base_dir.join(&*f).display().to_string();
+            }
+        };
+        for p in std::iter::once(&mut d.plant).chain(d.nominal.as_mut()) {
+            if let PlantSpec::Urdf { file, .. } = p {
+                abs(file);
+            }
+        }
+        if let DisturbanceSpec::Csv { file } = &mut d.disturbance {
+            abs(file);
+        }
+        d
+    }
+
     /// Validates every part once and builds them (see [`BuiltScenario`]).
     pub fn build(&self) -> Result<BuiltScenario> {
         BuiltScenario::new(self.clone())
