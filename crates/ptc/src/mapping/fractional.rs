@@ -1,14 +1,17 @@
 //! The fractional-polynomial time-scale function of eq. 29.
 
 use super::inverse::invert_kappa;
-use super::{below_tau, check_coef, check_tau, mu_outside, pw, KappaEval, KddAcc, TimeScale};
+use super::{
+    below_tau, check_coef, check_tau, check_unit_exponent, mu_outside, pw, KappaEval, KddAcc,
+    TimeScale,
+};
 use crate::error::{Error, Result};
 
 /// Fractional-polynomial time-scale function (eq. 29):
 /// `κ(t) = Σ_i a_i t^{b_i} / (τ − t)^{c_i}` with all `a_i, b_i, c_i > 0`, a class `K(τ)` function.
 ///
 /// It is of class `K1` (Definition 1.2) e.g. for one term with `b = 1` and `a = τ^c`
-/// ([`FractionalPolynomial::paper_example`]). At `t = 0` the derivatives are the exact limits:
+/// ([`FractionalPolynomial::k1`], [`FractionalPolynomial::paper_example`]). At `t = 0` the derivatives are the exact limits:
 /// a `b < 1` term gives `κ̇(0) = +∞`, a `b = 1` term contributes `a/τ^c`, `b > 1` contributes 0;
 /// `κ̈(0)` is `−∞` if the smallest `b` with `b < 2, b ≠ 1` is below 1, `+∞` if it is in `(1, 2)`.
 ///
@@ -41,8 +44,34 @@ impl FractionalPolynomial {
         })
     }
 
+    /// The class-`K1` member of eq. 29 with one term (Definition 1.2):
+    /// `κ(t) = τ^c t^b/(τ − t)^c` with `b = 1`, i.e. `a = τ^c`, so that `κ̇(0) = a/τ^c = 1`;
+    /// `κ̈ = a [2c (τ−t)^{−c−1} + c(c+1) t (τ−t)^{−c−2}] > 0` on `[0, τ)`.
+    ///
+    /// Only `b = 1` normalises: at `t = 0` a term `a t^b/(τ − t)^c` has `κ̇(0) = 0` for `b > 1`
+    /// and `κ̇(0) = +∞` for `b < 1`, whatever `a` is. Errors: field `tau` (finite `> 0`), `b`
+    /// (must be 1), `c` (finite `> 0` with `τ^c` a finite positive number).
+    ///
+    /// `FractionalPolynomial::k1(20.0, 1.0, 1.0)` is [`FractionalPolynomial::paper_example`].
+    pub fn k1(tau: f64, b: f64, c: f64) -> Result<Self> {
+        let tau = check_tau(tau)?;
+        check_unit_exponent(b, "29")?;
+        let c = check_coef("c", c)?;
+        // the same power as Algorithm 1's candidates (`design::family_candidates`)
+        let a = tau.powf(c);
+        if !(a.is_finite() && a > 0.0) {
+            return Err(Error::param(
+                "c",
+                c,
+                format!("such that a = τ^c is a finite number > 0 (τ = {tau}, τ^c = {a:e})"),
+            ));
+        }
+        Self::new(tau, &[(a, 1.0, c)])
+    }
+
     /// The paper's example (Section IV-A/B): eq. 29 with `n = 1`, `a = 20`, `b = c = 1`,
     /// `τ = 20 s`, i.e. `κ(t) = 20t/(20 − t)`, `κ̇(0) = 1` (class `K1`).
+    #[must_use]
     pub fn paper_example() -> Self {
         Self {
             tau: 20.0,
@@ -51,6 +80,7 @@ impl FractionalPolynomial {
     }
 
     /// The terms `(a_i, b_i, c_i)` of eq. 29.
+    #[must_use]
     pub fn terms(&self) -> &[(f64, f64, f64)] {
         &self.terms
     }

@@ -38,8 +38,8 @@ pub(crate) fn log_mu_eval(tau: f64, gain: f64, s: f64) -> MuEval {
 /// Logarithmic time-scale function (eq. 30): `κ(t) = −Σ_i a_i ln(1 − t/τ) = −A ln(1 − t/τ)` with
 /// `A = Σ a_i > 0`, a class `K(τ)` function.
 ///
-/// `κ̇(0) = A/τ`, so it is of class `K1` (Definition 1.2) iff `A = τ` (`κ̈ = A/(τ−t)² > 0` always);
-/// use [`super::Scaled`] to normalise. The inverse is in closed form,
+/// `κ̇(0) = A/τ`, so it is of class `K1` (Definition 1.2) iff `A = τ` (`κ̈ = A/(τ−t)² > 0` always):
+/// build that one with [`Logarithmic::k1`], or normalise any other with [`super::Scaled`]. The inverse is in closed form,
 /// `μ(s) = τ(1 − e^{−s/A})` (computed with `exp_m1`), as are `μ̇` and `μ̈`.
 /// `t ≥ τ` gives `+∞`, `t < 0` gives NaN, `μ(+∞) = τ`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -64,7 +64,16 @@ impl Logarithmic {
         Ok(Self { tau, gain })
     }
 
+    /// The class-`K1` member of eq. 30 (Definition 1.2): `κ(t) = −τ ln(1 − t/τ)`, i.e. `A = τ`,
+    /// so that `κ̇(0) = A/τ = 1`, with `κ̈ = τ/(τ − t)² > 0` and `μ(s) = τ(1 − e^{−s/τ})`.
+    /// Errors: field `tau` (finite `> 0`).
+    pub fn k1(tau: f64) -> Result<Self> {
+        let tau = check_tau(tau)?;
+        Self::new(tau, &[tau])
+    }
+
     /// The total gain `A = Σ a_i` of eq. 30.
+    #[must_use]
     pub fn gain(&self) -> f64 {
         self.gain
     }

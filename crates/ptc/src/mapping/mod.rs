@@ -169,6 +169,27 @@ pub(crate) fn check_coef(field: impl Into<String>, x: f64) -> Result<f64> {
     }
 }
 
+/// Checks the exponent `b` of a single-term class-`K1` constructor (field `b`): a term `a t^b ...`
+/// of eq. 29 or `a tan^b(...)` of eq. 30p has `κ̇(0) = 0` for `b > 1` and `κ̇(0) = ∞` for `b < 1`,
+/// so only `b = 1` can be normalised to `κ̇(0) = 1` (Definition 1.2).
+pub(crate) fn check_unit_exponent(b: f64, eq: &str) -> Result<()> {
+    if b == 1.0 {
+        return Ok(());
+    }
+    let why = if b > 1.0 {
+        "κ̇(0) = 0 for b > 1"
+    } else if b < 1.0 {
+        "κ̇(0) = ∞ for b < 1"
+    } else {
+        "b is not a number"
+    };
+    Err(Error::param(
+        "b",
+        b,
+        format!("1 for a class-K1 map of eq. {eq} ({why}, whatever a is)"),
+    ))
+}
+
 /// Handles `s ∉ [0, ∞)` for `μ`: NaN for `s < 0` or NaN, `τ` for `s = +∞`.
 #[inline]
 pub(crate) fn mu_outside(s: f64, tau: f64) -> Option<f64> {

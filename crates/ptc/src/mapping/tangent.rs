@@ -3,7 +3,10 @@
 use std::f64::consts::FRAC_PI_2;
 
 use super::inverse::invert_kappa;
-use super::{below_tau, check_coef, check_tau, mu_outside, pw, KappaEval, KddAcc, TimeScale};
+use super::{
+    below_tau, check_coef, check_tau, check_unit_exponent, mu_outside, pw, KappaEval, KddAcc,
+    TimeScale,
+};
 use crate::error::{Error, Result};
 
 /// Tangent time-scale function (eq. 30p): `κ(t) = Σ_i a_i tan^{b_i}(π t/(2τ))`, `a_i, b_i > 0`,
@@ -12,7 +15,7 @@ use crate::error::{Error, Result};
 /// With `ω = π/(2τ)`, `T = tan(ωt)`: `κ̇_i = a b ω T^{b−1}(1+T²)`,
 /// `κ̈_i = a b ω² (1+T²)[(b−1)(1+T²)T^{b−2} + 2T^b]`. For `t > τ/2`, `T = 1/tan(ω(τ−t))` keeps full
 /// accuracy near `τ`. `κ̇(0) = Σ_{b_i=1} a_i ω` (`+∞` if some `b < 1`), so one term with `b = 1`,
-/// `a = 2τ/π` is of class `K1`; other choices need [`super::Scaled`] (or are not `K1` at all:
+/// `a = 2τ/π` is of class `K1` ([`Tangent::k1`]); other choices need [`super::Scaled`] (or are not `K1` at all:
 /// `b < 1` has `κ̇(0) = ∞` and `κ̈ < 0` near 0; `b > 1` alone has `κ̇(0) = 0`).
 ///
 /// `μ` is in closed form for one term, `μ(s) = (2τ/π) atan((s/a)^{1/b})`, otherwise it is found by
@@ -41,7 +44,21 @@ impl Tangent {
         })
     }
 
+    /// The class-`K1` member of eq. 30p with one term (Definition 1.2):
+    /// `κ(t) = (2τ/π) tan^b(π t/(2τ))` with `b = 1`, i.e. `a = 2τ/π = 1/ω`, so that
+    /// `κ̇(0) = a b ω = 1`; `κ̈ = 2aω² T(1 + T²) ≥ 0` with `T = tan(ωt)`, and
+    /// `μ(s) = (2τ/π) atan(π s/(2τ))`.
+    ///
+    /// Only `b = 1` normalises: `κ̇(0) = 0` for `b > 1` and `+∞` for `b < 1`, whatever `a` is.
+    /// Errors: field `tau` (finite `> 0`), `b` (must be 1).
+    pub fn k1(tau: f64, b: f64) -> Result<Self> {
+        let tau = check_tau(tau)?;
+        check_unit_exponent(b, "30p")?;
+        Self::new(tau, &[(tau / FRAC_PI_2, 1.0)])
+    }
+
     /// The terms `(a_i, b_i)` of eq. 30p.
+    #[must_use]
     pub fn terms(&self) -> &[(f64, f64)] {
         &self.terms
     }
