@@ -1,65 +1,18 @@
 //! The control law and the dynamics do not allocate per call (counted with a global allocator).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+mod common;
 
+use common::{count, paper_ptc};
 use ptc::control::*;
 use ptc::mapping::FractionalPolynomial;
 use ptc::plant::{EulerLagrange, ForwardDynamics, TwoLinkPaper, TwoLinkPlanar};
 
-struct Counting;
-thread_local! {
-    // per thread: the test harness allocates on its own threads meanwhile
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        System.alloc(l)
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        System.dealloc(p, l)
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, s: usize) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        System.realloc(p, l, s)
-    }
-}
-
 #[global_allocator]
-static A: Counting = Counting;
-
-fn count<F: FnMut()>(mut f: F) -> usize {
-    let before = ALLOCS.with(|c| c.get());
-    f();
-    ALLOCS.with(|c| c.get()) - before
-}
-
-const DEG: f64 = std::f64::consts::PI / 180.0;
+static A: common::CountingAlloc = common::CountingAlloc;
 
 #[test]
 fn control_laws_and_dynamics_do_not_allocate() {
-    let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &[90.0 * DEG, 0.0], true).unwrap();
-    let jl = JointLimits::new(
-        2,
-        vec![JointLimit {
-            joint: 1,
-            q_min: -3.0 * DEG,
-            q_max: 3.0 * DEG,
-            rho: 0.5 * DEG,
-            eta: 1e-9,
-        }],
-    )
-    .unwrap();
-    let mut ptc = PrescribedTime::new(
-        TwoLinkPaper::default(),
-        pd.plus(jl),
-        FractionalPolynomial::paper_example(),
-        0.0,
-        Switching::both(1.0, 1e-9),
-    )
-    .unwrap();
+    let mut ptc = paper_ptc(Switching::both(1.0, 1e-9));
     let ct = ComputedTorque::diagonal(&[-1.0, -1.0], &[-2.0, -2.0], &[1.0, 0.5]).unwrap();
     let mut fl = PrescribedTime::new(
         TwoLinkPlanar::paper(),

@@ -7,36 +7,10 @@ use ptc::control::*;
 use ptc::mapping::{FractionalPolynomial, Logarithmic, TimeScale};
 use ptc::plant::{EulerLagrange, TwoLinkPaper, TwoLinkPlanar};
 
+mod common;
+use common::{paper_itc, paper_ptc};
+
 const DEG: f64 = std::f64::consts::PI / 180.0;
-
-fn paper_itc() -> ItcSum<PdGravity, JointLimits> {
-    let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &[90.0 * DEG, 0.0], true).unwrap();
-    let jl = JointLimits::new(
-        2,
-        vec![JointLimit {
-            joint: 1,
-            q_min: -3.0 * DEG,
-            q_max: 3.0 * DEG,
-            rho: 0.5 * DEG,
-            eta: 1e-9,
-        }],
-    )
-    .unwrap();
-    pd.plus(jl)
-}
-
-fn paper_ptc(
-    sw: Switching,
-) -> PrescribedTime<TwoLinkPaper, ItcSum<PdGravity, JointLimits>, FractionalPolynomial> {
-    PrescribedTime::new(
-        TwoLinkPaper::default(),
-        paper_itc(),
-        FractionalPolynomial::paper_example(),
-        0.0,
-        sw,
-    )
-    .unwrap()
-}
 
 fn rel(a: &[f64], b: &[f64]) -> f64 {
     let num: f64 = a

@@ -2,9 +2,6 @@
 //! orders, dense output, exact stops, stiff problems, failure modes, parameter validation and the
 //! absence of heap allocation per step.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use nalgebra::{DMatrix, Matrix2, Matrix4, Vector4};
 use ptc::sim::integrate::{
     Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, RodasCoefficients, StepError, Stepper, Tolerances,
@@ -14,40 +11,11 @@ use ptc::Error;
 // ---------------------------------------------------------------------------------------------
 // Allocation counter (per thread, so that tests running in parallel do not disturb each other).
 
-struct CountingAlloc;
-
-thread_local! {
-    static ALLOCS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn bump() {
-    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-}
-
-unsafe impl GlobalAlloc for CountingAlloc {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        bump();
-        System.alloc(layout)
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        bump();
-        System.alloc_zeroed(layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        bump();
-        System.realloc(ptr, layout, new_size)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-}
+mod common;
+use common::allocations;
 
 #[global_allocator]
-static GLOBAL: CountingAlloc = CountingAlloc;
-
-fn allocations() -> u64 {
-    ALLOCS.with(|c| c.get())
-}
+static GLOBAL: common::CountingAlloc = common::CountingAlloc;
 
 // ---------------------------------------------------------------------------------------------
 // Test systems.

@@ -2,8 +2,6 @@
 //! (Theorem 1, item 5): kinematics, gradients, parameter errors, no allocation per call, and the
 //! two scenarios of the command line (`planar-obstacle`, `panda-obstacle`, same parameters).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::PathBuf;
 
 use nalgebra::{DMatrix, Point3, Vector3};
@@ -18,33 +16,11 @@ use ptc::Error;
 
 // ---------------------------------------------------------------- allocation counting (per thread)
 
-struct Counting;
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        System.alloc(l)
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        System.dealloc(p, l)
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, s: usize) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        System.realloc(p, l, s)
-    }
-}
+mod common;
+use common::count;
 
 #[global_allocator]
-static A: Counting = Counting;
-
-fn count<F: FnMut()>(mut f: F) -> usize {
-    let before = ALLOCS.with(|c| c.get());
-    f();
-    ALLOCS.with(|c| c.get()) - before
-}
+static A: common::CountingAlloc = common::CountingAlloc;
 
 // ---------------------------------------------------------------- fixtures
 

@@ -10,31 +10,11 @@ use ptc::sim::*;
 const DEG: f64 = std::f64::consts::PI / 180.0;
 const GOAL: [f64; 2] = [90.0 * DEG, 0.0];
 
-fn paper_itc() -> ItcSum<PdGravity, JointLimits> {
-    let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &GOAL, true).unwrap();
-    let jl = JointLimits::new(
-        2,
-        vec![JointLimit {
-            joint: 1,
-            q_min: -3.0 * DEG,
-            q_max: 3.0 * DEG,
-            rho: 0.5 * DEG,
-            eta: 1e-9,
-        }],
-    )
-    .unwrap();
-    pd.plus(jl)
-}
+mod common;
+use common::paper_itc;
 
 fn paper_ptc() -> impl Controller {
-    PrescribedTime::new(
-        TwoLinkPaper::default(),
-        paper_itc(),
-        FractionalPolynomial::paper_example(),
-        0.0,
-        Switching::time(1.0),
-    )
-    .unwrap()
+    common::paper_ptc(Switching::time(1.0))
 }
 
 fn paper_itc_ctrl() -> impl Controller {

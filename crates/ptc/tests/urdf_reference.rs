@@ -2,8 +2,6 @@
 //! double pendulum, the textbook planar two-link formulas, error cases, joint locking and a
 //! zero-allocation check.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::PathBuf;
 
 use nalgebra::{DMatrix, DVector, Isometry3, Vector3};
@@ -14,32 +12,11 @@ use serde::Deserialize;
 
 // ---------------------------------------------------------------- allocation counting
 
-struct CountingAlloc;
-
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for CountingAlloc {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        System.alloc(layout)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        System.realloc(ptr, layout, new_size)
-    }
-}
+mod common;
+use common::allocations as allocations_on_this_thread;
 
 #[global_allocator]
-static GLOBAL: CountingAlloc = CountingAlloc;
-
-fn allocations_on_this_thread() -> usize {
-    ALLOCS.with(|c| c.get())
-}
+static GLOBAL: common::CountingAlloc = common::CountingAlloc;
 
 // ---------------------------------------------------------------- reference data
 

@@ -1,0 +1,101 @@
+//! Shared test fixtures: a counting global allocator and the paper's example (Section IV-B).
+//!
+//! Every file under `tests/` is its own crate and includes this module with `mod common;`. The
+//! allocator only counts in a binary that installs it, with
+//! `#[global_allocator] static A: common::CountingAlloc = common::CountingAlloc;`.
+#![allow(dead_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use ptc::control::{
+    Compose, ItcSum, JointLimit, JointLimits, PdGravity, PrescribedTime, Switching,
+};
+use ptc::mapping::FractionalPolynomial;
+use ptc::plant::TwoLinkPaper;
+
+// ---------------------------------------------------------------- allocation counting
+
+/// The system allocator, counting allocations (and reallocations) per thread, so that tests
+/// running in parallel do not disturb each other's counts.
+pub struct CountingAlloc;
+
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn bump() {
+    // `try_with`: the allocator is also called while thread-local storage is torn down
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+unsafe impl GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        bump();
+        System.alloc(layout)
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        bump();
+        System.alloc_zeroed(layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        bump();
+        System.realloc(ptr, layout, new_size)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+}
+
+/// Allocations made on this thread so far (0 unless [`CountingAlloc`] is the global allocator).
+pub fn allocations() -> usize {
+    ALLOCS.with(|c| c.get())
+}
+
+/// The number of allocations `f` makes on this thread.
+pub fn count<F: FnMut()>(mut f: F) -> usize {
+    let before = allocations();
+    f();
+    allocations() - before
+}
+
+// ---------------------------------------------------------------- the paper's example
+
+/// One degree, in rad.
+pub const DEG: f64 = std::f64::consts::PI / 180.0;
+
+/// The paper's goal `q_d = [90°, 0]`.
+pub const GOAL: [f64; 2] = [90.0 * DEG, 0.0];
+
+/// The paper's ITC, eq. 36 with eq. 37: `P = −0.1 I`, `D = −I`, gravity compensation, joint 2
+/// limited to `[−3°, 3°]` with influence `0.5°` and `η = 1e−9`.
+pub fn paper_itc() -> ItcSum<PdGravity, JointLimits> {
+    let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &GOAL, true).unwrap();
+    let jl = JointLimits::new(
+        2,
+        vec![JointLimit {
+            joint: 1,
+            q_min: -3.0 * DEG,
+            q_max: 3.0 * DEG,
+            rho: 0.5 * DEG,
+            eta: 1e-9,
+        }],
+    )
+    .unwrap();
+    pd.plus(jl)
+}
+
+/// The paper's PTC: eq. 19 on the printed model (eqs. 33–35) with [`paper_itc`] and the eq. 29
+/// map `κ(t) = 20t/(20 − t)`, `t0 = 0`, with the switching rule `sw`.
+pub fn paper_ptc(
+    sw: Switching,
+) -> PrescribedTime<TwoLinkPaper, ItcSum<PdGravity, JointLimits>, FractionalPolynomial> {
+    PrescribedTime::new(
+        TwoLinkPaper::default(),
+        paper_itc(),
+        FractionalPolynomial::paper_example(),
+        0.0,
+        sw,
+    )
+    .unwrap()
+}
