@@ -23,9 +23,45 @@ pub use two_link_planar::{TwoLinkParams, TwoLinkPlanar};
 /// An Euler–Lagrange system (eq. 1): inertia `M(q)`, Coriolis/centrifugal matrix `C(q̇,q)` and
 /// gravity `g(q)`.
 ///
-/// Vectors are slices of length [`EulerLagrange::dof`]; matrices are `dof × dof` and are overwritten.
+/// Vectors are slices of length [`EulerLagrange::dof`]; matrices are `dof × dof` and are overwritten
+/// entirely (every entry, zeros included).
+///
+/// A model needs only [`dof`](EulerLagrange::dof), [`mass_matrix`](EulerLagrange::mass_matrix),
+/// [`coriolis_matrix`](EulerLagrange::coriolis_matrix) and [`gravity`](EulerLagrange::gravity);
+/// the other methods have default implementations in terms of these:
+///
+/// ```
+/// use nalgebra::DMatrix;
+/// use ptc::plant::EulerLagrange;
+///
+/// /// A point mass `m` on a massless rod of length `l`, `q` = angle from the downward vertical.
+/// struct Pendulum { m: f64, l: f64 }
+///
+/// impl EulerLagrange for Pendulum {
+///     fn dof(&self) -> usize { 1 }
+///     fn mass_matrix(&mut self, _q: &[f64], m: &mut DMatrix<f64>) { m[(0, 0)] = self.m * self.l * self.l }
+///     fn coriolis_matrix(&mut self, _q: &[f64], _qd: &[f64], c: &mut DMatrix<f64>) { c[(0, 0)] = 0.0 }
+///     fn gravity(&mut self, q: &[f64], g: &mut [f64]) { g[0] = self.m * 9.81 * self.l * q[0].sin() }
+/// }
+///
+/// let mut p = Pendulum { m: 2.0, l: 0.5 };
+/// let mut nle = [0.0];
+/// p.nonlinear_effects(&[0.3], &[1.0], &mut nle); // C q̇ + g = 0 + 2 · 9.81 · 0.5 · sin 0.3
+/// assert!((nle[0] - 9.81 * 0.3f64.sin()).abs() < 1e-12);
+/// assert_eq!(p.name(), "euler-lagrange model");
+/// ```
+///
+/// **Cost of the defaults.** [`coriolis_times_velocity`](EulerLagrange::coriolis_times_velocity)
+/// forms the whole matrix `C(q̇,q)` and multiplies (`O(n²)`), and
+/// [`nonlinear_effects`](EulerLagrange::nonlinear_effects) adds `g(q)` to it. The trait has no
+/// storage of its own, so the defaults borrow a scratch matrix and vector kept per thread: they
+/// allocate on the first call on each thread (and when `n` changes, or when a default is re-entered
+/// from inside a model's own method), not per call. Every model of this library overrides both
+/// with closed forms or the recursive Newton–Euler algorithm; override them too when a model is
+/// evaluated in a hot loop and `C q̇` has a cheaper form than the product.
 pub trait EulerLagrange: Send {
     /// Number of degrees of freedom `n`.
+    #[must_use]
     fn dof(&self) -> usize;
     /// Writes the inertia matrix `M(q)` (symmetric positive definite) into `m`.
     fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>);
@@ -34,11 +70,85 @@ pub trait EulerLagrange: Send {
     /// Writes the gravity torque `g(q)` into `g`.
     fn gravity(&mut self, q: &[f64], g: &mut [f64]);
     /// Writes `C(q̇,q)q̇` into `out`.
-    fn coriolis_times_velocity(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]);
+    ///
+    /// The default evaluates [`coriolis_matrix`](EulerLagrange::coriolis_matrix) into a per-thread
+    /// scratch matrix (zeroed first) and multiplies it by `q̇`; see the trait's notes on its cost.
+    fn coriolis_times_velocity(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        let n = self.dof();
+        let mut c = scratch::take_matrix(n);
+        self.coriolis_matrix(q, qd, &mut c);
+        let c_slice = c.as_slice();
+        out[..n].fill(0.0);
+        for (j, &v) in qd[..n].iter().enumerate() {
+            for (o, cij) in out[..n].iter_mut().zip(&c_slice[j * n..(j + 1) * n]) {
+                *o += cij * v;
+            }
+        }
+        scratch::give_back_matrix(c);
+    }
     /// Writes the non-linear effects `C(q̇,q)q̇ + g(q)` into `out`.
-    fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]);
-    /// A short human-readable name of the model.
-    fn name(&self) -> &str;
+    ///
+    /// The default adds [`gravity`](EulerLagrange::gravity) (written into a per-thread scratch
+    /// vector) to [`coriolis_times_velocity`](EulerLagrange::coriolis_times_velocity).
+    fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        let n = self.dof();
+        self.coriolis_times_velocity(q, qd, out);
+        let mut g = scratch::take_vector(n);
+        self.gravity(q, &mut g);
+        for (o, g) in out[..n].iter_mut().zip(&g) {
+            *o += g;
+        }
+        scratch::give_back_vector(g);
+    }
+    /// A short human-readable name of the model. The default is `"euler-lagrange model"`.
+    #[must_use]
+    fn name(&self) -> &str {
+        "euler-lagrange model"
+    }
+}
+
+/// Per-thread scratch space of [`EulerLagrange`]'s default methods.
+///
+/// A buffer is taken out of its slot for the duration of a call and put back afterwards, so no
+/// borrow is held while a model's own method runs: a default re-entered from inside that method
+/// finds the slot empty and works on a fresh buffer (one allocation), never on the caller's.
+mod scratch {
+    use nalgebra::DMatrix;
+    use std::cell::Cell;
+
+    thread_local! {
+        static MATRIX: Cell<Option<DMatrix<f64>>> = const { Cell::new(None) };
+        static VECTOR: Cell<Vec<f64>> = const { Cell::new(Vec::new()) };
+    }
+
+    /// A zeroed `n × n` matrix, reusing this thread's scratch matrix when it has that shape.
+    pub(super) fn take_matrix(n: usize) -> DMatrix<f64> {
+        match MATRIX.try_with(Cell::take).ok().flatten() {
+            Some(mut c) if c.shape() == (n, n) => {
+                c.fill(0.0);
+                c
+            }
+            _ => DMatrix::zeros(n, n),
+        }
+    }
+
+    /// Returns a matrix from [`take_matrix`] to this thread's slot.
+    pub(super) fn give_back_matrix(c: DMatrix<f64>) {
+        let _ = MATRIX.try_with(|s| s.set(Some(c)));
+    }
+
+    /// A zeroed vector of length `n`, reusing this thread's scratch vector's capacity.
+    pub(super) fn take_vector(n: usize) -> Vec<f64> {
+        let mut v = VECTOR.try_with(Cell::take).unwrap_or_default();
+        v.clear();
+        v.resize(n, 0.0);
+        v
+    }
+
+    /// Returns a vector from [`take_vector`] to this thread's slot.
+    pub(super) fn give_back_vector(v: Vec<f64>) {
+        let _ = VECTOR.try_with(|s| s.set(v));
+    }
 }
 
 /// `sin`/`cos` of `q1`, `q2` and `q1 + q2` for the two-link models, recomputed only when `q`
