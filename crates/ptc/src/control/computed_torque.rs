@@ -48,18 +48,22 @@ impl ComputedTorque {
     }
 
     /// The stiffness gain `P`.
+    #[must_use]
     pub fn p(&self) -> &DMatrix<f64> {
         &self.p
     }
     /// The damping gain `D`.
+    #[must_use]
     pub fn d(&self) -> &DMatrix<f64> {
         &self.d
     }
     /// The goal `q_d`.
+    #[must_use]
     pub fn q_d(&self) -> &[f64] {
         &self.q_d
     }
     /// Corollary 2's closed-loop state matrix `Q = [[0, I], [P, D]]` (`2n × 2n`).
+    #[must_use]
     pub fn closed_loop_matrix(&self) -> DMatrix<f64> {
         let n = self.q_d.len();
         let mut q = DMatrix::zeros(2 * n, 2 * n);

@@ -28,6 +28,7 @@ impl JointLimit {
     /// At or beyond a limit eq. 37 is singular; the distance is then clamped to `ρ·1e-6`, so the
     /// term stays finite, very large, and pushes back inside.
     #[inline]
+    #[must_use]
     pub fn gamma(&self, q: f64) -> f64 {
         let floor = self.rho * 1e-6;
         let mut out = 0.0;
@@ -84,6 +85,7 @@ impl JointLimits {
     }
 
     /// The limits.
+    #[must_use]
     pub fn limits(&self) -> &[JointLimit] {
         &self.limits
     }

@@ -69,6 +69,7 @@ pub struct Obstacle {
 
 impl Obstacle {
     /// A sphere acting on every segment.
+    #[must_use]
     pub fn sphere(center: [f64; 3], radius: f64, influence: f64, gain: f64) -> Self {
         Self {
             shape: ObstacleShape::Sphere {
@@ -82,6 +83,7 @@ impl Obstacle {
     }
 
     /// A capsule (segment `a`–`b` swept by a sphere) acting on every segment.
+    #[must_use]
     pub fn capsule(a: [f64; 3], b: [f64; 3], radius: f64, influence: f64, gain: f64) -> Self {
         Self {
             shape: ObstacleShape::Capsule {
@@ -96,6 +98,7 @@ impl Obstacle {
     }
 
     /// The same obstacle acting only on the segments of these links.
+    #[must_use]
     pub fn acting_on(mut self, links: Vec<usize>) -> Self {
         self.links = links;
         self
@@ -103,6 +106,7 @@ impl Obstacle {
 
     /// The potential `U(ρ) = ½ η (1/ρ − 1/ρ0)²` for `ρ < ρ0`, else `0` (J). The clearance is
     /// clamped below at `ρ0·1e-6`, as in [`JointLimit::gamma`](super::JointLimit::gamma).
+    #[must_use]
     pub fn potential(&self, rho: f64) -> f64 {
         if rho >= self.influence {
             return 0.0;
@@ -114,6 +118,7 @@ impl Obstacle {
 
     /// The magnitude of the repulsive force `−dU/dρ = η (1/ρ − 1/ρ0)/ρ²` for `ρ < ρ0`, else `0`
     /// (N), with the clearance clamped as in [`Obstacle::potential`].
+    #[must_use]
     pub fn force(&self, rho: f64) -> f64 {
         if rho >= self.influence {
             return 0.0;
@@ -140,6 +145,7 @@ pub struct LinkSegment {
 
 impl LinkSegment {
     /// A segment on `link`.
+    #[must_use]
     pub fn new(link: usize, a: [f64; 3], b: [f64; 3], radius: f64) -> Self {
         Self {
             link,
@@ -149,6 +155,7 @@ impl LinkSegment {
         }
     }
     /// A single control point on `link` with a radius.
+    #[must_use]
     pub fn point(link: usize, p: [f64; 3], radius: f64) -> Self {
         Self::new(link, p, p, radius)
     }
@@ -175,6 +182,7 @@ pub fn link_by_name<K: Kinematics + ?Sized>(model: &K, field: &str, name: &str) 
 /// The closest points of the segments `p0`–`p1` and `q0`–`q1`: the parameters `(s, t) ∈ [0, 1]²`
 /// of `p0 + s (p1 − p0)` and `q0 + t (q1 − q0)` (Ericson, *Real-Time Collision Detection*, 5.1.9).
 /// Degenerate segments (points) are handled.
+#[must_use]
 pub fn closest_points_segments(
     p0: &Vector3<f64>,
     p1: &Vector3<f64>,
@@ -337,14 +345,17 @@ impl ObstacleAvoidance {
     }
 
     /// The obstacles.
+    #[must_use]
     pub fn obstacles(&self) -> &[Obstacle] {
         &self.obstacles
     }
     /// The link segments.
+    #[must_use]
     pub fn segments(&self) -> &[LinkSegment] {
         &self.segments
     }
     /// The interacting `(obstacle, segment)` pairs.
+    #[must_use]
     pub fn pairs(&self) -> &[(usize, usize)] {
         &self.pairs
     }

@@ -62,14 +62,17 @@ impl PdGravity {
     }
 
     /// The stiffness gain `P`.
+    #[must_use]
     pub fn p(&self) -> &DMatrix<f64> {
         &self.p
     }
     /// The damping gain `D`.
+    #[must_use]
     pub fn d(&self) -> &DMatrix<f64> {
         &self.d
     }
     /// Whether `g(q)` is added.
+    #[must_use]
     pub fn gravity_compensation(&self) -> bool {
         self.gravity_compensation
     }

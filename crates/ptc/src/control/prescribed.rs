@@ -85,6 +85,7 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
     }
 
     /// The nominal model.
+    #[must_use]
     pub fn model(&self) -> &P {
         &self.model
     }
@@ -93,18 +94,22 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
         &mut self.model
     }
     /// The ITC `f`.
+    #[must_use]
     pub fn itc(&self) -> &F {
         &self.itc
     }
     /// The time-scale function `κ`.
+    #[must_use]
     pub fn kappa(&self) -> &K {
         &self.kappa
     }
     /// The switching clock.
+    #[must_use]
     pub fn clock(&self) -> &SwitchClock {
         &self.clock
     }
     /// The goal `q_d` used by the state test.
+    #[must_use]
     pub fn goal(&self) -> &[f64] {
         &self.goal
     }
@@ -214,10 +219,12 @@ impl<P: EulerLagrange, F: Itc<P>> ItcController<P, F> {
         Ok(Self { model, itc })
     }
     /// The ITC.
+    #[must_use]
     pub fn itc(&self) -> &F {
         &self.itc
     }
     /// The nominal model.
+    #[must_use]
     pub fn model(&self) -> &P {
         &self.model
     }

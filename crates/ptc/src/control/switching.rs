@@ -23,6 +23,7 @@ pub struct Switching {
 
 impl Switching {
     /// Pure time switching at `t0 + τ − ε`.
+    #[must_use]
     pub fn time(epsilon: f64) -> Self {
         Self {
             epsilon: Some(epsilon),
@@ -30,6 +31,7 @@ impl Switching {
         }
     }
     /// Pure state switching with threshold `σ`.
+    #[must_use]
     pub fn state(sigma: f64) -> Self {
         Self {
             epsilon: None,
@@ -37,6 +39,7 @@ impl Switching {
         }
     }
     /// Time and state switching, whichever comes first.
+    #[must_use]
     pub fn both(epsilon: f64, sigma: f64) -> Self {
         Self {
             epsilon: Some(epsilon),
@@ -44,6 +47,7 @@ impl Switching {
         }
     }
     /// No switching: eq. 19 as stated.
+    #[must_use]
     pub fn none() -> Self {
         Self::default()
     }
@@ -100,18 +104,22 @@ impl SwitchClock {
     }
 
     /// Initial time `t0` (s).
+    #[must_use]
     pub fn t0(&self) -> f64 {
         self.t0
     }
     /// Prescribed convergence horizon `τ` (s).
+    #[must_use]
     pub fn tau(&self) -> f64 {
         self.tau
     }
     /// The switching rule.
+    #[must_use]
     pub fn switching(&self) -> Switching {
         self.switching
     }
     /// The latched switching time `t_s`, if any.
+    #[must_use]
     pub fn t_switch(&self) -> Option<f64> {
         self.t_s
     }
@@ -119,6 +127,7 @@ impl SwitchClock {
     /// The branch at time `t` given the current latch (no state test). Times before `t0` are
     /// treated as `t0`.
     #[inline]
+    #[must_use]
     pub fn phase(&self, t: f64) -> Phase {
         if let Some(ts) = self.t_s {
             return Phase::Scaled {
@@ -144,6 +153,7 @@ impl SwitchClock {
 
     /// `true` if the law does not depend on `t` from `t` on: the gains are frozen (`Δt_s`) or the
     /// law is `f` itself (`t ≥ t0 + τ` without switching).
+    #[must_use]
     pub fn time_invariant_at(&self, t: f64) -> bool {
         !matches!(self.phase(t), Phase::Scaled { frozen: false, .. })
     }
@@ -172,6 +182,7 @@ impl SwitchClock {
 
     /// Whether a state switch can still happen at `t` (state switching configured, not latched,
     /// `t` before the time switch and before `t0 + τ`).
+    #[must_use]
     pub fn state_switch_pending(&self, t: f64) -> bool {
         if self.t_s.is_some() || self.switching.sigma.is_none() {
             return false;
@@ -182,6 +193,7 @@ impl SwitchClock {
     }
 
     /// `σ`, if state switching is configured.
+    #[must_use]
     pub fn sigma(&self) -> Option<f64> {
         self.switching.sigma
     }
@@ -196,6 +208,7 @@ impl SwitchClock {
     }
 
     /// The switching time in effect at `t` (see [`crate::control::Controller::switch_time`]).
+    #[must_use]
     pub fn switch_time(&self, t: f64) -> Option<f64> {
         match (self.t_s, self.phase(t)) {
             (Some(ts), _) => Some(ts),

@@ -60,11 +60,13 @@ impl Exponential {
     }
 
     /// The rate parameter `α ∈ (0, 0.5)` of eq. A-7.
+    #[must_use]
     pub fn alpha(&self) -> f64 {
         self.alpha
     }
 
     /// The norm `‖X‖` of the Lyapunov solution of eq. A-2.
+    #[must_use]
     pub fn x_norm(&self) -> f64 {
         self.x_norm
     }

@@ -27,6 +27,7 @@ impl MeanOfM {
     }
 
     /// The members whose inverses `μ_i` are averaged.
+    #[must_use]
     pub fn members(&self) -> &[Box<dyn TimeScale>] {
         &self.members
     }

@@ -64,24 +64,31 @@ pub struct MuEval {
 /// [`TimeScale::eval`] once per torque evaluation.
 pub trait TimeScale: Send + Sync + std::fmt::Debug {
     /// The horizon `τ` (s): `κ(t) → ∞` as `t → τ`.
+    #[must_use]
     fn tau(&self) -> f64;
     /// `κ, κ̇, κ̈` at `t ∈ [0, τ)`.
+    #[must_use]
     fn eval(&self, t: f64) -> KappaEval;
     /// `μ(s) = κ⁻¹(s)` for `s ∈ [0, ∞)`.
+    #[must_use]
     fn mu(&self, s: f64) -> f64;
     /// `κ(t)`.
+    #[must_use]
     fn kappa(&self, t: f64) -> f64 {
         self.eval(t).k
     }
     /// `κ̇(t)`.
+    #[must_use]
     fn kappa_dot(&self, t: f64) -> f64 {
         self.eval(t).kd
     }
     /// `κ̈(t)`.
+    #[must_use]
     fn kappa_ddot(&self, t: f64) -> f64 {
         self.eval(t).kdd
     }
     /// `μ, μ̇, μ̈` at `s`, from Lemma 1.1: `μ̇ = 1/κ'(μ)`, `μ̈ = −κ''(μ) μ̇³`.
+    #[must_use]
     fn mu_eval(&self, s: f64) -> MuEval {
         let m = self.mu(s);
         let e = self.eval(m);

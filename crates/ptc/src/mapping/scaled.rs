@@ -28,16 +28,19 @@ impl<K: TimeScale> Scaled<K> {
     }
 
     /// The scale factor `κ̇(0)` of the wrapped function.
+    #[must_use]
     pub fn scale(&self) -> f64 {
         self.scale
     }
 
     /// The wrapped function `κ`.
+    #[must_use]
     pub fn inner(&self) -> &K {
         &self.inner
     }
 
     /// Unwraps to `κ`.
+    #[must_use]
     pub fn into_inner(self) -> K {
         self.inner
     }

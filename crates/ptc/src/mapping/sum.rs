@@ -43,6 +43,7 @@ impl Sum {
     }
 
     /// The summands `κ_i`.
+    #[must_use]
     pub fn members(&self) -> &[Box<dyn TimeScale>] {
         &self.members
     }

@@ -16,6 +16,7 @@ pub struct ForwardDynamics {
 
 impl ForwardDynamics {
     /// A workspace for an `n`-degree-of-freedom model.
+    #[must_use]
     pub fn new(n: usize) -> Self {
         Self {
             m: DMatrix::zeros(n, n),
@@ -26,6 +27,7 @@ impl ForwardDynamics {
     /// Writes `q̈ = M⁻¹(τ_applied − C q̇ − g)` into `qdd`, where `tau_applied = u + d`.
     ///
     /// Returns `false` (and leaves `qdd` untouched) if `M(q)` is not positive definite.
+    #[must_use = "`false` means M(q) is not positive definite and `qdd` was not written"]
     pub fn acceleration<P: EulerLagrange + ?Sized>(
         &mut self,
         plant: &mut P,
@@ -49,6 +51,7 @@ impl ForwardDynamics {
 
     /// Solves `M(q)·x = b` into `x` (Cholesky, in place). Returns `false` if `M(q)` is not positive
     /// definite. Does not allocate.
+    #[must_use = "`false` means M(q) is not positive definite and `x` is not the solution"]
     pub fn solve_mass<P: EulerLagrange + ?Sized>(
         &mut self,
         plant: &mut P,

@@ -17,14 +17,18 @@ use nalgebra::{DMatrix, Isometry3, Translation3, UnitQuaternion, Vector3};
 /// `3 × dof` (validate link names once with [`Kinematics::link_index`]).
 pub trait Kinematics {
     /// Number of links that points can be attached to.
+    #[must_use]
     fn link_count(&self) -> usize;
     /// The name of link `link`.
+    #[must_use]
     fn link_name(&self, link: usize) -> &str;
     /// The number of a link by name, `None` if there is no such link.
+    #[must_use]
     fn link_index(&self, name: &str) -> Option<usize> {
         (0..self.link_count()).find(|&k| self.link_name(k) == name)
     }
     /// World pose of the frame of link `link` at `q`.
+    #[must_use]
     fn link_pose(&mut self, q: &[f64], link: usize) -> Isometry3<f64>;
     /// Writes the `3 × n` Jacobian `∂x/∂q` of the world position `x` of `point` (in the frame of
     /// `link`) into `jac` and returns `x`.
@@ -38,6 +42,7 @@ pub trait Kinematics {
     /// A natural end-effector point: its link and its position in that link's frame (the tip of
     /// the last link of a planar arm; the origin of the last link of a URDF, or of its `*_tcp`
     /// link when it has one). `None` for a model without links.
+    #[must_use]
     fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)>;
 }
 

@@ -38,6 +38,7 @@ impl TwoLinkPaper {
     }
 
     /// Gravitational acceleration `g0` (m/s²).
+    #[must_use]
     pub fn g0(&self) -> f64 {
         self.g0
     }

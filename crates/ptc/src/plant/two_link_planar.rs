@@ -31,6 +31,7 @@ pub struct TwoLinkParams {
 impl TwoLinkParams {
     /// The parameters stated in the paper's Section IV-B: `l1 = l2 = 1 m`, `lc1 = lc2 = 0.5 m`,
     /// `m1 = m2 = 1 kg`, `I1 = I2 = 0.33 kg·m²`, `g0 = 9.81 m/s²`.
+    #[must_use]
     pub fn paper() -> Self {
         Self {
             l1: 1.0,
@@ -90,23 +91,27 @@ impl TwoLinkPlanar {
     }
 
     /// The arm with the paper's parameters ([`TwoLinkParams::paper`]).
+    #[must_use]
     pub fn paper() -> Self {
         Self::new(TwoLinkParams::paper()).expect("paper parameters are valid")
     }
 
     /// The parameters.
+    #[must_use]
     pub fn params(&self) -> &TwoLinkParams {
         &self.p
     }
 
     /// Potential energy `P(q) = g0 [(m1 lc1 + m2 l1) sin q1 + m2 lc2 sin(q1+q2)]` (J), with
     /// `g = ∂P/∂q`.
+    #[must_use]
     pub fn potential_energy(&self, q: &[f64]) -> f64 {
         let p = &self.p;
         p.g0 * ((p.m1 * p.lc1 + p.m2 * p.l1) * q[0].sin() + p.m2 * p.lc2 * (q[0] + q[1]).sin())
     }
 
     /// Position `(x, y)` of the end of link 2 (m), from joint 1.
+    #[must_use]
     pub fn end_effector(&self, q: &[f64]) -> [f64; 2] {
         let p = &self.p;
         let q12 = q[0] + q[1];
@@ -117,6 +122,7 @@ impl TwoLinkPlanar {
     }
 
     /// Position `(x, y)` of a point at distance `s` (m) from the joint of `link` (0 or 1) along it.
+    #[must_use]
     pub fn point_on_link(&self, q: &[f64], link: usize, s: f64) -> [f64; 2] {
         if link == 0 {
             [s * q[0].cos(), s * q[0].sin()]
@@ -131,6 +137,7 @@ impl TwoLinkPlanar {
 
     /// Jacobian (2×2, row-major `[[∂x/∂q1, ∂x/∂q2], [∂y/∂q1, ∂y/∂q2]]`) of the point of
     /// [`Self::point_on_link`].
+    #[must_use]
     pub fn point_jacobian(&self, q: &[f64], link: usize, s: f64) -> [[f64; 2]; 2] {
         if link == 0 {
             [[-s * q[0].sin(), 0.0], [s * q[0].cos(), 0.0]]

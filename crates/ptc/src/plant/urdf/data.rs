@@ -36,6 +36,7 @@ pub struct RobotData {
 
 impl RobotData {
     /// Allocates the workspace for `model`.
+    #[must_use]
     pub fn new(model: &RobotModel) -> Self {
         let n = model.dof();
         RobotData {
@@ -56,6 +57,7 @@ impl RobotData {
     }
 
     /// Number of degrees of freedom this workspace was made for.
+    #[must_use]
     pub fn dof(&self) -> usize {
         self.s.len()
     }

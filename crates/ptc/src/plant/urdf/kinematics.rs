@@ -115,6 +115,7 @@ pub fn forward_kinematics(
 ///
 /// # Panics
 /// If `q.len() != dof` or `link` is out of range.
+#[must_use]
 pub fn link_pose(
     model: &RobotModel,
     data: &mut RobotData,

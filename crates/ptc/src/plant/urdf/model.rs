@@ -23,11 +23,13 @@ pub enum JointType {
 
 impl JointType {
     /// `true` for joints that add a degree of freedom.
+    #[must_use]
     pub fn is_moving(self) -> bool {
         !matches!(self, JointType::Fixed)
     }
 
     /// The URDF spelling (`revolute`, `continuous`, `prismatic`, `fixed`).
+    #[must_use]
     pub fn as_str(self) -> &'static str {
         match self {
             JointType::Revolute => "revolute",
@@ -503,21 +505,25 @@ impl RobotModel {
     }
 
     /// The robot's name from the URDF.
+    #[must_use]
     pub fn name(&self) -> &str {
         &self.name
     }
 
     /// Name of the root (base) link.
+    #[must_use]
     pub fn root_link(&self) -> &str {
         &self.root
     }
 
     /// Number of degrees of freedom (moving joints).
+    #[must_use]
     pub fn dof(&self) -> usize {
         self.moving.len()
     }
 
     /// Gravity acceleration vector in the world frame (default `[0, 0, −9.81]`).
+    #[must_use]
     pub fn gravity(&self) -> Vector3<f64> {
         self.gravity
     }
@@ -528,82 +534,98 @@ impl RobotModel {
     }
 
     /// Builder form of [`RobotModel::set_gravity`].
+    #[must_use]
     pub fn with_gravity(mut self, g: Vector3<f64>) -> Self {
         self.gravity = g;
         self
     }
 
     /// The moving joints in dof order.
+    #[must_use]
     pub fn joints(&self) -> impl ExactSizeIterator<Item = &JointInfo> + '_ {
         self.moving.iter().map(move |&k| &self.joints[k])
     }
 
     /// The `i`-th moving joint (dof order). Panics if `i >= dof()`.
+    #[must_use]
     pub fn joint(&self, i: usize) -> &JointInfo {
         &self.joints[self.moving[i]]
     }
 
     /// All URDF joints, including fixed ones, in file order.
+    #[must_use]
     pub fn all_joints(&self) -> &[JointInfo] {
         &self.joints
     }
 
     /// Names of the moving joints in dof order.
+    #[must_use]
     pub fn joint_names(&self) -> Vec<&str> {
         self.joints().map(|j| j.name.as_str()).collect()
     }
 
     /// Types of the moving joints in dof order.
+    #[must_use]
     pub fn joint_types(&self) -> Vec<JointType> {
         self.joints().map(|j| j.joint_type).collect()
     }
 
     /// Unit axes (in the joint frames) of the moving joints in dof order.
+    #[must_use]
     pub fn joint_axes(&self) -> Vec<Vector3<f64>> {
         self.joints().map(|j| j.axis).collect()
     }
 
     /// Limits of the moving joints in dof order.
+    #[must_use]
     pub fn joint_limits(&self) -> Vec<JointLimits> {
         self.joints().map(|j| j.limits).collect()
     }
 
     /// Index (dof order) of the moving joint called `name`.
+    #[must_use]
     pub fn joint_index(&self, name: &str) -> Option<usize> {
         self.joints().position(|j| j.name == name)
     }
 
     /// All links in file order.
+    #[must_use]
     pub fn links(&self) -> &[LinkInfo] {
         &self.links
     }
 
     /// Link names in file order (the order of [`RobotModel::links`] and of forward kinematics).
+    #[must_use]
     pub fn link_names(&self) -> Vec<&str> {
         self.links.iter().map(|l| l.name.as_str()).collect()
     }
 
     /// Index of the link called `name` (for forward kinematics and point Jacobians).
+    #[must_use]
     pub fn link_index(&self, name: &str) -> Option<usize> {
         self.links.iter().position(|l| l.name == name)
     }
 
     /// Mass of the link called `name`.
+    #[must_use]
     pub fn link_mass(&self, name: &str) -> Option<f64> {
         self.links.iter().find(|l| l.name == name).map(|l| l.mass)
     }
 
     /// Sum of all link masses, including the base.
+    #[must_use]
     pub fn total_mass(&self) -> f64 {
         self.links.iter().map(|l| l.mass).sum()
     }
 
     /// Mass moved by the joints (all links except those rigidly attached to the base).
+    #[must_use]
     pub fn moving_mass(&self) -> f64 {
         self.bodies.iter().map(|b| b.mass).sum()
     }
 
     /// Parent moving joint of each moving joint, in dof order (`None` = attached to the base).
+    #[must_use]
     pub fn parents(&self) -> Vec<Option<usize>> {
         self.bodies.iter().map(|b| b.parent).collect()
     }

@@ -24,11 +24,13 @@ pub struct Robot {
 
 impl Robot {
     /// Wraps a model (taking ownership).
+    #[must_use]
     pub fn new(model: RobotModel) -> Self {
         Self::from_arc(Arc::new(model))
     }
 
     /// Wraps a shared model.
+    #[must_use]
     pub fn from_arc(model: Arc<RobotModel>) -> Self {
         let data = RobotData::new(&model);
         Robot { model, data }
@@ -45,6 +47,7 @@ impl Robot {
     }
 
     /// The shared model.
+    #[must_use]
     pub fn model(&self) -> &Arc<RobotModel> {
         &self.model
     }
@@ -60,6 +63,7 @@ impl Robot {
     }
 
     /// World pose of link number `link` (see [`RobotModel::link_index`]).
+    #[must_use]
     pub fn link_pose(&mut self, q: &[f64], link: usize) -> Isometry3<f64> {
         kinematics::link_pose(&self.model, &mut self.data, q, link)
     }
