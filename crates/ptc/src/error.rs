@@ -87,6 +87,13 @@ impl Error {
     }
 }
 
+/// A stepper's failure is an error in its own right (callers of [`Stepper::step`] may propagate it
+/// with `?` into `Box<dyn std::error::Error>`); [`crate::sim::simulate`] reports it as a failed run
+/// ([`crate::sim::Status::Failed`], [`Error::Simulation`] from `Solution::into_result`).
+///
+/// [`Stepper::step`]: crate::sim::integrate::Stepper::step
+impl std::error::Error for crate::sim::integrate::StepError {}
+
 /// Checks that `x` is finite; the error names `field`.
 pub fn check_finite(field: &str, x: f64) -> Result<f64> {
     if x.is_finite() {

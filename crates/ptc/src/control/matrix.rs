@@ -3,9 +3,16 @@
 use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 
-/// Checks that `a` is `n × n`, finite, and negative definite in its symmetric part
+/// Checks that `a` is `n × n` with `n ≥ 1`, finite, and negative definite in its symmetric part
 /// `(A + Aᵀ)/2` (all eigenvalues `< 0`); the error names `field` and the largest eigenvalue.
 pub fn check_negative_definite(field: &str, a: &DMatrix<f64>, n: usize) -> Result<()> {
+    if n == 0 {
+        return Err(Error::param(
+            field,
+            "a 0×0 matrix",
+            "n × n with n ≥ 1 (at least one degree of freedom)",
+        ));
+    }
     if a.nrows() != n || a.ncols() != n {
         return Err(Error::dim(
             format!("{field} (rows×cols = {}×{})", a.nrows(), a.ncols()),

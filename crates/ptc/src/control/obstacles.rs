@@ -408,6 +408,10 @@ impl ObstacleAvoidance {
 
     /// Writes the smallest clearance `ρ` (m) of each obstacle to the segments it acts on at `q`
     /// into `out` (one entry per obstacle; negative when they intersect, `+∞` with no segment).
+    ///
+    /// # Panics
+    /// If `out.len()` is not the number of obstacles (a caller's buffer of the wrong size, like an
+    /// out-of-range slice index; this evaluation runs in the control loop and returns no `Result`).
     pub fn clearances<K: Kinematics + ?Sized>(
         &mut self,
         model: &mut K,

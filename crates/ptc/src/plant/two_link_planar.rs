@@ -93,6 +93,7 @@ impl TwoLinkPlanar {
     /// The arm with the paper's parameters ([`TwoLinkParams::paper`]).
     #[must_use]
     pub fn paper() -> Self {
+        // cannot fail: the paper's parameters are fixed, finite and positive
         Self::new(TwoLinkParams::paper()).expect("paper parameters are valid")
     }
 

@@ -408,6 +408,7 @@ impl RobotModel {
             }
             for &jk in &ctx.children[link] {
                 let j = &ctx.joints[jk];
+                // cannot fail: every joint's child link was looked up when `children` was built
                 let child = ctx
                     .links
                     .iter()
@@ -462,6 +463,7 @@ impl RobotModel {
                 links[k].name, links[root].name
             ));
         }
+        // cannot fail: a `None` (unreachable link) was returned as an error just above
         let link_frames: Vec<LinkFrame> = link_frames.into_iter().map(|f| f.unwrap()).collect();
 
         // Convert accumulated inertias to (mass, com, inertia about com).
