@@ -7,10 +7,10 @@ use ptc::control::*;
 use ptc::mapping::{FractionalPolynomial, Logarithmic, TimeScale};
 use ptc::plant::{EulerLagrange, TwoLinkPaper, TwoLinkPlanar};
 
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
 mod common;
 use common::{paper_itc, paper_ptc};
-
-const DEG: f64 = std::f64::consts::PI / 180.0;
 
 fn rel(a: &[f64], b: &[f64]) -> f64 {
     let num: f64 = a
