@@ -66,24 +66,31 @@ pub struct MuEval {
 /// [`TimeScale::eval`] once per torque evaluation.
 pub trait TimeScale: Send + Sync + std::fmt::Debug {
     /// The horizon `τ` (s): `κ(t) → ∞` as `t → τ`.
+    #[must_use]
     fn tau(&self) -> f64;
     /// `κ, κ̇, κ̈` at `t ∈ [0, τ)`.
+    #[must_use]
     fn eval(&self, t: f64) -> KappaEval;
     /// `μ(s) = κ⁻¹(s)` for `s ∈ [0, ∞)`.
+    #[must_use]
     fn mu(&self, s: f64) -> f64;
     /// `κ(t)`.
+    #[must_use]
     fn kappa(&self, t: f64) -> f64 {
         self.eval(t).k
     }
     /// `κ̇(t)`.
+    #[must_use]
     fn kappa_dot(&self, t: f64) -> f64 {
         self.eval(t).kd
     }
     /// `κ̈(t)`.
+    #[must_use]
     fn kappa_ddot(&self, t: f64) -> f64 {
         self.eval(t).kdd
     }
     /// `μ, μ̇, μ̈` at `s`, from Lemma 1.1: `μ̇ = 1/κ'(μ)`, `μ̈ = −κ''(μ) μ̇³`.
+    #[must_use]
     fn mu_eval(&self, s: f64) -> MuEval {
         let m = self.mu(s);
         let e = self.eval(m);
@@ -169,6 +176,27 @@ pub(crate) fn check_coef(field: impl Into<String>, x: f64) -> Result<f64> {
     } else {
         Err(Error::param(field, x, "a finite number > 0"))
     }
+}
+
+/// Checks the exponent `b` of a single-term class-`K1` constructor (field `b`): a term `a t^b ...`
+/// of eq. 29 or `a tan^b(...)` of eq. 30p has `κ̇(0) = 0` for `b > 1` and `κ̇(0) = ∞` for `b < 1`,
+/// so only `b = 1` can be normalised to `κ̇(0) = 1` (Definition 1.2).
+pub(crate) fn check_unit_exponent(b: f64, eq: &str) -> Result<()> {
+    if b == 1.0 {
+        return Ok(());
+    }
+    let why = if b > 1.0 {
+        "κ̇(0) = 0 for b > 1"
+    } else if b < 1.0 {
+        "κ̇(0) = ∞ for b < 1"
+    } else {
+        "b is not a number"
+    };
+    Err(Error::param(
+        "b",
+        b,
+        format!("1 for a class-K1 map of eq. {eq} ({why}, whatever a is)"),
+    ))
 }
 
 /// Handles `s ∉ [0, ∞)` for `μ`: NaN for `s < 0` or NaN, `τ` for `s = +∞`.
