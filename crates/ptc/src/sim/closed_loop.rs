@@ -1,7 +1,9 @@
 //! The closed-loop problem `M(q)q̈ + C(q̇,q)q̇ + g(q) = h(q̇, q, t) + d(t)` and its solution.
 
 use super::disturbance::Disturbance;
-use super::integrate::{Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, SolverStats, Stepper, Tolerances};
+use super::integrate::{
+    hermite, Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, SolverStats, Stepper, Tolerances,
+};
 use crate::control::Controller;
 use crate::error::{check_all_finite, check_finite, check_positive, Error, Result};
 use crate::plant::{EulerLagrange, ForwardDynamics};
@@ -205,17 +207,6 @@ impl StepHistory {
             return;
         }
         let k = self.t.partition_point(|&x| x <= t) - 1;
-        let (t0, t1) = (self.t[k], self.t[k + 1]);
-        let h = t1 - t0;
-        if h <= 0.0 {
-            out.copy_from_slice(&self.y[(k + 1) * d..(k + 2) * d]);
-            return;
-        }
-        let s = (t - t0) / h;
-        let h00 = (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s);
-        let h10 = s * (1.0 - s) * (1.0 - s);
-        let h01 = s * s * (3.0 - 2.0 * s);
-        let h11 = s * s * (s - 1.0);
         let (y0, y1) = (
             &self.y[k * d..(k + 1) * d],
             &self.y[(k + 1) * d..(k + 2) * d],
@@ -224,9 +215,7 @@ impl StepHistory {
             &self.dy[k * d..(k + 1) * d],
             &self.dy[(k + 1) * d..(k + 2) * d],
         );
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i];
-        }
+        hermite(self.t[k], self.t[k + 1], y0, f0, y1, f1, t, out);
     }
     /// Times of the accepted steps.
     pub fn times(&self) -> &[f64] {

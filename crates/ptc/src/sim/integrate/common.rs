@@ -1,30 +1,241 @@
-//! Helpers shared by the steppers: validation, the weighted RMS error norm, Hairer's initial step
-//! size, and a small in-place LU factorisation.
+//! Helpers shared by the steppers: the adaptive step loop ([`adaptive_step`], driven by an
+//! [`AdaptiveMethod`]), the cubic Hermite interpolant, validation, the weighted RMS error norm,
+//! Hairer's initial step size, finite-difference derivatives and a small in-place LU
+//! factorisation.
 // Index loops over several equally long buffers read more clearly than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
 use nalgebra::DMatrix;
 
-use super::{OdeSystem, SolverStats, Tolerances};
+use super::{OdeSystem, SolverStats, StepError, Tolerances};
 use crate::error::{check_positive, Error};
 
+/// Consecutive attempts with a non-finite right-hand side before a step gives up.
+const MAX_NONFINITE: u32 = 8;
+/// Consecutive singular iteration matrices before a step gives up (as in Hairer & Wanner's
+/// `RODAS`).
+const MAX_SINGULAR: u32 = 5;
+
+/// What every adaptive stepper keeps about its step-size control: options, the current and the
+/// previous time, the proposed step and the work counters.
+#[derive(Debug, Clone)]
+pub(crate) struct StepControl {
+    /// Error tolerances.
+    pub tol: Tolerances,
+    /// Largest step size (s).
+    pub h_max: f64,
+    /// First step size after a reset, instead of Hairer's automatic choice.
+    pub h_init: Option<f64>,
+    /// Current time (end of the last accepted step).
+    pub t: f64,
+    /// Start of the last accepted step.
+    pub t_prev: f64,
+    /// Proposed size of the next step (0 before the first step after a reset).
+    pub h: f64,
+    /// Work done so far.
+    pub stats: SolverStats,
+}
+
+impl StepControl {
+    /// At `t = 0`, without a step size limit or a proposed step.
+    pub fn new(tol: Tolerances) -> Self {
+        Self {
+            tol,
+            h_max: f64::INFINITY,
+            h_init: None,
+            t: 0.0,
+            t_prev: 0.0,
+            h: 0.0,
+            stats: SolverStats::default(),
+        }
+    }
+
+    /// Restarts at `t0`: no previous step, no proposed step size; the statistics are kept.
+    pub fn reset(&mut self, t0: f64) {
+        self.t = t0;
+        self.t_prev = t0;
+        self.h = 0.0;
+    }
+}
+
+/// The outcome of one attempted step of an [`AdaptiveMethod`].
+pub(crate) enum Attempt {
+    /// The weighted RMS norm of the local error estimate; non-finite if a stage was non-finite.
+    Error(f64),
+    /// The iteration matrix of an implicit method was singular: retry with half the step.
+    Singular,
+    /// The step cannot be taken.
+    Fail(StepError),
+}
+
+/// A one-step method with an embedded error estimate, as driven by [`adaptive_step`]: the method
+/// computes stages, its error estimate and its step-size proposal; the loop decides acceptance,
+/// retries, limits and where the step ends.
+pub(crate) trait AdaptiveMethod {
+    /// The step-size control state.
+    fn control(&mut self) -> &mut StepControl;
+    /// Prepares a step from the current point (`F(t, y)`, and for linearly implicit or
+    /// exponential methods `∂F/∂y` and `∂F/∂t`), unless still valid from before.
+    fn prepare(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError>;
+    /// Hairer's automatic initial step from the current point, at most `h_max` (see [`hinit`]).
+    fn initial_step(&mut self, sys: &mut dyn OdeSystem, h_max: f64) -> f64;
+    /// Attempts a step of size `h` from the current point ending at `t_new`.
+    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> Attempt;
+    /// The step-size controller after an accepted attempt of size `h` with error `err ≤ 1`: the
+    /// size of the next step before the limits.
+    fn accepted(&mut self, err: f64, h: f64) -> f64;
+    /// The step-size controller after a rejected attempt of size `h` with error `err > 1`: the
+    /// size of the retry.
+    fn rejected(&mut self, sys: &mut dyn OdeSystem, err: f64, h: f64) -> Result<f64, StepError>;
+    /// Makes the last attempt (of size `h`) the current step (dense output, state, stages) and
+    /// returns the size proposed for the next step, given the limited proposal `h_next`.
+    fn commit(&mut self, h: f64, h_next: f64) -> f64;
+}
+
+/// One accepted step of `m` that ends at or before `t_limit` (exactly on it when the step would
+/// reach it or leave a sliver below 1 % of the step).
+///
+/// Attempts are retried until one is accepted: with the method's own proposal after an error
+/// above 1, with a tenth of the step after a non-finite stage (at most 8 times in a row), with half
+/// the step after a singular iteration matrix (at most 5 times). The next step is limited to
+/// `h_max`, to no growth after a rejection, and is not shrunk by a stop that shortened this step.
+/// Fails when the step size falls below `1e-14·max(1, |t|)`.
+pub(crate) fn adaptive_step<M: AdaptiveMethod>(
+    m: &mut M,
+    sys: &mut dyn OdeSystem,
+    t_limit: f64,
+) -> Result<(), StepError> {
+    let t = m.control().t;
+    if t_limit <= t || t_limit.is_nan() {
+        return Err(StepError::StepSizeTooSmall { t, h: t_limit - t });
+    }
+    m.prepare(sys, t_limit)?;
+    let (h_max, h_init) = {
+        let c = m.control();
+        (c.h_max, c.h_init)
+    };
+    if m.control().h <= 0.0 {
+        let h0 = match h_init {
+            Some(h0) => h0.min(h_max),
+            None => m.initial_step(sys, h_max.min(t_limit - t)),
+        };
+        m.control().h = h0;
+    }
+    let mut h = m.control().h.min(h_max);
+    let mut reject = false;
+    let mut nsing = 0u32;
+    let mut nonfinite = 0u32;
+    let mut last_was_nonfinite = false;
+    loop {
+        if h < h_min(t) || h.is_nan() {
+            return Err(if last_was_nonfinite {
+                StepError::NonFinite { t }
+            } else {
+                StepError::StepSizeTooSmall { t, h }
+            });
+        }
+        // End exactly on t_limit when the step would reach it (or leave a sliver < 1 %).
+        let (hs, t_new, clipped) = if t + 1.01 * h >= t_limit {
+            (t_limit - t, t_limit, true)
+        } else {
+            (h, t + h, false)
+        };
+        let err = match m.attempt(sys, hs, t_new) {
+            Attempt::Error(err) => err,
+            Attempt::Singular => {
+                nsing += 1;
+                if nsing >= MAX_SINGULAR {
+                    return Err(StepError::Singular { t });
+                }
+                reject = true;
+                h = 0.5 * hs;
+                continue;
+            }
+            Attempt::Fail(e) => return Err(e),
+        };
+        if !err.is_finite() {
+            nonfinite += 1;
+            m.control().stats.rejected += 1;
+            if nonfinite >= MAX_NONFINITE {
+                return Err(StepError::NonFinite { t });
+            }
+            last_was_nonfinite = true;
+            reject = true;
+            h = 0.1 * hs;
+            continue;
+        }
+        last_was_nonfinite = false;
+        if err <= 1.0 {
+            let mut h_next = m.accepted(err, hs).min(h_max);
+            if reject {
+                h_next = h_next.min(hs);
+            }
+            if clipped && hs < h {
+                // A stop shortened this step: do not let it shrink the following ones.
+                h_next = h_next.max(h);
+            }
+            let h_next = m.commit(hs, h_next);
+            let c = m.control();
+            c.t_prev = t;
+            c.t = t_new;
+            c.h = h_next;
+            c.stats.steps += 1;
+            return Ok(());
+        }
+        reject = true;
+        m.control().stats.rejected += 1;
+        h = m.rejected(sys, err, hs)?;
+    }
+}
+
+/// The cubic Hermite interpolant of `(t0, y0, f0)` and `(t1, y1, f1)` (`f = ẏ`) at `t`, written
+/// into `out` (Hairer, Nørsett & Wanner, *Solving ODEs I*, Sec. II.6, eq. 6.7; order 3). A
+/// span `t1 − t0 ≤ 0` gives `y1`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn hermite(
+    t0: f64,
+    t1: f64,
+    y0: &[f64],
+    f0: &[f64],
+    y1: &[f64],
+    f1: &[f64],
+    t: f64,
+    out: &mut [f64],
+) {
+    let h = t1 - t0;
+    if h <= 0.0 {
+        out.copy_from_slice(y1);
+        return;
+    }
+    let s = (t - t0) / h;
+    let h00 = (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s);
+    let h10 = s * (1.0 - s) * (1.0 - s);
+    let h01 = s * s * (3.0 - 2.0 * s);
+    let h11 = s * s * (s - 1.0);
+    for i in 0..out.len() {
+        out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i];
+    }
+}
+
 /// The step-size options and accessors every adaptive stepper offers (`with_max_step`,
-/// `with_initial_step`, `tolerances`, `proposed_step`), for a type with fields `h_max: f64`,
-/// `h_init: Option<f64>`, `tol: Tolerances` and `h: f64`. `$order` is the order Hairer's
-/// automatic initial step (`HINIT`) is used with.
+/// `with_initial_step`, `tolerances`, `proposed_step`), for a type with a field
+/// `ctl: StepControl`. `$order` is the order Hairer's automatic initial step (`HINIT`) is used
+/// with.
 macro_rules! step_size_options {
     ($ty:ident, $order:literal) => {
         /// Sets the largest step size (s); `f64::INFINITY` (the default) means no limit.
         ///
         /// # Panics
         /// If `h_max` is not `> 0` (NaN included).
+        #[must_use]
         pub fn with_max_step(mut self, h_max: f64) -> Self {
             assert!(
                 h_max > 0.0,
                 concat!(stringify!($ty), "::with_max_step: h_max = {} must be > 0"),
                 h_max
             );
-            self.h_max = h_max;
+            self.ctl.h_max = h_max;
             self
         }
 
@@ -33,6 +244,7 @@ macro_rules! step_size_options {
             "(Hairer's `HINIT` with order ", stringify!($order), ").\n\n",
             "# Panics\nIf `h0` is not a finite number `> 0`."
         )]
+        #[must_use]
         pub fn with_initial_step(mut self, h0: f64) -> Self {
             assert!(
                 h0.is_finite() && h0 > 0.0,
@@ -42,18 +254,20 @@ macro_rules! step_size_options {
                 ),
                 h0
             );
-            self.h_init = Some(h0);
+            self.ctl.h_init = Some(h0);
             self
         }
 
         /// The tolerances.
+        #[must_use]
         pub fn tolerances(&self) -> Tolerances {
-            self.tol
+            self.ctl.tol
         }
 
         /// The step size the controller proposes for the next step (0 before the first step).
+        #[must_use]
         pub fn proposed_step(&self) -> f64 {
-            self.h
+            self.ctl.h
         }
     };
 }

@@ -8,7 +8,10 @@
 // Index loops over several equally long buffers read more clearly than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
-use super::common::{all_finite, err_norm, h_min, hinit, step_size_options, validate};
+use super::common::{
+    adaptive_step, all_finite, err_norm, hinit, step_size_options, validate, AdaptiveMethod,
+    Attempt, StepControl,
+};
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 
 const C2: f64 = 0.2;
@@ -58,8 +61,6 @@ const FAC_MAX: f64 = 10.0;
 const BETA: f64 = 0.04;
 /// Exponent of the current error, `1/5 − 0.75·β`.
 const EXPO1: f64 = 0.2 - BETA * 0.75;
-/// Consecutive attempts with a non-finite right-hand side before giving up.
-const MAX_NONFINITE: u32 = 8;
 
 /// Adaptive Dormand–Prince 5(4) (`DOPRI5` of Hairer, Nørsett & Wanner), non-stiff.
 ///
@@ -78,11 +79,7 @@ const MAX_NONFINITE: u32 = 8;
 #[derive(Debug, Clone)]
 pub struct Dopri5 {
     n: usize,
-    tol: Tolerances,
-    h_max: f64,
-    h_init: Option<f64>,
-    t: f64,
-    t_prev: f64,
+    ctl: StepControl,
     y: Vec<f64>,
     /// Stages `k1..k7`; `k[0] = F(t, y)` when `k1_valid`.
     k: [Vec<f64>; 7],
@@ -91,10 +88,8 @@ pub struct Dopri5 {
     ytmp: Vec<f64>,
     /// Dense-output coefficients (`DOPRI5`'s `RCONT1..RCONT5`) of the last step.
     rcont: [Vec<f64>; 5],
-    /// Proposed size of the next step (0 before the first step after a reset).
-    h: f64,
+    /// The previous accepted error (`DOPRI5`'s `FACOLD`), for the PI controller.
     facold: f64,
-    stats: SolverStats,
 }
 
 impl Dopri5 {
@@ -108,20 +103,14 @@ impl Dopri5 {
         let v = || vec![0.0; dim];
         Ok(Self {
             n: dim,
-            tol,
-            h_max: f64::INFINITY,
-            h_init: None,
-            t: 0.0,
-            t_prev: 0.0,
+            ctl: StepControl::new(tol),
             y: v(),
             k: [v(), v(), v(), v(), v(), v(), v()],
             k1_valid: false,
             ynew: v(),
             ytmp: v(),
             rcont: [v(), v(), v(), v(), v()],
-            h: 0.0,
             facold: 1e-4,
-            stats: SolverStats::default(),
         })
     }
 
@@ -132,14 +121,14 @@ impl Dopri5 {
     fn eval(&mut self, sys: &mut dyn OdeSystem, t: f64, dst: usize, from_ynew: bool) -> bool {
         let src = if from_ynew { &self.ynew } else { &self.ytmp };
         sys.rhs(t, src, &mut self.k[dst]);
-        self.stats.rhs_evaluations += 1;
+        self.ctl.stats.rhs_evaluations += 1;
         all_finite(&self.k[dst])
     }
 
     /// One attempt of size `h` from `(t, y)` ending at `t_new`; fills `ynew`, `k[1..7]` and
     /// returns the error norm (non-finite if a stage was).
-    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
-        let (t, n) = (self.t, self.n);
+    fn stages(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+        let (t, n) = (self.ctl.t, self.n);
         macro_rules! stage {
             ($dst:expr, $c:expr, $($a:expr => $j:expr),+) => {{
                 for i in 0..n {
@@ -178,7 +167,7 @@ impl Dopri5 {
             return f64::NAN;
         }
         let k = &self.k;
-        err_norm(n, &self.tol, &self.y, &self.ynew, |i| {
+        err_norm(n, &self.ctl.tol, &self.y, &self.ynew, |i| {
             h * (E1 * k[0][i]
                 + E3 * k[2][i]
                 + E4 * k[3][i]
@@ -186,6 +175,82 @@ impl Dopri5 {
                 + E6 * k[5][i]
                 + E7 * k[6][i])
         })
+    }
+}
+
+impl AdaptiveMethod for Dopri5 {
+    fn control(&mut self) -> &mut StepControl {
+        &mut self.ctl
+    }
+
+    fn prepare(&mut self, sys: &mut dyn OdeSystem, _t_limit: f64) -> Result<(), StepError> {
+        if !self.k1_valid {
+            let t = self.ctl.t;
+            sys.rhs(t, &self.y, &mut self.k[0]);
+            self.ctl.stats.rhs_evaluations += 1;
+            if !all_finite(&self.k[0]) {
+                return Err(StepError::NonFinite { t });
+            }
+            self.k1_valid = true;
+        }
+        Ok(())
+    }
+
+    fn initial_step(&mut self, sys: &mut dyn OdeSystem, h_max: f64) -> f64 {
+        let [k1, _, _, _, _, _, f1] = &mut self.k;
+        hinit(
+            sys,
+            self.ctl.t,
+            &self.y,
+            k1,
+            &self.ctl.tol,
+            h_max,
+            5,
+            &mut self.ytmp,
+            f1,
+            &mut self.ctl.stats,
+        )
+    }
+
+    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> Attempt {
+        Attempt::Error(self.stages(sys, h, t_new))
+    }
+
+    /// `DOPRI5`'s PI controller: `h·SAFE/(err^EXPO1 / facold^β)`, the ratio within `[0.2, 10]`.
+    fn accepted(&mut self, err: f64, h: f64) -> f64 {
+        let fac11 = err.powf(EXPO1);
+        let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+        self.facold = err.max(1e-4);
+        h / fac
+    }
+
+    fn rejected(&mut self, _sys: &mut dyn OdeSystem, err: f64, h: f64) -> Result<f64, StepError> {
+        Ok(h / (1.0 / FAC_MIN).min(err.powf(EXPO1) / SAFE))
+    }
+
+    fn commit(&mut self, h: f64, h_next: f64) -> f64 {
+        // Dense output of the step (DOPRI5's CONTD5 coefficients).
+        let k = &self.k;
+        let [r1, r2, r3, r4, r5] = &mut self.rcont;
+        for i in 0..self.n {
+            let y0 = self.y[i];
+            let ydiff = self.ynew[i] - y0;
+            let bspl = h * k[0][i] - ydiff;
+            r1[i] = y0;
+            r2[i] = ydiff;
+            r3[i] = bspl;
+            r4[i] = ydiff - h * k[6][i] - bspl;
+            r5[i] = h
+                * (D1 * k[0][i]
+                    + D3 * k[2][i]
+                    + D4 * k[3][i]
+                    + D5 * k[4][i]
+                    + D6 * k[5][i]
+                    + D7 * k[6][i]);
+        }
+        std::mem::swap(&mut self.y, &mut self.ynew);
+        self.k.swap(0, 6);
+        h_next
     }
 }
 
@@ -197,131 +262,22 @@ impl Stepper for Dopri5 {
             self.n,
             "Dopri5::reset: system has the wrong dimension"
         );
-        self.t = t0;
-        self.t_prev = t0;
+        self.ctl.reset(t0);
         self.y.copy_from_slice(y0);
         self.k1_valid = false;
-        self.h = 0.0;
         self.facold = 1e-4;
     }
 
     fn step(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
-        let t = self.t;
-        if t_limit <= t || t_limit.is_nan() {
-            return Err(StepError::StepSizeTooSmall { t, h: t_limit - t });
-        }
-        if !self.k1_valid {
-            sys.rhs(t, &self.y, &mut self.k[0]);
-            self.stats.rhs_evaluations += 1;
-            if !all_finite(&self.k[0]) {
-                return Err(StepError::NonFinite { t });
-            }
-            self.k1_valid = true;
-        }
-        if self.h <= 0.0 {
-            let hm = self.h_max.min(t_limit - t);
-            self.h = match self.h_init {
-                Some(h0) => h0.min(self.h_max),
-                None => {
-                    let [k1, _, _, _, _, _, f1] = &mut self.k;
-                    hinit(
-                        sys,
-                        t,
-                        &self.y,
-                        k1,
-                        &self.tol,
-                        hm,
-                        5,
-                        &mut self.ytmp,
-                        f1,
-                        &mut self.stats,
-                    )
-                }
-            };
-        }
-        let mut h = self.h.min(self.h_max);
-        let mut reject = false;
-        let mut nonfinite = 0u32;
-        let mut last_was_nonfinite = false;
-        loop {
-            if h < h_min(t) || h.is_nan() {
-                return Err(if last_was_nonfinite {
-                    StepError::NonFinite { t }
-                } else {
-                    StepError::StepSizeTooSmall { t, h }
-                });
-            }
-            // End exactly on t_limit when the step would reach it (or leave a sliver < 1 %).
-            let (hs, t_new, clipped) = if t + 1.01 * h >= t_limit {
-                (t_limit - t, t_limit, true)
-            } else {
-                (h, t + h, false)
-            };
-            let err = self.attempt(sys, hs, t_new);
-            if !err.is_finite() {
-                nonfinite += 1;
-                self.stats.rejected += 1;
-                if nonfinite >= MAX_NONFINITE {
-                    return Err(StepError::NonFinite { t });
-                }
-                last_was_nonfinite = true;
-                reject = true;
-                h = 0.1 * hs;
-                continue;
-            }
-            last_was_nonfinite = false;
-            let fac11 = err.powf(EXPO1);
-            if err <= 1.0 {
-                let fac =
-                    (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                let mut hnew = (hs / fac).min(self.h_max);
-                self.facold = err.max(1e-4);
-                if reject {
-                    hnew = hnew.min(hs);
-                }
-                if clipped && hs < h {
-                    // A stop shortened this step: do not let it shrink the following ones.
-                    hnew = hnew.max(h);
-                }
-                // Dense output of [t, t_new] (DOPRI5's CONTD5 coefficients).
-                let k = &self.k;
-                let [r1, r2, r3, r4, r5] = &mut self.rcont;
-                for i in 0..self.n {
-                    let y0 = self.y[i];
-                    let ydiff = self.ynew[i] - y0;
-                    let bspl = hs * k[0][i] - ydiff;
-                    r1[i] = y0;
-                    r2[i] = ydiff;
-                    r3[i] = bspl;
-                    r4[i] = ydiff - hs * k[6][i] - bspl;
-                    r5[i] = hs
-                        * (D1 * k[0][i]
-                            + D3 * k[2][i]
-                            + D4 * k[3][i]
-                            + D5 * k[4][i]
-                            + D6 * k[5][i]
-                            + D7 * k[6][i]);
-                }
-                std::mem::swap(&mut self.y, &mut self.ynew);
-                self.k.swap(0, 6);
-                self.t_prev = t;
-                self.t = t_new;
-                self.h = hnew;
-                self.stats.steps += 1;
-                return Ok(());
-            }
-            reject = true;
-            self.stats.rejected += 1;
-            h = hs / (1.0 / FAC_MIN).min(fac11 / SAFE);
-        }
+        adaptive_step(self, sys, t_limit)
     }
 
     fn t(&self) -> f64 {
-        self.t
+        self.ctl.t
     }
 
     fn t_prev(&self) -> f64 {
-        self.t_prev
+        self.ctl.t_prev
     }
 
     fn y(&self) -> &[f64] {
@@ -329,12 +285,12 @@ impl Stepper for Dopri5 {
     }
 
     fn interpolate(&self, t: f64, out: &mut [f64]) {
-        let span = self.t - self.t_prev;
+        let span = self.ctl.t - self.ctl.t_prev;
         if span == 0.0 {
             out.copy_from_slice(&self.y);
             return;
         }
-        let s = (t - self.t_prev) / span;
+        let s = (t - self.ctl.t_prev) / span;
         let s1 = 1.0 - s;
         let [r1, r2, r3, r4, r5] = &self.rcont;
         for i in 0..self.n {
@@ -343,6 +299,6 @@ impl Stepper for Dopri5 {
     }
 
     fn stats(&self) -> SolverStats {
-        self.stats
+        self.ctl.stats
     }
 }

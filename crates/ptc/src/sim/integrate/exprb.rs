@@ -23,7 +23,8 @@
 use nalgebra::DMatrix;
 
 use super::common::{
-    all_finite, err_norm, h_min, hinit, jacobian, step_size_options, time_derivative, validate,
+    adaptive_step, all_finite, err_norm, hermite, hinit, jacobian, step_size_options,
+    time_derivative, validate, AdaptiveMethod, Attempt, StepControl,
 };
 use super::phi::PhiFunctions;
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
@@ -38,8 +39,6 @@ const FAC_MAX: f64 = 5.0;
 const KEEP: f64 = 2.5;
 /// Two step sizes this close (relative) share the stored `φ_k`.
 const SAME_H: f64 = 1e-12;
-/// Consecutive attempts with a non-finite right-hand side before giving up.
-const MAX_NONFINITE: u32 = 8;
 
 /// Adaptive exponential Rosenbrock method `exprb32` (Hochbruck, Ostermann & Schweitzer 2009)
 /// with Jacobian and matrix-function reuse, for stiff systems whose Jacobian varies slowly: the
@@ -64,11 +63,7 @@ const MAX_NONFINITE: u32 = 8;
 #[derive(Debug, Clone)]
 pub struct Exprb32 {
     n: usize,
-    tol: Tolerances,
-    h_max: f64,
-    h_init: Option<f64>,
-    t: f64,
-    t_prev: f64,
+    ctl: StepControl,
     y: Vec<f64>,
     y_prev: Vec<f64>,
     /// `F(t, y)` and `F(t_prev, y_prev)`.
@@ -93,9 +88,8 @@ pub struct Exprb32 {
     ynew: Vec<f64>,
     fnew: Vec<f64>,
     ytmp: Vec<f64>,
-    /// Proposed size of the next step (0 before the first step after a reset).
-    h: f64,
-    stats: SolverStats,
+    /// The step-size ratio of the last accepted attempt.
+    fac: f64,
 }
 
 impl Exprb32 {
@@ -109,11 +103,7 @@ impl Exprb32 {
         let v = || vec![0.0; dim];
         Ok(Self {
             n: dim,
-            tol,
-            h_max: f64::INFINITY,
-            h_init: None,
-            t: 0.0,
-            t_prev: 0.0,
+            ctl: StepControl::new(tol),
             y: v(),
             y_prev: v(),
             f: v(),
@@ -133,8 +123,7 @@ impl Exprb32 {
             ynew: v(),
             fnew: v(),
             ytmp: v(),
-            h: 0.0,
-            stats: SolverStats::default(),
+            fac: 1.0,
         })
     }
 
@@ -144,13 +133,13 @@ impl Exprb32 {
     fn refresh_jacobian(&mut self, sys: &mut dyn OdeSystem) -> bool {
         let ok = jacobian(
             sys,
-            self.t,
+            self.ctl.t,
             &self.y,
             &self.f,
             &mut self.jac,
             &mut self.ytmp,
             &mut self.fu,
-            &mut self.stats,
+            &mut self.ctl.stats,
         );
         self.jac_valid = ok;
         self.jac_here = ok;
@@ -160,7 +149,7 @@ impl Exprb32 {
 
     /// One attempt of size `h` ending at `t_new` with the stored `φ_k(hJ)`: fills `ynew` and `e`,
     /// returns the error norm (NaN if the stage is non-finite).
-    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+    fn stages(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
         let n = self.n;
         let [_, phi1, phi2, phi3] = &self.phi.phi[..] else {
             unreachable!("PhiFunctions::new(dim, 3) stores four matrices")
@@ -177,7 +166,7 @@ impl Exprb32 {
             self.u[i] = self.y[i] + self.w[i];
         }
         sys.rhs(t_new, &self.u, &mut self.fu);
-        self.stats.rhs_evaluations += 1;
+        self.ctl.stats.rhs_evaluations += 1;
         if !all_finite(&self.fu) {
             return f64::NAN;
         }
@@ -201,37 +190,21 @@ impl Exprb32 {
             return f64::NAN;
         }
         let e = &self.e;
-        err_norm(n, &self.tol, &self.y, &self.ynew, |i| e[i])
+        err_norm(n, &self.ctl.tol, &self.y, &self.ynew, |i| e[i])
     }
 }
 
-impl Stepper for Exprb32 {
-    fn reset(&mut self, sys: &mut dyn OdeSystem, t0: f64, y0: &[f64]) {
-        assert_eq!(y0.len(), self.n, "Exprb32::reset: y0 has the wrong length");
-        assert_eq!(
-            sys.dim(),
-            self.n,
-            "Exprb32::reset: system has the wrong dimension"
-        );
-        self.t = t0;
-        self.t_prev = t0;
-        self.y.copy_from_slice(y0);
-        self.y_prev.copy_from_slice(y0);
-        self.f_valid = false;
-        self.jac_valid = false;
-        self.jac_here = false;
-        self.h_phi = f64::NAN;
-        self.h = 0.0;
+impl AdaptiveMethod for Exprb32 {
+    fn control(&mut self) -> &mut StepControl {
+        &mut self.ctl
     }
 
-    fn step(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
-        let t = self.t;
-        if t_limit <= t || t_limit.is_nan() {
-            return Err(StepError::StepSizeTooSmall { t, h: t_limit - t });
-        }
+    /// `F`, unless kept from the last step; `J`, unless stored; `∂F/∂t`, always.
+    fn prepare(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
+        let t = self.ctl.t;
         if !self.f_valid {
             sys.rhs(t, &self.y, &mut self.f);
-            self.stats.rhs_evaluations += 1;
+            self.ctl.stats.rhs_evaluations += 1;
             if !all_finite(&self.f) {
                 return Err(StepError::NonFinite { t });
             }
@@ -249,126 +222,121 @@ impl Stepper for Exprb32 {
             &self.f,
             &mut self.v,
             &mut self.fu,
-            &mut self.stats,
+            &mut self.ctl.stats,
         ) {
             return Err(StepError::NonFinite { t });
         }
-        if self.h <= 0.0 {
-            let hm = self.h_max.min(t_limit - t);
-            self.h = match self.h_init {
-                Some(h0) => h0.min(self.h_max),
-                None => hinit(
-                    sys,
-                    t,
-                    &self.y,
-                    &self.f,
-                    &self.tol,
-                    hm,
-                    3,
-                    &mut self.ytmp,
-                    &mut self.fu,
-                    &mut self.stats,
-                ),
-            };
+        Ok(())
+    }
+
+    fn initial_step(&mut self, sys: &mut dyn OdeSystem, h_max: f64) -> f64 {
+        hinit(
+            sys,
+            self.ctl.t,
+            &self.y,
+            &self.f,
+            &self.ctl.tol,
+            h_max,
+            3,
+            &mut self.ytmp,
+            &mut self.fu,
+            &mut self.ctl.stats,
+        )
+    }
+
+    /// Computes `φ_k(hJ)` unless stored for this `h`, the stages, and for an error `≤ 1` also
+    /// `F` at the new point (non-finite: the attempt counts as non-finite).
+    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> Attempt {
+        if (h - self.h_phi).abs() > SAME_H * h || self.h_phi.is_nan() {
+            if !self.phi.compute(&self.jac, h) {
+                return Attempt::Fail(StepError::NonFinite { t: self.ctl.t });
+            }
+            self.h_phi = h;
+            self.ctl.stats.matrix_functions += 1;
         }
-        let mut h = self.h.min(self.h_max);
-        let mut reject = false;
-        let mut nonfinite = 0u32;
-        let mut last_was_nonfinite = false;
-        loop {
-            if h < h_min(t) || h.is_nan() {
-                return Err(if last_was_nonfinite {
-                    StepError::NonFinite { t }
-                } else {
-                    StepError::StepSizeTooSmall { t, h }
-                });
-            }
-            let (hs, t_new, clipped) = if t + 1.01 * h >= t_limit {
-                (t_limit - t, t_limit, true)
-            } else {
-                (h, t + h, false)
-            };
-            if (hs - self.h_phi).abs() > SAME_H * hs || self.h_phi.is_nan() {
-                if !self.phi.compute(&self.jac, hs) {
-                    return Err(StepError::NonFinite { t });
-                }
-                self.h_phi = hs;
-                self.stats.matrix_functions += 1;
-            }
-            let mut err = self.attempt(sys, hs, t_new);
-            if err <= 1.0 {
-                sys.rhs(t_new, &self.ynew, &mut self.fnew);
-                self.stats.rhs_evaluations += 1;
-                if !all_finite(&self.fnew) {
-                    err = f64::NAN;
-                }
-            }
-            if !err.is_finite() {
-                nonfinite += 1;
-                self.stats.rejected += 1;
-                if nonfinite >= MAX_NONFINITE {
-                    return Err(StepError::NonFinite { t });
-                }
-                last_was_nonfinite = true;
-                reject = true;
-                h = 0.1 * hs;
-                continue;
-            }
-            last_was_nonfinite = false;
-            if err <= 1.0 {
-                let fac = if err == 0.0 {
-                    FAC_MAX
-                } else {
-                    (SAFE * err.powf(-1.0 / 3.0)).clamp(FAC_MIN, FAC_MAX)
-                };
-                let mut hnew = (hs * fac).min(self.h_max);
-                if reject {
-                    hnew = hnew.min(hs);
-                }
-                if clipped && hs < h {
-                    // A stop shortened this step: do not let it shrink the following ones.
-                    hnew = hnew.max(h);
-                }
-                if hnew >= self.h_phi && hnew < KEEP * self.h_phi {
-                    hnew = self.h_phi;
-                }
-                // A Jacobian from an earlier point that keeps the step from growing is renewed at
-                // the next step (else small steps, each accepted, would never renew it).
-                let renew = !self.jac_here && fac < KEEP;
-                std::mem::swap(&mut self.y_prev, &mut self.y);
-                std::mem::swap(&mut self.y, &mut self.ynew);
-                std::mem::swap(&mut self.f_prev, &mut self.f);
-                std::mem::swap(&mut self.f, &mut self.fnew);
-                self.t_prev = t;
-                self.t = t_new;
-                self.h = hnew;
-                self.jac_here = false;
-                if renew {
-                    self.jac_valid = false;
-                }
-                self.stats.steps += 1;
-                return Ok(());
-            }
-            reject = true;
-            self.stats.rejected += 1;
-            if !self.jac_here {
-                // The Jacobian is from an earlier point: renew it and retry the same step.
-                if !self.refresh_jacobian(sys) {
-                    return Err(StepError::NonFinite { t });
-                }
-                h = hs;
-            } else {
-                h = hs * (SAFE * err.powf(-1.0 / 3.0)).clamp(FAC_MIN, 1.0);
+        let mut err = self.stages(sys, h, t_new);
+        if err <= 1.0 {
+            sys.rhs(t_new, &self.ynew, &mut self.fnew);
+            self.ctl.stats.rhs_evaluations += 1;
+            if !all_finite(&self.fnew) {
+                err = f64::NAN;
             }
         }
+        Attempt::Error(err)
+    }
+
+    /// `h_new/h = 0.9·err^(−1/3)` within `[0.2, 5]`.
+    fn accepted(&mut self, err: f64, h: f64) -> f64 {
+        self.fac = if err == 0.0 {
+            FAC_MAX
+        } else {
+            (SAFE * err.powf(-1.0 / 3.0)).clamp(FAC_MIN, FAC_MAX)
+        };
+        h * self.fac
+    }
+
+    /// The same step with a fresh Jacobian if the stored one is from an earlier point, else
+    /// `h·0.9·err^(−1/3)` within `[0.2h, h]`.
+    fn rejected(&mut self, sys: &mut dyn OdeSystem, err: f64, h: f64) -> Result<f64, StepError> {
+        if !self.jac_here {
+            // The Jacobian is from an earlier point: renew it and retry the same step.
+            if !self.refresh_jacobian(sys) {
+                return Err(StepError::NonFinite { t: self.ctl.t });
+            }
+            Ok(h)
+        } else {
+            Ok(h * (SAFE * err.powf(-1.0 / 3.0)).clamp(FAC_MIN, 1.0))
+        }
+    }
+
+    /// Keeps the step of the stored `φ_k` if the proposal lies in `[h_φ, 2.5·h_φ)`.
+    fn commit(&mut self, _h: f64, h_next: f64) -> f64 {
+        let mut h_next = h_next;
+        if h_next >= self.h_phi && h_next < KEEP * self.h_phi {
+            h_next = self.h_phi;
+        }
+        // A Jacobian from an earlier point that keeps the step from growing is renewed at
+        // the next step (else small steps, each accepted, would never renew it).
+        let renew = !self.jac_here && self.fac < KEEP;
+        std::mem::swap(&mut self.y_prev, &mut self.y);
+        std::mem::swap(&mut self.y, &mut self.ynew);
+        std::mem::swap(&mut self.f_prev, &mut self.f);
+        std::mem::swap(&mut self.f, &mut self.fnew);
+        self.jac_here = false;
+        if renew {
+            self.jac_valid = false;
+        }
+        h_next
+    }
+}
+
+impl Stepper for Exprb32 {
+    fn reset(&mut self, sys: &mut dyn OdeSystem, t0: f64, y0: &[f64]) {
+        assert_eq!(y0.len(), self.n, "Exprb32::reset: y0 has the wrong length");
+        assert_eq!(
+            sys.dim(),
+            self.n,
+            "Exprb32::reset: system has the wrong dimension"
+        );
+        self.ctl.reset(t0);
+        self.y.copy_from_slice(y0);
+        self.y_prev.copy_from_slice(y0);
+        self.f_valid = false;
+        self.jac_valid = false;
+        self.jac_here = false;
+        self.h_phi = f64::NAN;
+    }
+
+    fn step(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
+        adaptive_step(self, sys, t_limit)
     }
 
     fn t(&self) -> f64 {
-        self.t
+        self.ctl.t
     }
 
     fn t_prev(&self) -> f64 {
-        self.t_prev
+        self.ctl.t_prev
     }
 
     fn y(&self) -> &[f64] {
@@ -376,26 +344,21 @@ impl Stepper for Exprb32 {
     }
 
     fn interpolate(&self, t: f64, out: &mut [f64]) {
-        let h = self.t - self.t_prev;
-        if h == 0.0 {
-            out.copy_from_slice(&self.y);
-            return;
-        }
-        let s = (t - self.t_prev) / h;
-        let h00 = (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s);
-        let h10 = s * (1.0 - s) * (1.0 - s);
-        let h01 = s * s * (3.0 - 2.0 * s);
-        let h11 = s * s * (s - 1.0);
-        for i in 0..self.n {
-            out[i] = h00 * self.y_prev[i]
-                + h10 * h * self.f_prev[i]
-                + h01 * self.y[i]
-                + h11 * h * self.f[i];
-        }
+        let c = &self.ctl;
+        hermite(
+            c.t_prev,
+            c.t,
+            &self.y_prev,
+            &self.f_prev,
+            &self.y,
+            &self.f,
+            t,
+            out,
+        );
     }
 
     fn stats(&self) -> SolverStats {
-        self.stats
+        self.ctl.stats
     }
 
     /// `true`: the Hermite interpolant of a step of `|hλ| ≫ 1` with a mode of amplitude `A` left

@@ -7,6 +7,10 @@
 //! SciPy's `solve_ivp` or DifferentialEquations.jl. The caller drives the stepper one accepted step at
 //! a time with a limit it must not cross, which is how kinks (switching instants, disturbance sample
 //! instants) become step boundaries, and interpolates inside the last step with its dense output.
+//! The three adaptive methods share one step loop (acceptance, retries after a rejected or
+//! non-finite attempt, step-size limits, ending on the limit) and differ only in their stages,
+//! error estimates and step-size controllers; `exprb32`, RK4 and the simulator's step history
+//! share one cubic Hermite interpolant.
 //!
 //! No crate fitted all of: step boundaries at caller-chosen instants, dense output of the last step,
 //! restart after an event, statistics, and no heap allocation per step; so the methods are written here
@@ -24,6 +28,7 @@ mod phi;
 mod rk4;
 mod rosenbrock;
 
+pub(crate) use common::hermite;
 pub use dopri5::Dopri5;
 pub use exprb::Exprb32;
 pub use rk4::Rk4;

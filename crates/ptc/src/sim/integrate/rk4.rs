@@ -7,7 +7,7 @@
 // Index loops over several equally long buffers read more clearly than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
-use super::common::all_finite;
+use super::common::{all_finite, hermite};
 use super::{OdeSystem, SolverStats, StepError, Stepper};
 use crate::error::{check_positive, Error};
 
@@ -161,21 +161,16 @@ impl Stepper for Rk4 {
     }
 
     fn interpolate(&self, t: f64, out: &mut [f64]) {
-        let h = self.t - self.t_prev;
-        if h == 0.0 {
-            out.copy_from_slice(&self.y);
-            return;
-        }
-        let s = (t - self.t_prev) / h;
-        let s1 = 1.0 - s;
-        let h00 = (1.0 + 2.0 * s) * s1 * s1;
-        let h10 = s * s1 * s1 * h;
-        let h01 = s * s * (3.0 - 2.0 * s);
-        let h11 = -s * s * s1 * h;
-        for i in 0..self.n {
-            out[i] =
-                h00 * self.y_prev[i] + h10 * self.f_prev[i] + h01 * self.y[i] + h11 * self.f[i];
-        }
+        hermite(
+            self.t_prev,
+            self.t,
+            &self.y_prev,
+            &self.f_prev,
+            &self.y,
+            &self.f,
+            t,
+            out,
+        );
     }
 
     fn stats(&self) -> SolverStats {

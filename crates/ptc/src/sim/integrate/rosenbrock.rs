@@ -14,8 +14,8 @@
 use nalgebra::DMatrix;
 
 use super::common::{
-    all_finite, err_norm, h_min, hinit, jacobian, lu_factor, lu_solve, step_size_options,
-    time_derivative, validate,
+    adaptive_step, all_finite, err_norm, hinit, jacobian, lu_factor, lu_solve, step_size_options,
+    time_derivative, validate, AdaptiveMethod, Attempt, StepControl,
 };
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 
@@ -200,10 +200,6 @@ const SAFE: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
 /// Largest ratio `h_new/h` (`RODAS`'s `WORK(4)`).
 const FAC_MAX: f64 = 6.0;
-/// Consecutive singular iteration matrices before giving up (as in `RODAS`).
-const MAX_SINGULAR: u32 = 5;
-/// Consecutive attempts with a non-finite right-hand side before giving up.
-const MAX_NONFINITE: u32 = 8;
 
 /// Adaptive RODAS-type Rosenbrock method of order 4(3), for the stiff phase of a closed loop.
 ///
@@ -230,11 +226,7 @@ pub struct Rodas4 {
     n: usize,
     coef: Coefficients,
     coef_kind: RodasCoefficients,
-    tol: Tolerances,
-    h_max: f64,
-    h_init: Option<f64>,
-    t: f64,
-    t_prev: f64,
+    ctl: StepControl,
     y: Vec<f64>,
     ynew: Vec<f64>,
     /// `F(t, y)`.
@@ -254,13 +246,10 @@ pub struct Rodas4 {
     piv: Vec<usize>,
     /// Dense output of the last step: `y_prev` and the two correction terms.
     cont: [Vec<f64>; 3],
-    /// Proposed size of the next step (0 before the first step after a reset).
-    h: f64,
     /// Gustafsson controller memory: last accepted step and its error.
     hacc: f64,
     erracc: f64,
     accepted_since_reset: u64,
-    stats: SolverStats,
 }
 
 impl Rodas4 {
@@ -276,11 +265,7 @@ impl Rodas4 {
             n: dim,
             coef: STEINEBACH,
             coef_kind: RodasCoefficients::Steinebach,
-            tol,
-            h_max: f64::INFINITY,
-            h_init: None,
-            t: 0.0,
-            t_prev: 0.0,
+            ctl: StepControl::new(tol),
             y: v(),
             ynew: v(),
             dy1: v(),
@@ -293,17 +278,16 @@ impl Rodas4 {
             e: vec![0.0; dim * dim],
             piv: vec![0; dim],
             cont: [v(), v(), v()],
-            h: 0.0,
             hacc: 0.0,
             erracc: 1e-2,
             accepted_since_reset: 0,
-            stats: SolverStats::default(),
         })
     }
 
     step_size_options!(Rodas4, 4);
 
     /// Selects the coefficient set (default [`RodasCoefficients::Steinebach`]).
+    #[must_use]
     pub fn with_coefficients(mut self, c: RodasCoefficients) -> Self {
         self.coef = c.table();
         self.coef_kind = c;
@@ -311,15 +295,16 @@ impl Rodas4 {
     }
 
     /// The coefficient set in use.
+    #[must_use]
     pub fn coefficients(&self) -> RodasCoefficients {
         self.coef_kind
     }
 
     /// `F(t, y)`, `∂F/∂y` and `∂F/∂t` at the current point; `false` if any is non-finite.
-    fn prepare(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> bool {
-        let t = self.t;
+    fn evaluate_at_point(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> bool {
+        let t = self.ctl.t;
         sys.rhs(t, &self.y, &mut self.dy1);
-        self.stats.rhs_evaluations += 1;
+        self.ctl.stats.rhs_evaluations += 1;
         if !all_finite(&self.dy1) {
             return false;
         }
@@ -331,7 +316,7 @@ impl Rodas4 {
             &mut self.jac,
             &mut self.ytmp,
             &mut self.dy,
-            &mut self.stats,
+            &mut self.ctl.stats,
         ) {
             return false;
         }
@@ -343,7 +328,7 @@ impl Rodas4 {
             &self.dy1,
             &mut self.fx,
             &mut self.dy,
-            &mut self.stats,
+            &mut self.ctl.stats,
         )
     }
 
@@ -382,14 +367,14 @@ impl Rodas4 {
     fn eval(&mut self, sys: &mut dyn OdeSystem, t: f64, from_ynew: bool) -> bool {
         let src = if from_ynew { &self.ynew } else { &self.ytmp };
         sys.rhs(t, src, &mut self.dy);
-        self.stats.rhs_evaluations += 1;
+        self.ctl.stats.rhs_evaluations += 1;
         all_finite(&self.dy)
     }
 
     /// One attempt of size `h` ending at `t_new`, with the iteration matrix already factored;
     /// fills `ynew` and `ak`, returns the error norm (NaN if a stage was non-finite).
-    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
-        let t = self.t;
+    fn stages(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+        let t = self.ctl.t;
         let k = self.coef;
         let ih = 1.0 / h;
         self.solve_stage(0, h * k.d1, &[], true);
@@ -438,7 +423,105 @@ impl Rodas4 {
             return f64::NAN;
         }
         let ak6 = &self.ak[5];
-        err_norm(self.n, &self.tol, &self.y, &self.ynew, |i| ak6[i])
+        err_norm(self.n, &self.ctl.tol, &self.y, &self.ynew, |i| ak6[i])
+    }
+}
+
+impl Rodas4 {
+    /// The step-size ratio `err^(1/4)/SAFE` within `[1/6, 5]` (`h_new = h/fac`).
+    fn factor(err: f64) -> f64 {
+        (err.powf(0.25) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN)
+    }
+}
+
+impl AdaptiveMethod for Rodas4 {
+    fn control(&mut self) -> &mut StepControl {
+        &mut self.ctl
+    }
+
+    fn prepare(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
+        if !self.jac_valid {
+            if !self.evaluate_at_point(sys, t_limit) {
+                return Err(StepError::NonFinite { t: self.ctl.t });
+            }
+            self.jac_valid = true;
+        }
+        Ok(())
+    }
+
+    fn initial_step(&mut self, sys: &mut dyn OdeSystem, h_max: f64) -> f64 {
+        let [_, _, _, _, _, f1] = &mut self.ak;
+        hinit(
+            sys,
+            self.ctl.t,
+            &self.y,
+            &self.dy1,
+            &self.ctl.tol,
+            h_max,
+            4,
+            &mut self.ytmp,
+            f1,
+            &mut self.ctl.stats,
+        )
+    }
+
+    /// Factors the iteration matrix `I/(hγ) − J` in place, then computes the stages.
+    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> Attempt {
+        let n = self.n;
+        let fac = 1.0 / (h * self.coef.gamma);
+        for i in 0..n {
+            for j in 0..n {
+                self.e[i * n + j] = -self.jac[(i, j)];
+            }
+            self.e[i * n + i] += fac;
+        }
+        if !lu_factor(n, &mut self.e, &mut self.piv) {
+            return Attempt::Singular;
+        }
+        self.ctl.stats.lu_decompositions += 1;
+        Attempt::Error(self.stages(sys, h, t_new))
+    }
+
+    /// `RODAS`'s controller with Gustafsson's predictive correction from the second accepted
+    /// step after a reset.
+    fn accepted(&mut self, err: f64, h: f64) -> f64 {
+        let mut fac = Self::factor(err);
+        self.accepted_since_reset += 1;
+        if self.accepted_since_reset > 1 {
+            // Gustafsson's predictive controller.
+            let facgus = (self.hacc / h * (err * err / self.erracc).powf(0.25) / SAFE)
+                .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+            fac = fac.max(facgus);
+        }
+        self.hacc = h;
+        self.erracc = err.max(1e-2);
+        h / fac
+    }
+
+    fn rejected(&mut self, _sys: &mut dyn OdeSystem, err: f64, h: f64) -> Result<f64, StepError> {
+        Ok(h / Self::factor(err))
+    }
+
+    fn commit(&mut self, _h: f64, h_next: f64) -> f64 {
+        let ak = &self.ak;
+        let k = &self.coef;
+        let [c0, c2, c3] = &mut self.cont;
+        for i in 0..self.n {
+            c0[i] = self.y[i];
+            c2[i] = k.d21 * ak[0][i]
+                + k.d22 * ak[1][i]
+                + k.d23 * ak[2][i]
+                + k.d24 * ak[3][i]
+                + k.d25 * ak[4][i];
+            c3[i] = k.d31 * ak[0][i]
+                + k.d32 * ak[1][i]
+                + k.d33 * ak[2][i]
+                + k.d34 * ak[3][i]
+                + k.d35 * ak[4][i];
+        }
+        std::mem::swap(&mut self.y, &mut self.ynew);
+        self.jac_valid = false;
+        h_next
     }
 }
 
@@ -450,152 +533,24 @@ impl Stepper for Rodas4 {
             self.n,
             "Rodas4::reset: system has the wrong dimension"
         );
-        self.t = t0;
-        self.t_prev = t0;
+        self.ctl.reset(t0);
         self.y.copy_from_slice(y0);
         self.jac_valid = false;
-        self.h = 0.0;
         self.hacc = 0.0;
         self.erracc = 1e-2;
         self.accepted_since_reset = 0;
     }
 
     fn step(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
-        let (t, n) = (self.t, self.n);
-        if t_limit <= t || t_limit.is_nan() {
-            return Err(StepError::StepSizeTooSmall { t, h: t_limit - t });
-        }
-        if !self.jac_valid {
-            if !self.prepare(sys, t_limit) {
-                return Err(StepError::NonFinite { t });
-            }
-            self.jac_valid = true;
-        }
-        if self.h <= 0.0 {
-            let hm = self.h_max.min(t_limit - t);
-            self.h = match self.h_init {
-                Some(h0) => h0.min(self.h_max),
-                None => {
-                    let [_, _, _, _, _, f1] = &mut self.ak;
-                    hinit(
-                        sys,
-                        t,
-                        &self.y,
-                        &self.dy1,
-                        &self.tol,
-                        hm,
-                        4,
-                        &mut self.ytmp,
-                        f1,
-                        &mut self.stats,
-                    )
-                }
-            };
-        }
-        let mut h = self.h.min(self.h_max);
-        let mut reject = false;
-        let mut nsing = 0u32;
-        let mut nonfinite = 0u32;
-        let mut last_was_nonfinite = false;
-        loop {
-            if h < h_min(t) || h.is_nan() {
-                return Err(if last_was_nonfinite {
-                    StepError::NonFinite { t }
-                } else {
-                    StepError::StepSizeTooSmall { t, h }
-                });
-            }
-            let (hs, t_new, clipped) = if t + 1.01 * h >= t_limit {
-                (t_limit - t, t_limit, true)
-            } else {
-                (h, t + h, false)
-            };
-            // Iteration matrix I/(hγ) − J, factored in place.
-            let fac = 1.0 / (hs * self.coef.gamma);
-            for i in 0..n {
-                for j in 0..n {
-                    self.e[i * n + j] = -self.jac[(i, j)];
-                }
-                self.e[i * n + i] += fac;
-            }
-            if !lu_factor(n, &mut self.e, &mut self.piv) {
-                nsing += 1;
-                if nsing >= MAX_SINGULAR {
-                    return Err(StepError::Singular { t });
-                }
-                reject = true;
-                h = 0.5 * hs;
-                continue;
-            }
-            self.stats.lu_decompositions += 1;
-            let err = self.attempt(sys, hs, t_new);
-            if !err.is_finite() {
-                nonfinite += 1;
-                self.stats.rejected += 1;
-                if nonfinite >= MAX_NONFINITE {
-                    return Err(StepError::NonFinite { t });
-                }
-                last_was_nonfinite = true;
-                reject = true;
-                h = 0.1 * hs;
-                continue;
-            }
-            last_was_nonfinite = false;
-            let mut fac = (err.powf(0.25) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-            if err <= 1.0 {
-                self.accepted_since_reset += 1;
-                if self.accepted_since_reset > 1 {
-                    // Gustafsson's predictive controller.
-                    let facgus = (self.hacc / hs * (err * err / self.erracc).powf(0.25) / SAFE)
-                        .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                    fac = fac.max(facgus);
-                }
-                self.hacc = hs;
-                self.erracc = err.max(1e-2);
-                let mut hnew = (hs / fac).min(self.h_max);
-                if reject {
-                    hnew = hnew.min(hs);
-                }
-                if clipped && hs < h {
-                    // A stop shortened this step: do not let it shrink the following ones.
-                    hnew = hnew.max(h);
-                }
-                let ak = &self.ak;
-                let k = &self.coef;
-                let [c0, c2, c3] = &mut self.cont;
-                for i in 0..n {
-                    c0[i] = self.y[i];
-                    c2[i] = k.d21 * ak[0][i]
-                        + k.d22 * ak[1][i]
-                        + k.d23 * ak[2][i]
-                        + k.d24 * ak[3][i]
-                        + k.d25 * ak[4][i];
-                    c3[i] = k.d31 * ak[0][i]
-                        + k.d32 * ak[1][i]
-                        + k.d33 * ak[2][i]
-                        + k.d34 * ak[3][i]
-                        + k.d35 * ak[4][i];
-                }
-                std::mem::swap(&mut self.y, &mut self.ynew);
-                self.t_prev = t;
-                self.t = t_new;
-                self.h = hnew;
-                self.jac_valid = false;
-                self.stats.steps += 1;
-                return Ok(());
-            }
-            reject = true;
-            self.stats.rejected += 1;
-            h = hs / fac;
-        }
+        adaptive_step(self, sys, t_limit)
     }
 
     fn t(&self) -> f64 {
-        self.t
+        self.ctl.t
     }
 
     fn t_prev(&self) -> f64 {
-        self.t_prev
+        self.ctl.t_prev
     }
 
     fn y(&self) -> &[f64] {
@@ -603,12 +558,12 @@ impl Stepper for Rodas4 {
     }
 
     fn interpolate(&self, t: f64, out: &mut [f64]) {
-        let span = self.t - self.t_prev;
+        let span = self.ctl.t - self.ctl.t_prev;
         if span == 0.0 {
             out.copy_from_slice(&self.y);
             return;
         }
-        let s = (t - self.t_prev) / span;
+        let s = (t - self.ctl.t_prev) / span;
         let s1 = 1.0 - s;
         let [c0, c2, c3] = &self.cont;
         for i in 0..self.n {
@@ -617,6 +572,6 @@ impl Stepper for Rodas4 {
     }
 
     fn stats(&self) -> SolverStats {
-        self.stats
+        self.ctl.stats
     }
 }
