@@ -1,14 +1,32 @@
 //! Closed-loop simulation, disturbances and Monte Carlo studies.
+//!
+//! As in SciPy's `solve_ivp` or DifferentialEquations.jl, the problem is kept apart from the
+//! solver and the solution:
+//! - `problem.rs`: the closed loop of a plant, a controller and a disturbance as an ODE
+//!   ([`ClosedLoop`]);
+//! - `options.rs`: the time span, the integration method and the output grid ([`SimOptions`],
+//!   [`Method`]);
+//! - `driver.rs`: [`simulate`], which steps from stop to stop, handles switching events, records
+//!   outputs and checks the state; `auto.rs`: how [`Method::Auto`] selects the integrator;
+//! - `solution.rs`: the sampled [`Trajectory`], the dense [`StepHistory`], statistics and the
+//!   [`Status`] ([`Solution`]);
+//! - [`integrate`]: the integrators; [`disturbance`]: disturbance torques; Monte Carlo studies
+//!   ([`monte_carlo`]).
 
-mod closed_loop;
+mod auto;
 pub mod disturbance;
+mod driver;
 pub mod integrate;
 mod monte_carlo;
+mod options;
+mod problem;
+mod solution;
 
-pub use closed_loop::{
-    simulate, ClosedLoop, Method, SimOptions, Solution, Status, StepHistory, Trajectory,
-};
+pub use driver::simulate;
 pub use monte_carlo::{monte_carlo, run_seed};
+pub use options::{Method, SimOptions};
+pub use problem::ClosedLoop;
+pub use solution::{Solution, Status, StepHistory, Trajectory};
 
 /// Two instants closer than this (relative, `1e-12·max(1, |t|)`) are the same stop for the
 /// simulator: a kink within it after the current time counts as passed.

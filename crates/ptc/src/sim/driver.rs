@@ -1,0 +1,475 @@
+//! The simulator: [`simulate`] advances the closed loop from stop to stop (kinks of the controller
+//! and the disturbance, the end, for some steppers the output instants), locates and latches the
+//! state-switching event, records the outputs, checks the state, and in [`Method::Auto`] changes
+//! the integrator.
+
+use super::auto::{Kind, Selector};
+use super::disturbance::Disturbance;
+use super::integrate::{Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, SolverStats, Stepper};
+use super::options::{Method, SimOptions};
+use super::problem::ClosedLoop;
+use super::solution::{Solution, Status, StepHistory, Trajectory};
+use crate::control::Controller;
+use crate::error::{check_all_finite, Error, Result};
+use crate::plant::EulerLagrange;
+
+/// Simulates the closed loop of a true plant, a controller and a disturbance from `[q0; q̇0]`.
+///
+/// Every kink of the controller (switching time) and of the disturbance (sample instants) is a step
+/// boundary; a state-switching event is located on the dense output to 1e-12 s and latched, and the
+/// integration restarts there. A failure (non-finite state or torque, step-size collapse, state beyond
+/// `max_state`, singular inertia) stops the run: the result's [`Solution::status`] says when and why and
+/// the trajectory up to then is kept.
+///
+/// Returns `Err` only for invalid arguments.
+pub fn simulate<Pl, C, D>(
+    plant: &mut Pl,
+    controller: &mut C,
+    disturbance: &D,
+    q0: &[f64],
+    qd0: &[f64],
+    opts: &SimOptions,
+) -> Result<Solution>
+where
+    Pl: EulerLagrange + ?Sized,
+    C: Controller + ?Sized,
+    D: Disturbance + ?Sized,
+{
+    let mut run = Run::start(plant, controller, disturbance, q0, qd0, opts)?;
+    while let Some(stop) = run.next_stop() {
+        let end = match run.take_step(stop) {
+            Ok(end) => end,
+            Err(failure) => {
+                run.status = failure;
+                break;
+            }
+        };
+        run.record_outputs(end.t);
+        if let Err(failure) = run.check_state(end.t) {
+            run.status = failure;
+            break;
+        }
+        run.keep_step(end.t);
+        let frozen = run.handle_switching_event(&end);
+        run.select_integrator(end.t, frozen)?;
+    }
+    Ok(run.finish())
+}
+
+/// Where an accepted step ended.
+struct StepEnd {
+    /// The end of the step, or the state-switching event that cut it short.
+    t: f64,
+    /// Whether a state-switching event cut the step short at `t`.
+    event: bool,
+}
+
+/// The outputs of a run as they are recorded.
+struct Recorder {
+    /// The output instants, and the index of the next one to record.
+    grid: Vec<f64>,
+    next: usize,
+    trajectory: Trajectory,
+    /// Largest `|u_i|` so far.
+    max_u: Vec<f64>,
+    /// Accepted steps, if kept.
+    history: Option<StepHistory>,
+}
+
+impl Recorder {
+    /// Records the sample `(t, y)` with the closed loop's inputs there.
+    fn sample<Pl, C, D>(&mut self, sys: &mut ClosedLoop<'_, Pl, C, D>, t: f64, y: &[f64])
+    where
+        Pl: EulerLagrange + ?Sized,
+        C: Controller + ?Sized,
+        D: Disturbance + ?Sized,
+    {
+        let (u, d) = sys.inputs(t, y);
+        for (m, u) in self.max_u.iter_mut().zip(u) {
+            *m = m.max(u.abs());
+        }
+        self.trajectory.push(t, y, u, d);
+    }
+}
+
+/// A simulation in progress.
+struct Run<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
+    opts: &'a SimOptions,
+    sys: ClosedLoop<'a, Pl, C, D>,
+    stepper: Box<dyn Stepper>,
+    /// The selection policy of [`Method::Auto`], once the gains are frozen.
+    selector: Option<Selector>,
+    integrators: Vec<(f64, &'static str)>,
+    /// Statistics of the steppers replaced so far.
+    stats: SolverStats,
+    out: Recorder,
+    /// The state at the end of the last step.
+    y: Vec<f64>,
+    /// Work vectors.
+    y_work: Vec<f64>,
+    dy_work: Vec<f64>,
+    status: Status,
+}
+
+impl<'a, Pl, C, D> Run<'a, Pl, C, D>
+where
+    Pl: EulerLagrange + ?Sized,
+    C: Controller + ?Sized,
+    D: Disturbance + ?Sized,
+{
+    /// Validates the arguments, resets the controller, starts the first integrator at `t0` and
+    /// records the initial output.
+    fn start(
+        plant: &'a mut Pl,
+        controller: &'a mut C,
+        disturbance: &'a D,
+        q0: &[f64],
+        qd0: &[f64],
+        opts: &'a SimOptions,
+    ) -> Result<Self> {
+        opts.validate()?;
+        let n = plant.dof();
+        if q0.len() != n {
+            return Err(Error::dim("q0", n, q0.len()));
+        }
+        if qd0.len() != n {
+            return Err(Error::dim("dq0", n, qd0.len()));
+        }
+        check_all_finite("q0", q0)?;
+        check_all_finite("dq0", qd0)?;
+        controller.reset();
+        let mut sys = ClosedLoop::new(plant, controller, disturbance)?;
+        let dim = 2 * n;
+        let mut y = Vec::with_capacity(dim);
+        y.extend_from_slice(q0);
+        y.extend_from_slice(qd0);
+
+        let mut stepper = make_stepper(opts.method, Kind::Dopri5, dim, opts)?;
+        let integrators = vec![(opts.t0, stepper_name(opts.method, Kind::Dopri5))];
+        stepper.reset(&mut sys, opts.t0, &y);
+
+        let grid = opts.output_grid();
+        let mut trajectory = Trajectory::new(n);
+        trajectory.reserve(grid.len());
+        let mut run = Self {
+            opts,
+            sys,
+            stepper,
+            selector: None,
+            integrators,
+            stats: SolverStats::default(),
+            out: Recorder {
+                grid,
+                next: 0,
+                trajectory,
+                max_u: vec![0.0; n],
+                history: opts.keep_steps.then(|| StepHistory::new(dim)),
+            },
+            y,
+            y_work: vec![0.0; dim],
+            dy_work: vec![0.0; dim],
+            status: Status::Completed,
+        };
+        run.keep_step(opts.t0);
+        run.out.sample(&mut run.sys, opts.t0, &run.y);
+        run.out.next = 1;
+        Ok(run)
+    }
+
+    /// The limit of the next step: the end, the controller's kinks, the disturbance's next sample
+    /// instant, the end of the selector's window and, for steppers that prefer them, the next
+    /// output instant. `None` when the run is done.
+    ///
+    /// Stops within `stop_tolerance(t)` of `t` count as reached, so that two instants one rounding
+    /// error apart (a switching time and a sample instant, say) do not force a step of 1e-16 s.
+    fn next_stop(&self) -> Option<f64> {
+        let t = self.stepper.t();
+        if t.is_nan() || t >= self.opts.t_end {
+            return None;
+        }
+        let tol = super::stop_tolerance(t);
+        let mut stop = self.opts.t_end;
+        let mut consider = |x: f64| {
+            if x > t + tol && x < stop {
+                stop = x;
+            }
+        };
+        if let Some(sel) = &self.selector {
+            consider(sel.window_end);
+        }
+        let mut kinks = [0.0; 2];
+        let k = self.sys.controller.kinks(&mut kinks);
+        for &kt in &kinks[..k] {
+            consider(kt);
+        }
+        let mut next = self.sys.disturbance.next_kink(t);
+        while let Some(kt) = next {
+            if kt > t + tol {
+                break;
+            }
+            next = self.sys.disturbance.next_kink(kt);
+        }
+        if let Some(kt) = next {
+            consider(kt);
+        }
+        // Output instants as stops (for steppers whose interpolant is weak), unless one is within
+        // round-off of a kink, which then stays the stop.
+        if self.stepper.prefers_output_stops() {
+            let grid = &self.out.grid;
+            if let Some(&tg) = grid[self.out.next.min(grid.len())..]
+                .iter()
+                .find(|&&x| x > t + tol)
+            {
+                if tg < stop - super::stop_tolerance(stop) {
+                    stop = tg;
+                }
+            }
+        }
+        // t_end itself within round-off: done
+        (stop - t > tol).then_some(stop)
+    }
+
+    /// One accepted step that ends at or before `stop`, cut short at a state-switching event if
+    /// one happens inside; leaves the state at its end in `self.y`.
+    fn take_step(&mut self, stop: f64) -> Result<StepEnd, Status> {
+        let n = self.sys.n();
+        let event_before = {
+            let y = self.stepper.y();
+            self.sys
+                .controller
+                .switching_event(self.stepper.t(), &y[..n], &y[n..])
+        };
+        if let Err(e) = self.stepper.step(&mut self.sys, stop) {
+            return Err(Status::Failed {
+                t: self.stepper.t(),
+                reason: e.to_string(),
+            });
+        }
+        let (t_prev, t_new) = (self.stepper.t_prev(), self.stepper.t());
+        if let Some(sel) = self.selector.as_mut() {
+            if t_new == stop {
+                sel.stopped += 1;
+            }
+        }
+        let event = event_before.and_then(|g0| self.locate_switching_event(g0, t_prev, t_new));
+        match event {
+            Some(te) => self.stepper.interpolate(te, &mut self.y),
+            None => self.y.copy_from_slice(self.stepper.y()),
+        }
+        Ok(StepEnd {
+            t: event.unwrap_or(t_new),
+            event: event.is_some(),
+        })
+    }
+
+    /// The instant in `(t_prev, t_new]` where the switching event crosses from `g0 ≥ 0` to
+    /// negative, if it does in the last step.
+    fn locate_switching_event(&mut self, g0: f64, t_prev: f64, t_new: f64) -> Option<f64> {
+        let n = self.sys.n();
+        let y = self.stepper.y();
+        let g1 = self
+            .sys
+            .controller
+            .switching_event(t_new, &y[..n], &y[n..])?;
+        (g0 >= 0.0 && g1 < 0.0).then(|| {
+            bisect_event(
+                self.stepper.as_ref(),
+                &*self.sys.controller,
+                t_prev,
+                t_new,
+                n,
+                &mut self.y_work,
+            )
+        })
+    }
+
+    /// Records the output instants up to `t` from the last step's dense output.
+    fn record_outputs(&mut self, t: f64) {
+        let out = &mut self.out;
+        while out.next < out.grid.len() && out.grid[out.next] <= t {
+            let tg = out.grid[out.next];
+            self.stepper.interpolate(tg, &mut self.y_work);
+            out.sample(&mut self.sys, tg, &self.y_work);
+            out.next += 1;
+        }
+    }
+
+    /// Checks the state at the end of the step (finite, within `max_state`, a positive definite
+    /// inertia matrix met on the way, a finite torque) and notes the torque.
+    fn check_state(&mut self, t: f64) -> Result<(), Status> {
+        let n = self.sys.n();
+        let max_state = self.opts.max_state;
+        if let Some(bad) = self
+            .y
+            .iter()
+            .position(|v| !v.is_finite() || v.abs() > max_state)
+        {
+            let what = if bad < n {
+                format!("q{}", bad + 1)
+            } else {
+                format!("dq{}", bad - n + 1)
+            };
+            return Err(Status::Failed {
+                t,
+                reason: format!(
+                    "state {what} = {:e} is non-finite or beyond max_state = {:e}",
+                    self.y[bad], max_state
+                ),
+            });
+        }
+        if self.sys.singular {
+            return Err(Status::Failed {
+                t,
+                reason: "the plant's inertia matrix M(q) is not positive definite".into(),
+            });
+        }
+        let (u, _) = self.sys.inputs(t, &self.y);
+        if let Some(bad) = u.iter().position(|v| !v.is_finite()) {
+            return Err(Status::Failed {
+                t,
+                reason: format!("torque u{} is non-finite", bad + 1),
+            });
+        }
+        for (m, u) in self.out.max_u.iter_mut().zip(u) {
+            *m = m.max(u.abs());
+        }
+        Ok(())
+    }
+
+    /// Keeps `(t, y, ẏ)` in the step history, if asked to.
+    fn keep_step(&mut self, t: f64) {
+        if let Some(h) = self.out.history.as_mut() {
+            self.sys.rhs(t, &self.y, &mut self.dy_work);
+            h.push(t, &self.y, &self.dy_work);
+        }
+    }
+
+    /// Latches a state-switching event that ended the step and restarts the integrator there.
+    /// Returns whether the gains are frozen from the end of the step on.
+    fn handle_switching_event(&mut self, end: &StepEnd) -> bool {
+        if end.event {
+            self.sys.controller.latch_switch(end.t);
+            self.sys.invalidate();
+            self.stepper.reset(&mut self.sys, end.t, &self.y);
+            true
+        } else {
+            self.sys.controller.switch_time(end.t).is_some()
+        }
+    }
+
+    /// In [`Method::Auto`]: starts the selector once the gains are frozen and changes the
+    /// integrator when it says so.
+    fn select_integrator(&mut self, t: f64, frozen: bool) -> Result<()> {
+        if self.opts.method != Method::Auto {
+            return Ok(());
+        }
+        let t_end = self.opts.t_end;
+        let next = match self.selector.as_mut() {
+            None if frozen => {
+                self.selector = Some(Selector::start(t, t_end, self.stepper.stats()));
+                Some(Kind::Exprb32)
+            }
+            Some(s) if t >= s.window_end && t < t_end => {
+                s.next(t, t_end, self.stepper.stats(), self.y.len())
+            }
+            _ => None,
+        };
+        if let Some(kind) = next {
+            self.stats += self.stepper.stats();
+            self.stepper = make_stepper(self.opts.method, kind, self.y.len(), self.opts)?;
+            self.integrators
+                .push((t, stepper_name(self.opts.method, kind)));
+            self.stepper.reset(&mut self.sys, t, &self.y);
+            if let Some(s) = self.selector.as_mut() {
+                s.at_start = self.stepper.stats();
+            }
+        }
+        Ok(())
+    }
+
+    /// Records the output instants within round-off of the end of a completed run and assembles
+    /// the solution.
+    fn finish(mut self) -> Solution {
+        if self.status == Status::Completed {
+            self.y_work.copy_from_slice(self.stepper.y());
+            let out = &mut self.out;
+            while out.next < out.grid.len() {
+                out.sample(&mut self.sys, out.grid[out.next], &self.y_work);
+                out.next += 1;
+            }
+        }
+        self.stats += self.stepper.stats();
+        let t_last = self
+            .out
+            .trajectory
+            .t
+            .last()
+            .copied()
+            .unwrap_or(self.opts.t0);
+        Solution {
+            t_switch: self.sys.controller.switch_time(t_last),
+            trajectory: self.out.trajectory,
+            stats: self.stats,
+            status: self.status,
+            max_abs_torque: self.out.max_u,
+            steps: self.out.history,
+            integrators: self.integrators,
+        }
+    }
+}
+
+/// The stepper of `method`; for [`Method::Auto`], `kind` is the selector's choice.
+fn make_stepper(
+    method: Method,
+    kind: Kind,
+    dim: usize,
+    opts: &SimOptions,
+) -> Result<Box<dyn Stepper>> {
+    let h_max = opts.max_step.unwrap_or(f64::INFINITY);
+    let kind = match method {
+        Method::Rk4 { h } => return Ok(Box::new(Rk4::new(dim, h)?)),
+        Method::Rodas4 => Kind::Rodas4,
+        Method::Exprb32 => Kind::Exprb32,
+        Method::Dopri5 => Kind::Dopri5,
+        Method::Auto => kind,
+    };
+    Ok(match kind {
+        Kind::Dopri5 => Box::new(Dopri5::new(dim, opts.tol)?.with_max_step(h_max)),
+        Kind::Rodas4 => Box::new(Rodas4::new(dim, opts.tol)?.with_max_step(h_max)),
+        Kind::Exprb32 => Box::new(Exprb32::new(dim, opts.tol)?.with_max_step(h_max)),
+    })
+}
+
+/// The name of the stepper `make_stepper(method, kind, ..)` builds.
+fn stepper_name(method: Method, kind: Kind) -> &'static str {
+    match (method, kind) {
+        (Method::Rk4 { .. }, _) => "rk4",
+        (Method::Dopri5, _) | (Method::Auto, Kind::Dopri5) => "dopri5",
+        (Method::Rodas4, _) | (Method::Auto, Kind::Rodas4) => "rodas4",
+        (Method::Exprb32, _) | (Method::Auto, Kind::Exprb32) => "exprb32",
+    }
+}
+
+/// Finds the first `t ∈ (a, b]` where the controller's switching event becomes negative, by
+/// bisection on the stepper's dense output (to 1e-12 s or 80 halvings).
+fn bisect_event<C: Controller + ?Sized>(
+    stepper: &dyn Stepper,
+    c: &C,
+    mut a: f64,
+    mut b: f64,
+    n: usize,
+    buf: &mut [f64],
+) -> f64 {
+    for _ in 0..80 {
+        if b - a <= 1e-12 * b.abs().max(1.0) {
+            break;
+        }
+        let m = 0.5 * (a + b);
+        stepper.interpolate(m, buf);
+        match c.switching_event(a, &buf[..n], &buf[n..]) {
+            Some(g) if g < 0.0 => b = m,
+            _ => a = m,
+        }
+    }
+    b
+}

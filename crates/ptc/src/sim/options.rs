@@ -1,0 +1,128 @@
+//! What a simulation is asked to do: the time span, the integration method and its tolerances, and
+//! the output grid ([`SimOptions`], [`Method`]).
+
+use super::integrate::Tolerances;
+use crate::error::{check_all_finite, check_finite, check_positive, Error, Result};
+
+/// The integration method.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Adaptive Dormand–Prince 5(4) throughout.
+    Dopri5,
+    /// Adaptive Rosenbrock (Rodas4, L-stable) throughout.
+    Rodas4,
+    /// Adaptive exponential Rosenbrock method `exprb32` (order 3, Jacobian reused) throughout.
+    Exprb32,
+    /// Fixed-step classical RK4 with step `h` (s): how a sampled real-time loop sees the plant.
+    Rk4 {
+        /// Step size (s).
+        h: f64,
+    },
+    /// Dormand–Prince 5(4) while the PTC's gains are moving, then the exponential Rosenbrock
+    /// method `exprb32` once they are frozen: after switching the closed loop is stiff (eigenvalues
+    /// near −2000 1/s in the paper's example) but its Jacobian hardly changes, and a disturbance
+    /// kink every 10 ms restarts the stiff transient, which `exprb32` integrates exactly in one
+    /// step where Dormand–Prince or Rodas4 need eight to ten. The default.
+    Auto,
+}
+
+/// Options of a simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimOptions {
+    /// Initial time `t0` (s).
+    pub t0: f64,
+    /// Final time (s), `> t0`.
+    pub t_end: f64,
+    /// Integration method.
+    pub method: Method,
+    /// Tolerances of the adaptive methods.
+    pub tol: Tolerances,
+    /// Spacing of the output grid (s), `> 0`; the output holds `t0, t0 + dt, ...` and `t_end`.
+    pub output_dt: f64,
+    /// Largest step of the adaptive methods (s), if any.
+    pub max_step: Option<f64>,
+    /// The run stops with an error when any state component exceeds this in magnitude.
+    pub max_state: f64,
+    /// Keep every accepted step (for [`super::Solution::state_at`], dense output over the whole
+    /// run).
+    pub keep_steps: bool,
+    /// Extra output instants, merged into the grid (e.g. `t0 + τ − ε`, `t0 + τ`).
+    pub extra_outputs: Vec<f64>,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            t0: 0.0,
+            t_end: 50.0,
+            method: Method::Auto,
+            tol: Tolerances::default(),
+            output_dt: 0.01,
+            max_step: None,
+            max_state: 1e8,
+            keep_steps: false,
+            extra_outputs: Vec::new(),
+        }
+    }
+}
+
+impl SimOptions {
+    /// Validates the options; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        check_finite("t0", self.t0)?;
+        check_finite("t_end", self.t_end)?;
+        if self.t_end <= self.t0 {
+            return Err(Error::param(
+                "t_end",
+                self.t_end,
+                format!("> t0 = {}", self.t0),
+            ));
+        }
+        check_positive("tolerances.rtol", self.tol.rtol)?;
+        check_positive("tolerances.atol", self.tol.atol)?;
+        check_positive("output_dt", self.output_dt)?;
+        if (self.t_end - self.t0) / self.output_dt > 1e8 {
+            return Err(Error::param(
+                "output_dt",
+                self.output_dt,
+                "at least (t_end − t0)/1e8",
+            ));
+        }
+        if let Some(h) = self.max_step {
+            check_positive("max_step", h)?;
+        }
+        if let Method::Rk4 { h } = self.method {
+            check_positive("integrator.h", h)?;
+        }
+        check_positive("max_state", self.max_state)?;
+        check_all_finite("extra_outputs", &self.extra_outputs)?;
+        Ok(())
+    }
+
+    /// The output instants: `t0, t0 + dt, ...`, `t_end` and the extra outputs inside
+    /// `[t0, t_end]`, sorted, without duplicates closer than 1e-12 s.
+    pub(crate) fn output_grid(&self) -> Vec<f64> {
+        let n_out = ((self.t_end - self.t0) / self.output_dt).floor() as usize;
+        let mut g: Vec<f64> = (0..=n_out)
+            .map(|k| self.t0 + k as f64 * self.output_dt)
+            .filter(|&t| t <= self.t_end)
+            .collect();
+        let mut exact = vec![self.t_end];
+        exact.extend(
+            self.extra_outputs
+                .iter()
+                .copied()
+                .filter(|&t| t >= self.t0 && t <= self.t_end),
+        );
+        for t in exact {
+            let tol = 1e-9 * t.abs().max(1.0);
+            match g.iter_mut().find(|x| (**x - t).abs() <= tol) {
+                Some(x) => *x = t,
+                None => g.push(t),
+            }
+        }
+        g.sort_by(|a, b| a.total_cmp(b));
+        g.dedup();
+        g
+    }
+}

@@ -1,0 +1,125 @@
+//! The closed-loop problem `M(q)q̈ + C(q̇,q)q̇ + g(q) = h(q̇, q, t) + d(t)` (eqs. 1–2 with the
+//! control law `u = h`) as an ODE `ẏ = F(t, y)` for the integrators ([`ClosedLoop`]).
+
+use super::disturbance::Disturbance;
+use super::integrate::OdeSystem;
+use crate::control::Controller;
+use crate::error::{Error, Result};
+use crate::plant::{EulerLagrange, ForwardDynamics};
+
+/// The closed loop as an ODE `y = [q; q̇]`, `ẏ = [q̇; M⁻¹(h + d − C q̇ − g)]`.
+pub struct ClosedLoop<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
+    plant: &'a mut Pl,
+    pub(super) controller: &'a mut C,
+    pub(super) disturbance: &'a D,
+    fd: ForwardDynamics,
+    u: Vec<f64>,
+    d: Vec<f64>,
+    /// `ḋ` (for `∂F/∂t`).
+    d_rate: Vec<f64>,
+    tau: Vec<f64>,
+    /// Set when an evaluation met an inertia matrix that is not positive definite.
+    pub(super) singular: bool,
+    /// `(t, y)` of the last evaluation of `u` and `d`, to reuse them at the same point.
+    last_t: f64,
+    last_y: Vec<f64>,
+}
+
+impl<'a, Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized>
+    ClosedLoop<'a, Pl, C, D>
+{
+    /// Wraps a true plant, a controller and a disturbance; all must have the same dimension.
+    pub fn new(plant: &'a mut Pl, controller: &'a mut C, disturbance: &'a D) -> Result<Self> {
+        let n = plant.dof();
+        if controller.dof() != n {
+            return Err(Error::dim(
+                "controller (degrees of freedom)",
+                n,
+                controller.dof(),
+            ));
+        }
+        if disturbance.dof() != n {
+            return Err(Error::dim("disturbance (joints)", n, disturbance.dof()));
+        }
+        Ok(Self {
+            plant,
+            controller,
+            disturbance,
+            fd: ForwardDynamics::new(n),
+            u: vec![0.0; n],
+            d: vec![0.0; n],
+            d_rate: vec![0.0; n],
+            tau: vec![0.0; n],
+            singular: false,
+            last_t: f64::NAN,
+            last_y: vec![f64::NAN; 2 * n],
+        })
+    }
+
+    /// Degrees of freedom.
+    pub(super) fn n(&self) -> usize {
+        self.u.len()
+    }
+
+    /// Evaluates `u` and `d` at `(t, y)` into the internal buffers and returns them.
+    pub fn inputs(&mut self, t: f64, y: &[f64]) -> (&[f64], &[f64]) {
+        if t.to_bits() != self.last_t.to_bits() || y != &self.last_y[..] {
+            let n = self.n();
+            self.controller
+                .torque_frozen(t, &y[..n], &y[n..], &mut self.u);
+            self.disturbance.eval(t, &mut self.d);
+            self.last_t = t;
+            self.last_y.copy_from_slice(y);
+        }
+        (&self.u, &self.d)
+    }
+
+    /// Forgets the last evaluation (the controller's state changed, e.g. a latched switch).
+    pub(super) fn invalidate(&mut self) {
+        self.last_t = f64::NAN;
+    }
+}
+
+impl<Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized> OdeSystem
+    for ClosedLoop<'_, Pl, C, D>
+{
+    fn dim(&self) -> usize {
+        2 * self.n()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let n = self.n();
+        let (q, qd) = y.split_at(n);
+        self.controller.torque_frozen(t, q, qd, &mut self.u);
+        self.disturbance.eval(t, &mut self.d);
+        self.last_t = t;
+        self.last_y.copy_from_slice(y);
+        for i in 0..n {
+            self.tau[i] = self.u[i] + self.d[i];
+        }
+        dy[..n].copy_from_slice(qd);
+        if !self
+            .fd
+            .acceleration(self.plant, q, qd, &self.tau, &mut dy[n..])
+        {
+            self.singular = true;
+            dy[n..].fill(f64::NAN);
+        }
+    }
+    /// `∂F/∂t = [0; M(q)⁻¹·ḋ(t)]` where the controller is time-invariant
+    /// ([`Controller::time_invariant_at`]) and the disturbance gives its rate; else `false`.
+    fn time_derivative(&mut self, t: f64, y: &[f64], dfdt: &mut [f64]) -> bool {
+        let n = self.n();
+        if !self.controller.time_invariant_at(t) || !self.disturbance.rate(t, &mut self.d_rate) {
+            return false;
+        }
+        dfdt[..n].fill(0.0);
+        if !self
+            .fd
+            .solve_mass(self.plant, &y[..n], &self.d_rate, &mut dfdt[n..])
+        {
+            self.singular = true;
+            dfdt[n..].fill(f64::NAN);
+        }
+        true
+    }
+}
