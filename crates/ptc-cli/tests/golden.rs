@@ -8,6 +8,7 @@
 
 use flate2::read::GzDecoder;
 use flate2::write::GzEncoder;
+use std::cmp::Ordering;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -149,7 +150,11 @@ fn compare_csv(a: &str, b: &str, file: &str, errs: &mut Vec<String>) {
             if !close(p, q) {
                 bad += 1;
                 let d = (p - q).abs() / q.abs().max(1.0);
-                if !(d <= worst.0) {
+                // also a NaN difference
+                if !matches!(
+                    d.partial_cmp(&worst.0),
+                    Some(Ordering::Less | Ordering::Equal)
+                ) {
                     worst = (
                         d,
                         format!("{file}:{} field {}: {p}, golden {q}", k + 1, j + 1),
