@@ -389,7 +389,8 @@ pub fn assess_cmd(sc: &Scenario, out: &Path) -> Result<AssessSummary> {
         &sc.initial.dq,
         &opts,
     )?;
-    if let Status::Failed { t, reason } = &sol.status {
+    if let Status::Failed(reason) = &sol.status {
+        let t = reason.t();
         anyhow::bail!("the direct PTC simulation stopped at t = {t} s: {reason}");
     }
     let grid: Vec<f64> = sol

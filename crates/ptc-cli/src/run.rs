@@ -295,7 +295,8 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
                     .into_owned(),
             );
         }
-        if let Status::Failed { t, reason } = &c.solution.status {
+        if let Status::Failed(reason) = &c.solution.status {
+            let t = reason.t();
             failures.push(format!(
                 "{}{}: simulation stopped at t = {t} s: {reason}",
                 c.name(),
@@ -334,7 +335,7 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
             wall_seconds: c.wall_seconds,
             status: match &c.solution.status {
                 Status::Completed => "completed".into(),
-                Status::Failed { t, reason } => format!("failed at t = {t} s: {reason}"),
+                Status::Failed(reason) => format!("failed at t = {} s: {reason}", reason.t()),
             },
             csv,
         });

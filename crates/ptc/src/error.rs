@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use crate::sim::Failure;
+
 /// Result alias used across the crate.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -51,12 +53,16 @@ pub enum Error {
     #[error("robot model: {0}")]
     Model(String),
     /// A simulation stopped early; the trajectory up to the failure is kept by the caller.
-    #[error("simulation stopped at t = {t} s: {reason}")]
+    #[error(
+        "simulation stopped at t = {} s: {}{failure}",
+        .failure.t(),
+        .context.as_deref().map(|c| format!("{c}: ")).unwrap_or_default()
+    )]
     Simulation {
-        /// Time of failure, in s.
-        t: f64,
-        /// Why it stopped.
-        reason: String,
+        /// What was simulated, if the caller said (e.g. `nominal ITC run`).
+        context: Option<String>,
+        /// When and why it stopped.
+        failure: Failure,
     },
     /// Input data (a CSV file, a reference file, ...) is malformed.
     #[error("{0}")]

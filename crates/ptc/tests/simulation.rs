@@ -404,8 +404,10 @@ fn blow_up_stops_with_when_and_why_and_keeps_the_trajectory() {
     )
     .unwrap();
     match &sol.status {
-        Status::Failed { t, reason } => {
+        Status::Failed(reason) => {
+            let t = &reason.t();
             assert!(*t > 0.0 && *t < 50.0);
+            let reason = reason.to_string();
             assert!(
                 reason.contains("max_state") || reason.contains("non-finite"),
                 "{reason}"
@@ -430,9 +432,10 @@ fn blow_up_stops_with_when_and_why_and_keeps_the_trajectory() {
     )
     .unwrap();
     match &sol.status {
-        Status::Failed { t, reason } => {
-            assert!((*t - 1.0).abs() < 0.1, "t = {t}");
-            assert!(reason.contains("non-finite"), "{reason}");
+        Status::Failed(reason) => {
+            let t = reason.t();
+            assert!((t - 1.0).abs() < 0.1, "t = {t}");
+            assert!(reason.to_string().contains("non-finite"), "{reason}");
             assert!(sol.trajectory.t.last().unwrap() >= &0.99);
         }
         s => panic!("expected a failure, got {s:?}"),

@@ -4,7 +4,7 @@ use crate::control::{Controller, ControllerStatus, Itc};
 use crate::error::{check_all_finite, Error, Result};
 use crate::plant::{EulerLagrange, ForwardDynamics};
 use crate::sim::disturbance::NoDisturbance;
-use crate::sim::{simulate, Method, SimOptions, Status};
+use crate::sim::{simulate, Failure, Method, SimOptions, Status};
 use nalgebra::DMatrix;
 
 /// The closed loop of the nominal model under an ITC `u = f(q̇, q)` (eq. 1 with `u = f`),
@@ -235,10 +235,10 @@ where
         itc,
     };
     let sol = simulate(&mut plant, &mut ctrl, &NoDisturbance { n }, q0, qd0, &opts)?;
-    if let Status::Failed { t, reason } = &sol.status {
+    if let Status::Failed(failure) = sol.status {
         return Err(Error::Simulation {
-            t: *t,
-            reason: format!("nominal ITC run: {reason}"),
+            context: Some("nominal ITC run".into()),
+            failure,
         });
     }
     let tr = sol.trajectory;
@@ -256,8 +256,8 @@ where
         let r = k * n..(k + 1) * n;
         if !fd.acceleration(&mut plant, q, qd, f, &mut qdd[r.clone()]) {
             return Err(Error::Simulation {
-                t: tr.t[k],
-                reason: "nominal ITC run: inertia matrix not positive definite".into(),
+                context: Some("nominal ITC run".into()),
+                failure: Failure::SingularMass { t: tr.t[k] },
             });
         }
         plant.gravity(q, &mut g[r.clone()]);

@@ -5,6 +5,7 @@
 
 use super::auto::{Kind, Selector};
 use super::disturbance::Disturbance;
+use super::failure::{Failure, StateComponent};
 use super::integrate::{Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, SolverStats, Stepper};
 use super::options::{Method, SimOptions};
 use super::problem::ClosedLoop;
@@ -40,13 +41,13 @@ where
         let end = match run.take_step(stop) {
             Ok(end) => end,
             Err(failure) => {
-                run.status = failure;
+                run.status = Status::Failed(failure);
                 break;
             }
         };
         run.record_outputs(end.t);
         if let Err(failure) = run.check_state(end.t) {
-            run.status = failure;
+            run.status = Status::Failed(failure);
             break;
         }
         run.keep_step(end.t);
@@ -231,7 +232,7 @@ where
 
     /// One accepted step that ends at or before `stop`, cut short at a state-switching event if
     /// one happens inside; leaves the state at its end in `self.y`.
-    fn take_step(&mut self, stop: f64) -> Result<StepEnd, Status> {
+    fn take_step(&mut self, stop: f64) -> Result<StepEnd, Failure> {
         let n = self.sys.n();
         let event_before = {
             let y = self.stepper.y();
@@ -239,12 +240,7 @@ where
                 .controller
                 .switching_event(self.stepper.t(), &y[..n], &y[n..])
         };
-        if let Err(e) = self.stepper.step(&mut self.sys, stop) {
-            return Err(Status::Failed {
-                t: self.stepper.t(),
-                reason: e.to_string(),
-            });
-        }
+        self.stepper.step(&mut self.sys, stop)?;
         let (t_prev, t_new) = (self.stepper.t_prev(), self.stepper.t());
         if let Some(sel) = self.selector.as_mut() {
             if t_new == stop {
@@ -296,7 +292,7 @@ where
 
     /// Checks the state at the end of the step (finite, within `max_state`, a positive definite
     /// inertia matrix met on the way, a finite torque) and notes the torque.
-    fn check_state(&mut self, t: f64) -> Result<(), Status> {
+    fn check_state(&mut self, t: f64) -> Result<(), Failure> {
         let n = self.sys.n();
         let max_state = self.opts.max_state;
         if let Some(bad) = self
@@ -304,31 +300,15 @@ where
             .iter()
             .position(|v| !v.is_finite() || v.abs() > max_state)
         {
-            let what = if bad < n {
-                format!("q{}", bad + 1)
-            } else {
-                format!("dq{}", bad - n + 1)
-            };
-            return Err(Status::Failed {
-                t,
-                reason: format!(
-                    "state {what} = {:e} is non-finite or beyond max_state = {:e}",
-                    self.y[bad], max_state
-                ),
-            });
+            let component = StateComponent::of_index(bad, n);
+            return Err(Failure::state(t, component, self.y[bad], max_state));
         }
         if self.sys.singular {
-            return Err(Status::Failed {
-                t,
-                reason: "the plant's inertia matrix M(q) is not positive definite".into(),
-            });
+            return Err(Failure::SingularMass { t });
         }
         let (u, _) = self.sys.inputs(t, &self.y);
-        if let Some(bad) = u.iter().position(|v| !v.is_finite()) {
-            return Err(Status::Failed {
-                t,
-                reason: format!("torque u{} is non-finite", bad + 1),
-            });
+        if let Some(joint) = u.iter().position(|v| !v.is_finite()) {
+            return Err(Failure::NonFiniteTorque { t, joint });
         }
         for (m, u) in self.out.max_u.iter_mut().zip(u) {
             *m = m.max(u.abs());

@@ -9,13 +9,14 @@
 //! - `driver.rs`: [`simulate`], which steps from stop to stop, handles switching events, records
 //!   outputs and checks the state; `auto.rs`: how [`Method::Auto`] selects the integrator;
 //! - `solution.rs`: the sampled [`Trajectory`], the dense [`StepHistory`], statistics and the
-//!   [`Status`] ([`Solution`]);
+//!   [`Status`] ([`Solution`]); `failure.rs`: why a run stopped early ([`Failure`]);
 //! - [`integrate`]: the integrators; [`disturbance`]: disturbance torques; Monte Carlo studies
 //!   ([`monte_carlo`]).
 
 mod auto;
 pub mod disturbance;
 mod driver;
+mod failure;
 pub mod integrate;
 mod monte_carlo;
 mod options;
@@ -23,6 +24,7 @@ mod problem;
 mod solution;
 
 pub use driver::simulate;
+pub use failure::{Failure, StateComponent};
 pub use monte_carlo::{monte_carlo, run_seed};
 pub use options::{Method, SimOptions};
 pub use problem::ClosedLoop;

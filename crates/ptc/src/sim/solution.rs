@@ -1,21 +1,37 @@
 //! The result of a simulation: the sampled [`Trajectory`], the dense [`StepHistory`], solver
 //! statistics and how the run ended ([`Solution`], [`Status`]).
 
+use super::failure::Failure;
 use super::integrate::{hermite, SolverStats};
 use crate::error::{Error, Result};
 
-/// How a run ended.
+/// How a run ended. Shown as `completed` or `failed at t = ... s: <reason>`.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Status {
     /// Reached `t_end`.
     Completed,
-    /// Stopped early; the trajectory up to `t` is kept.
-    Failed {
-        /// When (s).
-        t: f64,
-        /// Why.
-        reason: String,
-    },
+    /// Stopped early (when and why); the trajectory up to [`Failure::t`] is kept.
+    Failed(Failure),
+}
+
+impl Status {
+    /// The failure, if the run stopped early.
+    #[must_use]
+    pub fn failure(&self) -> Option<&Failure> {
+        match self {
+            Status::Completed => None,
+            Status::Failed(f) => Some(f),
+        }
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Status::Completed => f.write_str("completed"),
+            Status::Failed(e) => write!(f, "failed at t = {} s: {e}", e.t()),
+        }
+    }
 }
 
 /// A sampled trajectory: time, state, control and disturbance, row-major with `n` values per row.
@@ -175,11 +191,11 @@ impl Solution {
     /// `Ok(self)` if the run completed, else the error (the trajectory is lost in this form; use the
     /// fields directly to keep it).
     pub fn into_result(self) -> Result<Self> {
-        match &self.status {
+        match self.status {
             Status::Completed => Ok(self),
-            Status::Failed { t, reason } => Err(Error::Simulation {
-                t: *t,
-                reason: reason.clone(),
+            Status::Failed(failure) => Err(Error::Simulation {
+                context: None,
+                failure,
             }),
         }
     }
