@@ -330,7 +330,10 @@ pub fn run(sc: &Scenario, opts: &RunOptions) -> Result<RunOutput> {
                 .solution
                 .integrators
                 .iter()
-                .map(|&(from, method)| IntegratorUse { from, method })
+                .map(|&(from, method)| IntegratorUse {
+                    from,
+                    method: method.name(),
+                })
                 .collect(),
             wall_seconds: c.wall_seconds,
             status: match &c.solution.status {

@@ -651,8 +651,11 @@ fn auto_after_switching_is_accurate_and_takes_one_step_per_disturbance_sample() 
     );
     assert!(dq < 1e-9 && dv < 1e-8, "auto: |Δq| {dq:e}, |Δq̇| {dv:e}");
     assert!(auto.stats.matrix_functions > 0, "exprb32 was not used");
-    assert_eq!(auto.integrators, vec![(0.0, "dopri5"), (19.0, "exprb32")]);
-    assert_eq!(dopri.integrators, vec![(0.0, "dopri5")]);
+    assert_eq!(
+        auto.integrators,
+        vec![(0.0, Integrator::Dopri5), (19.0, Integrator::Exprb32)]
+    );
+    assert_eq!(dopri.integrators, vec![(0.0, Integrator::Dopri5)]);
     // 1900 samples before switching, 3100 after: Dormand–Prince alone needs ~36 000 steps.
     assert!(
         auto.stats.steps * 3 < dopri.stats.steps,
@@ -690,7 +693,9 @@ fn auto_hands_a_smooth_fast_disturbance_over_to_another_method() {
     );
     assert!(auto.stats.rhs_evaluations * 4 < exprb.stats.rhs_evaluations);
     assert!(
-        auto.integrators.iter().any(|&(_, m)| m == "rodas4"),
+        auto.integrators
+            .iter()
+            .any(|&(_, m)| m == Integrator::Rodas4),
         "{:?}",
         auto.integrators
     );

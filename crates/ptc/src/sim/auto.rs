@@ -2,14 +2,7 @@
 //! ([`Selector`]).
 
 use super::integrate::SolverStats;
-
-/// The steppers [`super::Method::Auto`] chooses between.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Kind {
-    Dopri5,
-    Rodas4,
-    Exprb32,
-}
+use super::options::Integrator;
 
 /// Method selection of [`super::Method::Auto`] once the gains are frozen.
 ///
@@ -75,7 +68,7 @@ impl Selector {
         t_end: f64,
         now: SolverStats,
         dim: usize,
-    ) -> Option<Kind> {
+    ) -> Option<Integrator> {
         let d = |a: u64, b: u64| (a - b) as f64;
         let work = d(now.rhs_evaluations, self.at_start.rhs_evaluations)
             + d(now.lu_decompositions, self.at_start.lu_decompositions)
@@ -93,28 +86,28 @@ impl Selector {
             }
             Stage::Watch => {
                 self.cost[0] = cost;
-                (Stage::ProbeRodas, short, Some(Kind::Rodas4))
+                (Stage::ProbeRodas, short, Some(Integrator::Rodas4))
             }
             Stage::ProbeRodas => {
                 self.cost[1] = cost;
-                (Stage::ProbeDopri, short, Some(Kind::Dopri5))
+                (Stage::ProbeDopri, short, Some(Integrator::Dopri5))
             }
             Stage::ProbeDopri => {
                 let [e, r] = self.cost;
                 let best = if e <= r && e <= cost {
-                    Kind::Exprb32
+                    Integrator::Exprb32
                 } else if r <= cost {
-                    Kind::Rodas4
+                    Integrator::Rodas4
                 } else {
-                    Kind::Dopri5
+                    Integrator::Dopri5
                 };
                 (
                     Stage::Run,
                     t + Self::RECHECK,
-                    (best != Kind::Dopri5).then_some(best),
+                    (best != Integrator::Dopri5).then_some(best),
                 )
             }
-            Stage::Run => (Stage::Watch, short, Some(Kind::Exprb32)),
+            Stage::Run => (Stage::Watch, short, Some(Integrator::Exprb32)),
         };
         self.stage = stage;
         self.window_end = end;

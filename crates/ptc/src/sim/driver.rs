@@ -3,11 +3,11 @@
 //! state-switching event, records the outputs, checks the state, and in [`Method::Auto`] changes
 //! the integrator.
 
-use super::auto::{Kind, Selector};
+use super::auto::Selector;
 use super::disturbance::Disturbance;
 use super::failure::{Failure, StateComponent};
 use super::integrate::{Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, SolverStats, Stepper};
-use super::options::{Method, SimOptions};
+use super::options::{Integrator, Method, SimOptions};
 use super::problem::ClosedLoop;
 use super::solution::{Solution, Status, StepHistory, Trajectory};
 use crate::control::Controller;
@@ -100,7 +100,7 @@ struct Run<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
     stepper: Box<dyn Stepper>,
     /// The selection policy of [`Method::Auto`], once the gains are frozen.
     selector: Option<Selector>,
-    integrators: Vec<(f64, &'static str)>,
+    integrators: Vec<(f64, Integrator)>,
     /// Statistics of the steppers replaced so far.
     stats: SolverStats,
     out: Recorder,
@@ -145,8 +145,7 @@ where
         y.extend_from_slice(q0);
         y.extend_from_slice(qd0);
 
-        let mut stepper = make_stepper(opts.method, Kind::Dopri5, dim, opts)?;
-        let integrators = vec![(opts.t0, stepper_name(opts.method, Kind::Dopri5))];
+        let (first, mut stepper) = make_stepper(opts.method, Integrator::Dopri5, dim, opts)?;
         stepper.reset(&mut sys, opts.t0, &y);
 
         let grid = opts.output_grid();
@@ -157,7 +156,7 @@ where
             sys,
             stepper,
             selector: None,
-            integrators,
+            integrators: vec![(opts.t0, first)],
             stats: SolverStats::default(),
             out: Recorder {
                 grid,
@@ -347,18 +346,19 @@ where
         let next = match self.selector.as_mut() {
             None if frozen => {
                 self.selector = Some(Selector::start(t, t_end, self.stepper.stats()));
-                Some(Kind::Exprb32)
+                Some(Integrator::Exprb32)
             }
             Some(s) if t >= s.window_end && t < t_end => {
                 s.next(t, t_end, self.stepper.stats(), self.y.len())
             }
             _ => None,
         };
-        if let Some(kind) = next {
+        if let Some(choice) = next {
             self.stats += self.stepper.stats();
-            self.stepper = make_stepper(self.opts.method, kind, self.y.len(), self.opts)?;
-            self.integrators
-                .push((t, stepper_name(self.opts.method, kind)));
+            let (integrator, stepper) =
+                make_stepper(self.opts.method, choice, self.y.len(), self.opts)?;
+            self.stepper = stepper;
+            self.integrators.push((t, integrator));
             self.stepper.reset(&mut self.sys, t, &self.y);
             if let Some(s) = self.selector.as_mut() {
                 s.at_start = self.stepper.stats();
@@ -398,36 +398,30 @@ where
     }
 }
 
-/// The stepper of `method`; for [`Method::Auto`], `kind` is the selector's choice.
+/// The integrator `method` runs (for [`Method::Auto`], the selector's `choice`, which is never
+/// RK4) and its stepper.
 fn make_stepper(
     method: Method,
-    kind: Kind,
+    choice: Integrator,
     dim: usize,
     opts: &SimOptions,
-) -> Result<Box<dyn Stepper>> {
+) -> Result<(Integrator, Box<dyn Stepper>)> {
     let h_max = opts.max_step.unwrap_or(f64::INFINITY);
-    let kind = match method {
-        Method::Rk4 { h } => return Ok(Box::new(Rk4::new(dim, h)?)),
-        Method::Rodas4 => Kind::Rodas4,
-        Method::Exprb32 => Kind::Exprb32,
-        Method::Dopri5 => Kind::Dopri5,
-        Method::Auto => kind,
-    };
-    Ok(match kind {
-        Kind::Dopri5 => Box::new(Dopri5::new(dim, opts.tol)?.with_max_step(h_max)),
-        Kind::Rodas4 => Box::new(Rodas4::new(dim, opts.tol)?.with_max_step(h_max)),
-        Kind::Exprb32 => Box::new(Exprb32::new(dim, opts.tol)?.with_max_step(h_max)),
+    Ok(match (method, choice) {
+        (Method::Rk4 { h }, _) => (Integrator::Rk4, Box::new(Rk4::new(dim, h)?)),
+        (Method::Dopri5, _) | (Method::Auto, Integrator::Dopri5 | Integrator::Rk4) => (
+            Integrator::Dopri5,
+            Box::new(Dopri5::new(dim, opts.tol)?.with_max_step(h_max)),
+        ),
+        (Method::Rodas4, _) | (Method::Auto, Integrator::Rodas4) => (
+            Integrator::Rodas4,
+            Box::new(Rodas4::new(dim, opts.tol)?.with_max_step(h_max)),
+        ),
+        (Method::Exprb32, _) | (Method::Auto, Integrator::Exprb32) => (
+            Integrator::Exprb32,
+            Box::new(Exprb32::new(dim, opts.tol)?.with_max_step(h_max)),
+        ),
     })
-}
-
-/// The name of the stepper `make_stepper(method, kind, ..)` builds.
-fn stepper_name(method: Method, kind: Kind) -> &'static str {
-    match (method, kind) {
-        (Method::Rk4 { .. }, _) => "rk4",
-        (Method::Dopri5, _) | (Method::Auto, Kind::Dopri5) => "dopri5",
-        (Method::Rodas4, _) | (Method::Auto, Kind::Rodas4) => "rodas4",
-        (Method::Exprb32, _) | (Method::Auto, Kind::Exprb32) => "exprb32",
-    }
 }
 
 /// Finds the first `t ∈ (a, b]` where the controller's switching event becomes negative, by

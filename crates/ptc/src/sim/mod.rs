@@ -26,7 +26,7 @@ mod solution;
 pub use driver::simulate;
 pub use failure::{Failure, StateComponent};
 pub use monte_carlo::{monte_carlo, run_seed};
-pub use options::{Method, SimOptions};
+pub use options::{Integrator, Method, SimOptions};
 pub use problem::ClosedLoop;
 pub use solution::{Solution, Status, StepHistory, Trajectory};
 

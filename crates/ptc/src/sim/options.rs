@@ -26,6 +26,39 @@ pub enum Method {
     Auto,
 }
 
+/// An integrator, as recorded in [`super::Solution::integrators`]. Shown by its [`name`](Self::name).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Integrator {
+    /// Adaptive Dormand–Prince 5(4) ([`super::integrate::Dopri5`]).
+    Dopri5,
+    /// Adaptive Rosenbrock method Rodas4 ([`super::integrate::Rodas4`]).
+    Rodas4,
+    /// Adaptive exponential Rosenbrock method `exprb32` ([`super::integrate::Exprb32`]).
+    Exprb32,
+    /// Fixed-step classical RK4 ([`super::integrate::Rk4`]).
+    Rk4,
+}
+
+impl Integrator {
+    /// The lower-case name: `dopri5`, `rodas4`, `exprb32` or `rk4` (as in scenario files and
+    /// `summary.json`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Dopri5 => "dopri5",
+            Integrator::Rodas4 => "rodas4",
+            Integrator::Exprb32 => "exprb32",
+            Integrator::Rk4 => "rk4",
+        }
+    }
+}
+
+impl std::fmt::Display for Integrator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Options of a simulation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimOptions {

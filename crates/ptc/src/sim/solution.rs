@@ -3,6 +3,7 @@
 
 use super::failure::Failure;
 use super::integrate::{hermite, SolverStats};
+use super::options::Integrator;
 use crate::error::{Error, Result};
 
 /// How a run ended. Shown as `completed` or `failed at t = ... s: <reason>`.
@@ -181,10 +182,9 @@ pub struct Solution {
     pub max_abs_torque: Vec<f64>,
     /// Accepted steps, if [`super::SimOptions::keep_steps`].
     pub steps: Option<StepHistory>,
-    /// The integrators used, as `(from time (s), name)` in order: one entry for a fixed method;
-    /// for [`super::Method::Auto`] also each change after switching (`"dopri5"`, `"exprb32"`,
-    /// `"rodas4"`).
-    pub integrators: Vec<(f64, &'static str)>,
+    /// The integrators used, as `(from time (s), integrator)` in order: one entry for a fixed
+    /// method; for [`super::Method::Auto`] also each change after switching.
+    pub integrators: Vec<(f64, Integrator)>,
 }
 
 impl Solution {
