@@ -3,8 +3,8 @@
 use anyhow::{bail, Context, Result};
 use nalgebra::DMatrix;
 use ptc::control::{
-    ComputedTorque, Controller, Itc, ItcController, JointLimit, JointLimits, PdGravity,
-    PrescribedTime, Switching,
+    ComputedTorque, Itc, ItcController, JointLimit, JointLimits, PdGravity, PrescribedTime,
+    Simulated, Switching,
 };
 use ptc::mapping::{Exponential, FractionalPolynomial, Logarithmic, Scaled, Tangent, TimeScale};
 use ptc::plant::{AnyPlant, EulerLagrange, TwoLinkPaper, TwoLinkParams, TwoLinkPlanar};
@@ -699,7 +699,7 @@ impl Scenario {
     }
 
     /// The ITC alone (`ptc = false`) or the PTC built on it.
-    pub fn build_controller(&self, ptc: bool) -> Result<Box<dyn Controller>> {
+    pub fn build_controller(&self, ptc: bool) -> Result<Box<dyn Simulated>> {
         let model = self.build_nominal().context("in [nominal]")?;
         let n = model.dof();
         let itc = self.build_itc(n).context("in [itc]")?;

@@ -39,7 +39,7 @@ fn one_run(ptc: bool, seed: Option<u64>) -> Solution {
         extra_outputs: vec![19.0, 20.0],
         ..SimOptions::default()
     };
-    let mut c: Box<dyn Controller> = if ptc {
+    let mut c: Box<dyn Simulated> = if ptc {
         Box::new(
             PrescribedTime::new(
                 TwoLinkPaper::default(),

@@ -36,7 +36,7 @@ fn tight() -> Tolerances {
 }
 
 /// Simulates a PTC on the nominal model with outputs every `dt` (and at `extra`).
-fn sim_ptc<P: EulerLagrange + Clone, C: Controller>(
+fn sim_ptc<P: EulerLagrange + Clone, C: Simulated>(
     model: &P,
     ctrl: &mut C,
     t_end: f64,

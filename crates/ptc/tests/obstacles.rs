@@ -528,7 +528,7 @@ fn opts(t_end: f64, extra: Vec<f64>) -> SimOptions {
     }
 }
 
-fn run<P: EulerLagrange, C: Controller>(
+fn run<P: EulerLagrange, C: Simulated>(
     plant: &mut P,
     c: &mut C,
     q0: &[f64],

@@ -26,7 +26,7 @@ fn paper_itc() -> ItcSum<PdGravity, JointLimits> {
     pd.plus(jl)
 }
 
-fn paper_ptc() -> impl Controller {
+fn paper_ptc() -> impl Simulated {
     PrescribedTime::new(
         TwoLinkPaper::default(),
         paper_itc(),
@@ -37,7 +37,7 @@ fn paper_ptc() -> impl Controller {
     .unwrap()
 }
 
-fn paper_itc_ctrl() -> impl Controller {
+fn paper_itc_ctrl() -> impl Simulated {
     ItcController::new(TwoLinkPaper::default(), paper_itc()).unwrap()
 }
 
@@ -61,7 +61,7 @@ fn opts(t_end: f64) -> SimOptions {
 
 /// Theorem 1 / Theorem 3: before switching, `q_PTC(t) = q_ITC(κ(t))` and
 /// `q̇_PTC(t) = κ̇(t) q̇_ITC(κ(t))`.
-fn check_retiming<C1: Controller, C2: Controller, P: EulerLagrange>(
+fn check_retiming<C1: Simulated, C2: Simulated, P: EulerLagrange>(
     plant: &mut P,
     mut itc: C1,
     mut ptc: C2,
@@ -378,11 +378,11 @@ impl Controller for Bad {
             }
         }
     }
+}
+
+impl Simulated for Bad {
     fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.torque(t, q, qd, out)
-    }
-    fn status(&self) -> ControllerStatus {
-        ControllerStatus::default()
     }
 }
 

@@ -4,7 +4,7 @@
 use super::matrix::{add_mat_vec, check_negative_definite, check_vector};
 use super::prescribed::error_norm;
 use super::switching::{Phase, SwitchClock, Switching};
-use super::{Controller, ControllerStatus};
+use super::{Controller, ControllerStatus, Simulated};
 use crate::error::{Error, Result};
 use crate::mapping::{check_k1, TimeScale};
 use crate::plant::EulerLagrange;
@@ -90,46 +90,59 @@ impl<P: EulerLagrange, K: TimeScale> Common<P, K> {
     }
 }
 
+/// The [`Controller`] and [`Simulated`] impls of a closed form with fields `c: Common` and a method
+/// `eval(phase, q, qd, out)`, and its inherent `status`.
 macro_rules! controller_plumbing {
-    () => {
-        fn dof(&self) -> usize {
-            self.c.q_d.len()
-        }
-        fn torque(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
-            let phase = self.c.phase_rt(t, q, qd);
-            self.eval(phase, q, qd, out);
-        }
-        fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
-            let phase = self.c.clock.phase(t);
-            self.eval(phase, q, qd, out);
-        }
-        fn kinks(&self, out: &mut [f64; 2]) -> usize {
-            self.c.clock.kinks(out)
-        }
-        fn time_invariant_at(&self, t: f64) -> bool {
-            self.c.clock.time_invariant_at(t)
-        }
-        fn switching_event(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<f64> {
-            if self.c.clock.state_switch_pending(t) {
-                self.c
-                    .clock
-                    .sigma()
-                    .map(|s| error_norm(q, qd, &self.c.q_d) - s)
-            } else {
-                None
+    ($ty:ident) => {
+        impl<P: EulerLagrange, K: TimeScale> $ty<P, K> {
+            /// What the last evaluation used: `κ̇`, `κ̈/κ̇`, whether the gains are frozen, and
+            /// `t_s`.
+            #[must_use]
+            pub fn status(&self) -> ControllerStatus {
+                self.c.status
             }
         }
-        fn latch_switch(&mut self, t_s: f64) {
-            self.c.clock.latch(t_s);
+
+        impl<P: EulerLagrange, K: TimeScale> Controller for $ty<P, K> {
+            fn dof(&self) -> usize {
+                self.c.q_d.len()
+            }
+            fn torque(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+                let phase = self.c.phase_rt(t, q, qd);
+                self.eval(phase, q, qd, out);
+            }
+            fn reset(&mut self) {
+                self.c.clock.reset();
+            }
         }
-        fn switch_time(&self, t: f64) -> Option<f64> {
-            self.c.clock.switch_time(t)
-        }
-        fn reset(&mut self) {
-            self.c.clock.reset();
-        }
-        fn status(&self) -> ControllerStatus {
-            self.c.status
+
+        impl<P: EulerLagrange, K: TimeScale> Simulated for $ty<P, K> {
+            fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+                let phase = self.c.clock.phase(t);
+                self.eval(phase, q, qd, out);
+            }
+            fn kinks(&self, out: &mut [f64; 2]) -> usize {
+                self.c.clock.kinks(out)
+            }
+            fn time_invariant_at(&self, t: f64) -> bool {
+                self.c.clock.time_invariant_at(t)
+            }
+            fn switching_event(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<f64> {
+                if self.c.clock.state_switch_pending(t) {
+                    self.c
+                        .clock
+                        .sigma()
+                        .map(|s| error_norm(q, qd, &self.c.q_d) - s)
+                } else {
+                    None
+                }
+            }
+            fn latch_switch(&mut self, t_s: f64) {
+                self.c.clock.latch(t_s);
+            }
+            fn switch_time(&self, t: f64) -> Option<f64> {
+                self.c.clock.switch_time(t)
+            }
         }
     };
 }
@@ -175,9 +188,7 @@ impl<P: EulerLagrange, K: TimeScale> GainScheduledPd<P, K> {
     }
 }
 
-impl<P: EulerLagrange, K: TimeScale> Controller for GainScheduledPd<P, K> {
-    controller_plumbing!();
-}
+controller_plumbing!(GainScheduledPd);
 
 /// Corollary 2, the feedback-linearising PTC (eqs. A-3, 25_A, 26_A):
 /// `u = C(q̇,q) q̇ + g(q) + M(q) (P̃(t) q_e + D̃(t) q̇)` with `P̃ = κ̇²(Δt) P`,
@@ -229,6 +240,4 @@ impl<P: EulerLagrange, K: TimeScale> FeedbackLinearizingPtc<P, K> {
     }
 }
 
-impl<P: EulerLagrange, K: TimeScale> Controller for FeedbackLinearizingPtc<P, K> {
-    controller_plumbing!();
-}
+controller_plumbing!(FeedbackLinearizingPtc);

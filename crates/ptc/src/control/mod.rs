@@ -1,10 +1,10 @@
 //! Infinite-time controllers (ITCs) `u = f(q̇, q)` and the prescribed-time transform (eqs. 19, 26p).
 //!
 //! An ITC is anything implementing [`Itc`]; terms compose by addition ([`ItcSum`], or the `+`-like
-//! [`Compose::plus`]), so eq. 36 is written as `PdGravity + JointLimits`. A controller used in a loop or
-//! a simulation implements [`Controller`]: [`PrescribedTime`] (eq. 19 with the switching of eq. 26p),
-//! the closed forms [`GainScheduledPd`] (Corollary 1) and [`FeedbackLinearizingPtc`] (Corollary 2),
-//! and [`ItcController`], which runs an ITC on its own.
+//! [`Compose::plus`]), so eq. 36 is written as `PdGravity + JointLimits`. A controller used in a loop
+//! implements [`Controller`], and [`Simulated`] for a simulation: [`PrescribedTime`] (eq. 19 with the
+//! switching of eq. 26p), the closed forms [`GainScheduledPd`] (Corollary 1) and
+//! [`FeedbackLinearizingPtc`] (Corollary 2), and [`ItcController`], which runs an ITC on its own.
 
 use crate::plant::EulerLagrange;
 
@@ -104,12 +104,13 @@ impl<P: EulerLagrange + ?Sized> Itc<P> for Vec<Box<dyn Itc<P>>> {
     }
 }
 
-/// What a controller reports about its last evaluation.
+/// What a prescribed-time controller reports about its last evaluation
+/// ([`PrescribedTime::status`], [`GainScheduledPd::status`], [`FeedbackLinearizingPtc::status`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControllerStatus {
-    /// `κ̇` used in the last evaluation (1 for an ITC or after `t0 + τ`).
+    /// `κ̇` used in the last evaluation (1 after `t0 + τ`).
     pub kappa_dot: f64,
-    /// `κ̈/κ̇` used in the last evaluation (0 for an ITC or after `t0 + τ`).
+    /// `κ̈/κ̇` used in the last evaluation (0 after `t0 + τ`).
     pub kddot_over_kdot: f64,
     /// Whether the gains have been frozen (eq. 26p's second branch) or the law has become `f`.
     pub switched: bool,
@@ -117,20 +118,33 @@ pub struct ControllerStatus {
     pub t_switch: Option<f64>,
 }
 
-/// A feedback law `u = h(q̇, q, t)` that can run in a real control loop or in a simulation.
+/// A feedback law `u = h(q̇, q, t)` as a real control loop runs it: one call per sample.
 ///
-/// [`Controller::torque`] is the real-time entry point: it evaluates the law and updates the
-/// switching latch (eq. 26pp). A simulator instead calls [`Controller::torque_frozen`] at trial
-/// stages (which never changes the latch), locates the state-switching event with
-/// [`Controller::switching_event`] and latches it with [`Controller::latch_switch`].
+/// [`Controller::torque`] evaluates the law and updates its switching latch (eq. 26pp); it must
+/// not allocate. What only a simulator needs (evaluation without latching, kinks, events) is
+/// [`Simulated`].
 pub trait Controller: Send {
     /// Number of degrees of freedom.
     fn dof(&self) -> usize;
     /// Evaluates the law at `(t, q, q̇)` into `out`, latching a switch if the state has left
     /// `S(ε, σ)`. Does not allocate.
     fn torque(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]);
+    /// Clears the switching latch (a new manoeuvre from the same `t0`).
+    fn reset(&mut self) {}
+}
+
+/// What a simulator needs from a [`Controller`] beyond its real-time face, for
+/// [`crate::sim::simulate`].
+///
+/// An integrator evaluates the law at trial stages that are not on the solution, so it calls
+/// [`Simulated::torque_frozen`], which never changes the switching latch; the simulator makes
+/// the law's kinks ([`Simulated::kinks`]) step boundaries, locates the state-switching event
+/// ([`Simulated::switching_event`]) on the dense output, latches it
+/// ([`Simulated::latch_switch`]) and restarts the integration there.
+pub trait Simulated: Controller {
     /// Evaluates the law without changing the switching latch. Time switching (`ε`) is a pure
-    /// function of `t` and is applied; state switching (`σ`) is applied only once latched.
+    /// function of `t` and is applied; state switching (`σ`) is applied only once latched. For a
+    /// law without a latch this is [`Controller::torque`].
     fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]);
     /// The instants at which the law has a kink whatever the state (`t0 + τ − ε`, `t0 + τ`), in
     /// increasing order, for a simulator to make step boundaries. Writes up to 2 and returns how many.
@@ -138,7 +152,7 @@ pub trait Controller: Send {
         let _ = out;
         0
     }
-    /// `true` if, from `t` to the next kink, [`Controller::torque_frozen`] does not depend on time
+    /// `true` if, from `t` to the next kink, [`Simulated::torque_frozen`] does not depend on time
     /// (the gains are frozen, or there is no time scaling): then `∂u/∂t = 0` and a simulator can
     /// compute `∂F/∂t` exactly. The default, `false`, is always safe.
     fn time_invariant_at(&self, t: f64) -> bool {
@@ -162,19 +176,21 @@ pub trait Controller: Send {
         let _ = t;
         None
     }
-    /// Clears the switching latch (a new manoeuvre from the same `t0`).
-    fn reset(&mut self) {}
-    /// What the last evaluation used.
-    fn status(&self) -> ControllerStatus;
 }
 
-impl Controller for Box<dyn Controller> {
+impl<C: Controller + ?Sized> Controller for Box<C> {
     fn dof(&self) -> usize {
         (**self).dof()
     }
     fn torque(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         (**self).torque(t, q, qd, out)
     }
+    fn reset(&mut self) {
+        (**self).reset()
+    }
+}
+
+impl<C: Simulated + ?Sized> Simulated for Box<C> {
     fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         (**self).torque_frozen(t, q, qd, out)
     }
@@ -192,11 +208,5 @@ impl Controller for Box<dyn Controller> {
     }
     fn switch_time(&self, t: f64) -> Option<f64> {
         (**self).switch_time(t)
-    }
-    fn reset(&mut self) {
-        (**self).reset()
-    }
-    fn status(&self) -> ControllerStatus {
-        (**self).status()
     }
 }

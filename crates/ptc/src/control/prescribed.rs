@@ -2,7 +2,7 @@
 
 use super::matrix::add_mat_vec;
 use super::switching::{Phase, SwitchClock, Switching};
-use super::{Controller, ControllerStatus, Itc};
+use super::{Controller, ControllerStatus, Itc, Simulated};
 use crate::error::{Error, Result};
 use crate::mapping::TimeScale;
 use crate::plant::EulerLagrange;
@@ -108,6 +108,11 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
     pub fn goal(&self) -> &[f64] {
         &self.goal
     }
+    /// What the last evaluation used: `κ̇`, `κ̈/κ̇`, whether the gains are frozen, and `t_s`.
+    #[must_use]
+    pub fn status(&self) -> ControllerStatus {
+        self.status
+    }
 
     /// Eq. 19 / 26p evaluated in the given branch.
     #[inline]
@@ -161,6 +166,12 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Controller for PrescribedTime<P,
         let phase = self.clock.update(t, en);
         self.eval_phase(phase, q, qd, out);
     }
+    fn reset(&mut self) {
+        self.clock.reset();
+    }
+}
+
+impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Simulated for PrescribedTime<P, F, K> {
     fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         let phase = self.clock.phase(t);
         self.eval_phase(phase, q, qd, out);
@@ -186,15 +197,10 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Controller for PrescribedTime<P,
     fn switch_time(&self, t: f64) -> Option<f64> {
         self.clock.switch_time(t)
     }
-    fn reset(&mut self) {
-        self.clock.reset();
-    }
-    fn status(&self) -> ControllerStatus {
-        self.status
-    }
 }
 
-/// An ITC run on its own as a [`Controller`] (`u = f(q̇, q)` for all `t`).
+/// An ITC run on its own as a [`Controller`] (`u = f(q̇, q)` for all `t`; time-invariant, without
+/// kinks or switching).
 #[derive(Debug, Clone)]
 pub struct ItcController<P, F> {
     model: P,
@@ -230,16 +236,13 @@ impl<P: EulerLagrange, F: Itc<P>> Controller for ItcController<P, F> {
     fn torque(&mut self, _t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.itc.torque(&mut self.model, q, qd, out);
     }
+}
+
+impl<P: EulerLagrange, F: Itc<P>> Simulated for ItcController<P, F> {
     fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.torque(t, q, qd, out);
     }
     fn time_invariant_at(&self, _t: f64) -> bool {
         true
-    }
-    fn status(&self) -> ControllerStatus {
-        ControllerStatus {
-            kappa_dot: 1.0,
-            ..Default::default()
-        }
     }
 }

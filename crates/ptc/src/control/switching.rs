@@ -195,7 +195,7 @@ impl SwitchClock {
         self.t_s = Some(ts);
     }
 
-    /// The switching time in effect at `t` (see [`crate::control::Controller::switch_time`]).
+    /// The switching time in effect at `t` (see [`crate::control::Simulated::switch_time`]).
     pub fn switch_time(&self, t: f64) -> Option<f64> {
         match (self.t_s, self.phase(t)) {
             (Some(ts), _) => Some(ts),

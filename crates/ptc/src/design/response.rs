@@ -1,6 +1,6 @@
 //! The nominal ITC response, simulated once and evaluated for the design tools.
 
-use crate::control::{Controller, ControllerStatus, Itc};
+use crate::control::{Controller, Itc, Simulated};
 use crate::error::{check_all_finite, Error, Result};
 use crate::plant::{EulerLagrange, ForwardDynamics};
 use crate::sim::disturbance::NoDisturbance;
@@ -161,17 +161,14 @@ impl<P: EulerLagrange, F: Itc<P> + ?Sized> Controller for BorrowedItc<'_, P, F> 
     fn torque(&mut self, _t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.itc.torque(&mut self.model, q, qd, out);
     }
+}
+
+impl<P: EulerLagrange, F: Itc<P> + ?Sized> Simulated for BorrowedItc<'_, P, F> {
     fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.torque(t, q, qd, out);
     }
     fn time_invariant_at(&self, _t: f64) -> bool {
         true
-    }
-    fn status(&self) -> ControllerStatus {
-        ControllerStatus {
-            kappa_dot: 1.0,
-            ..Default::default()
-        }
     }
 }
 

@@ -10,7 +10,7 @@ use super::integrate::{Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, SolverStats, Ste
 use super::options::{Integrator, Method, SimOptions};
 use super::problem::ClosedLoop;
 use super::solution::{Solution, Status, StepHistory, Trajectory};
-use crate::control::Controller;
+use crate::control::Simulated;
 use crate::error::{check_all_finite, Error, Result};
 use crate::plant::EulerLagrange;
 
@@ -33,7 +33,7 @@ pub fn simulate<Pl, C, D>(
 ) -> Result<Solution>
 where
     Pl: EulerLagrange + ?Sized,
-    C: Controller + ?Sized,
+    C: Simulated + ?Sized,
     D: Disturbance + ?Sized,
 {
     let mut run = Run::start(plant, controller, disturbance, q0, qd0, opts)?;
@@ -82,7 +82,7 @@ impl Recorder {
     fn sample<Pl, C, D>(&mut self, sys: &mut ClosedLoop<'_, Pl, C, D>, t: f64, y: &[f64])
     where
         Pl: EulerLagrange + ?Sized,
-        C: Controller + ?Sized,
+        C: Simulated + ?Sized,
         D: Disturbance + ?Sized,
     {
         let (u, d) = sys.inputs(t, y);
@@ -115,7 +115,7 @@ struct Run<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
 impl<'a, Pl, C, D> Run<'a, Pl, C, D>
 where
     Pl: EulerLagrange + ?Sized,
-    C: Controller + ?Sized,
+    C: Simulated + ?Sized,
     D: Disturbance + ?Sized,
 {
     /// Validates the arguments, resets the controller, starts the first integrator at `t0` and
@@ -426,7 +426,7 @@ fn make_stepper(
 
 /// Finds the first `t ∈ (a, b]` where the controller's switching event becomes negative, by
 /// bisection on the stepper's dense output (to 1e-12 s or 80 halvings).
-fn bisect_event<C: Controller + ?Sized>(
+fn bisect_event<C: Simulated + ?Sized>(
     stepper: &dyn Stepper,
     c: &C,
     mut a: f64,

@@ -3,7 +3,7 @@
 
 use super::disturbance::Disturbance;
 use super::integrate::OdeSystem;
-use crate::control::Controller;
+use crate::control::Simulated;
 use crate::error::{Error, Result};
 use crate::plant::{EulerLagrange, ForwardDynamics};
 
@@ -25,7 +25,7 @@ pub struct ClosedLoop<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
     last_y: Vec<f64>,
 }
 
-impl<'a, Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized>
+impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
     ClosedLoop<'a, Pl, C, D>
 {
     /// Wraps a true plant, a controller and a disturbance; all must have the same dimension.
@@ -80,7 +80,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?S
     }
 }
 
-impl<Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized> OdeSystem
+impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized> OdeSystem
     for ClosedLoop<'_, Pl, C, D>
 {
     fn dim(&self) -> usize {
@@ -106,7 +106,7 @@ impl<Pl: EulerLagrange + ?Sized, C: Controller + ?Sized, D: Disturbance + ?Sized
         }
     }
     /// `∂F/∂t = [0; M(q)⁻¹·ḋ(t)]` where the controller is time-invariant
-    /// ([`Controller::time_invariant_at`]) and the disturbance gives its rate; else `false`.
+    /// ([`Simulated::time_invariant_at`]) and the disturbance gives its rate; else `false`.
     fn time_derivative(&mut self, t: f64, y: &[f64], dfdt: &mut [f64]) -> bool {
         let n = self.n();
         if !self.controller.time_invariant_at(t) || !self.disturbance.rate(t, &mut self.d_rate) {
