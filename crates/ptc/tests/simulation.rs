@@ -764,3 +764,54 @@ fn closed_loop_time_derivative_is_exact_once_the_gains_are_frozen() {
     assert_eq!(v[0], 0.0);
     assert!(v[2] != 0.0);
 }
+
+/// The controller's own instants (`t0 + τ − ε`, `t0 + τ`) are on the output grid without
+/// `extra_outputs`; listing them there too gives the same run.
+#[test]
+fn controller_instants_are_on_the_output_grid_without_extra_outputs() {
+    let o = SimOptions {
+        t_end: 25.0,
+        output_dt: 0.3,
+        ..Default::default()
+    };
+    let run = |c: &mut dyn Simulated, o: &SimOptions| {
+        let sol = simulate(
+            &mut TwoLinkPaper::default(),
+            c,
+            &NoDisturbance { n: 2 },
+            &[0.0, 0.0],
+            &[0.0, 0.0],
+            o,
+        )
+        .unwrap();
+        assert_eq!(sol.status, Status::Completed);
+        sol
+    };
+    let on_grid = |sol: &Solution, t: f64| sol.trajectory.t.contains(&t);
+    let plain = run(&mut paper_ptc(), &o);
+    assert!(on_grid(&plain, 19.0) && on_grid(&plain, 20.0));
+    assert!(err_at(&plain, 19.0) < 1e-9, "{:e}", err_at(&plain, 19.0));
+    let listed = run(
+        &mut paper_ptc(),
+        &SimOptions {
+            extra_outputs: vec![20.0, 19.0, 19.0],
+            ..o.clone()
+        },
+    );
+    assert_eq!(plain, listed);
+    // state switching only: t0 + τ, also once switched (earlier); the ITC has none
+    let mut state = PrescribedTime::new(
+        TwoLinkPaper::default(),
+        paper_itc(),
+        FractionalPolynomial::paper_example(),
+        0.0,
+        Switching::state(1e-3),
+    )
+    .unwrap();
+    let s = run(&mut state, &o);
+    assert!(s.t_switch.unwrap() < 19.0);
+    assert!(on_grid(&s, 20.0) && !on_grid(&s, 19.0));
+    let itc = run(&mut paper_itc_ctrl(), &o);
+    assert!(!on_grid(&itc, 19.0) && !on_grid(&itc, 20.0));
+    assert_eq!(itc.trajectory.len() + 2, plain.trajectory.len());
+}

@@ -124,6 +124,9 @@ macro_rules! controller_plumbing {
             fn kinks(&self, out: &mut [f64; 2]) -> usize {
                 self.c.clock.kinks(out)
             }
+            fn output_instants(&self, out: &mut [f64; 2]) -> usize {
+                self.c.clock.output_instants(out)
+            }
             fn time_invariant_at(&self, t: f64) -> bool {
                 self.c.clock.time_invariant_at(t)
             }

@@ -152,6 +152,13 @@ pub trait Simulated: Controller {
         let _ = out;
         0
     }
+    /// The instants a simulation's output grid holds whatever its spacing, so that the state there
+    /// can be read off the trajectory: for a PTC `t0 + τ − ε` (with time switching) and `t0 + τ`,
+    /// in increasing order. Writes up to 2 and returns how many; the default is
+    /// [`Simulated::kinks`].
+    fn output_instants(&self, out: &mut [f64; 2]) -> usize {
+        self.kinks(out)
+    }
     /// `true` if, from `t` to the next kink, [`Simulated::torque_frozen`] does not depend on time
     /// (the gains are frozen, or there is no time scaling): then `∂u/∂t = 0` and a simulator can
     /// compute `∂F/∂t` exactly. The default, `false`, is always safe.
@@ -196,6 +203,9 @@ impl<C: Simulated + ?Sized> Simulated for Box<C> {
     }
     fn kinks(&self, out: &mut [f64; 2]) -> usize {
         (**self).kinks(out)
+    }
+    fn output_instants(&self, out: &mut [f64; 2]) -> usize {
+        (**self).output_instants(out)
     }
     fn time_invariant_at(&self, t: f64) -> bool {
         (**self).time_invariant_at(t)

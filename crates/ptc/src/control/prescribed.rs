@@ -179,6 +179,9 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Simulated for PrescribedTime<P, 
     fn kinks(&self, out: &mut [f64; 2]) -> usize {
         self.clock.kinks(out)
     }
+    fn output_instants(&self, out: &mut [f64; 2]) -> usize {
+        self.clock.output_instants(out)
+    }
     fn time_invariant_at(&self, t: f64) -> bool {
         self.clock.time_invariant_at(t)
     }

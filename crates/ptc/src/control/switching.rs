@@ -210,6 +210,22 @@ impl SwitchClock {
         self.t_s = None;
     }
 
+    /// The instants worth an output sample whatever the state: `t0 + τ − ε` if time switching,
+    /// and `t0 + τ`. Returns how many were written.
+    pub fn output_instants(&self, out: &mut [f64; 2]) -> usize {
+        match self.switching.epsilon {
+            Some(eps) => {
+                out[0] = self.t0 + self.tau - eps;
+                out[1] = self.t0 + self.tau;
+                2
+            }
+            None => {
+                out[0] = self.t0 + self.tau;
+                1
+            }
+        }
+    }
+
     /// Kinks of the law independent of the state: `t0 + τ − ε` if time switching, else `t0 + τ`
     /// (unless latched). Returns how many were written.
     pub fn kinks(&self, out: &mut [f64; 2]) -> usize {

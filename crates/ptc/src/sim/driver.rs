@@ -16,6 +16,10 @@ use crate::plant::EulerLagrange;
 
 /// Simulates the closed loop of a true plant, a controller and a disturbance from `[q0; q̇0]`.
 ///
+/// The output grid holds `t0, t0 + output_dt, ...`, `t_end`, the controller's own instants
+/// ([`Simulated::output_instants`]: `t0 + τ − ε` and `t0 + τ` for a PTC) and
+/// [`SimOptions::extra_outputs`].
+///
 /// Every kink of the controller (switching time) and of the disturbance (sample instants) is a step
 /// boundary; a state-switching event is located on the dense output to 1e-12 s and latched, and the
 /// integration restarts there. A failure (non-finite state or torque, step-size collapse, state beyond
@@ -148,7 +152,9 @@ where
         let (first, mut stepper) = make_stepper(opts.method, Integrator::Dopri5, dim, opts)?;
         stepper.reset(&mut sys, opts.t0, &y);
 
-        let grid = opts.output_grid();
+        let mut instants = [0.0; 2];
+        let k = sys.controller.output_instants(&mut instants);
+        let grid = opts.output_grid(&instants[..k]);
         let mut trajectory = Trajectory::new(n);
         trajectory.reserve(grid.len());
         let mut run = Self {

@@ -79,7 +79,9 @@ pub struct SimOptions {
     /// Keep every accepted step (for [`super::Solution::state_at`], dense output over the whole
     /// run).
     pub keep_steps: bool,
-    /// Extra output instants, merged into the grid (e.g. `t0 + τ − ε`, `t0 + τ`).
+    /// Extra output instants, merged into the grid. The controller's own instants
+    /// ([`crate::control::Simulated::output_instants`]: `t0 + τ − ε` and `t0 + τ` for a PTC) are
+    /// always on it; listing them here too changes nothing.
     pub extra_outputs: Vec<f64>,
 }
 
@@ -132,9 +134,12 @@ impl SimOptions {
         Ok(())
     }
 
-    /// The output instants: `t0, t0 + dt, ...`, `t_end` and the extra outputs inside
-    /// `[t0, t_end]`, sorted, without duplicates closer than 1e-12 s.
-    pub(crate) fn output_grid(&self) -> Vec<f64> {
+    /// The output instants: `t0, t0 + dt, ...`, `t_end`, then the controller's `instants` and the
+    /// extra outputs inside `[t0, t_end]`, sorted. An instant within `1e-9·max(1, |t|)` of one
+    /// already there replaces it, so merging the same instants twice changes nothing and an
+    /// extra output wins over a controller's instant one rounding error away.
+    #[must_use]
+    pub(crate) fn output_grid(&self, instants: &[f64]) -> Vec<f64> {
         let n_out = ((self.t_end - self.t0) / self.output_dt).floor() as usize;
         let mut g: Vec<f64> = (0..=n_out)
             .map(|k| self.t0 + k as f64 * self.output_dt)
@@ -142,8 +147,9 @@ impl SimOptions {
             .collect();
         let mut exact = vec![self.t_end];
         exact.extend(
-            self.extra_outputs
+            instants
                 .iter()
+                .chain(&self.extra_outputs)
                 .copied()
                 .filter(|&t| t >= self.t0 && t <= self.t_end),
         );
