@@ -156,3 +156,62 @@ impl From<StepError> for Failure {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The texts are those the simulator wrote as its reasons before the failures were typed
+    /// (the command line prints them and writes them into `summary.json`).
+    #[test]
+    fn texts_are_the_reasons_of_the_command_line() {
+        let (v, max) = (-1.0161966448346328e4, 1e4);
+        let f = Failure::state(0.15, StateComponent::of_index(3, 2), v, max);
+        assert!(matches!(f, Failure::MaxState { .. }));
+        assert_eq!(
+            f.to_string(),
+            format!("state dq2 = {v:e} is non-finite or beyond max_state = {max:e}")
+        );
+        let f = Failure::state(0.5, StateComponent::of_index(0, 2), f64::NAN, 1e8);
+        assert!(matches!(
+            f,
+            Failure::NonFiniteState {
+                component: StateComponent::Position(0),
+                ..
+            }
+        ));
+        assert_eq!(
+            f.to_string(),
+            "state q1 = NaN is non-finite or beyond max_state = 1e8"
+        );
+        assert_eq!(f.t(), 0.5);
+        let f = Failure::NonFiniteTorque { t: 2.0, joint: 1 };
+        assert_eq!(f.to_string(), "torque u2 is non-finite");
+        assert_eq!(
+            Failure::SingularMass { t: 1.0 }.to_string(),
+            "the plant's inertia matrix M(q) is not positive definite"
+        );
+        for (e, text) in [
+            (
+                StepError::StepSizeTooSmall { t: 1.5, h: 3e-15 },
+                "step size collapsed to 3e-15 s at t = 1.5 s",
+            ),
+            (
+                StepError::NonFinite { t: 0.25 },
+                "non-finite state derivative at t = 0.25 s",
+            ),
+            (
+                StepError::Singular { t: 4.0 },
+                "singular iteration matrix at t = 4 s",
+            ),
+        ] {
+            let f = Failure::from(e.clone());
+            assert_eq!(f.to_string(), e.to_string());
+            assert_eq!(f.to_string(), text);
+        }
+        assert_eq!(
+            Failure::from(StepError::StepSizeTooSmall { t: 1.5, h: 3e-15 }),
+            Failure::StepCollapse { t: 1.5, h: 3e-15 }
+        );
+    }
+}
