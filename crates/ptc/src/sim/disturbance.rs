@@ -221,11 +221,13 @@ impl PiecewiseLinear {
     }
 
     /// Sample times.
+    #[must_use]
     pub fn times(&self) -> &[f64] {
         &self.t
     }
 
     /// Sample values, row-major.
+    #[must_use]
     pub fn values(&self) -> &[f64] {
         &self.d
     }

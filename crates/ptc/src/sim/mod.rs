@@ -23,6 +23,7 @@ mod options;
 mod problem;
 mod solution;
 
+pub use disturbance::NoDisturbance;
 pub use driver::simulate;
 pub use failure::{Failure, StateComponent};
 pub use monte_carlo::{monte_carlo, run_seed};

@@ -4,6 +4,7 @@ use rayon::prelude::*;
 
 /// The seed of run `index` of a study seeded with `seed` (SplitMix64 of both), so that each run's
 /// randomness depends only on the study's seed and the run's index.
+#[must_use]
 pub fn run_seed(seed: u64, index: u64) -> u64 {
     let mut z = seed
         ^ index
@@ -16,6 +17,7 @@ pub fn run_seed(seed: u64, index: u64) -> u64 {
 
 /// Runs `run(index, seed_of_index)` for `index in 0..runs` in parallel on the current rayon pool
 /// and returns the results in index order. `progress` is called once per finished run.
+#[must_use]
 pub fn monte_carlo<T, F, G>(runs: usize, seed: u64, run: F, progress: G) -> Vec<T>
 where
     T: Send,

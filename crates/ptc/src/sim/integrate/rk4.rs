@@ -78,6 +78,7 @@ impl Rk4 {
     }
 
     /// The nominal step size (s).
+    #[must_use]
     pub fn step_size(&self) -> f64 {
         self.h
     }
