@@ -1,7 +1,7 @@
 //! A user-defined pendulum with only the four required `EulerLagrange` methods, from 1 rad to 0 by
 //! a PD + g ITC (eq. 36) and by its PTC (eq. 19, K1 map of eq. 29, τ = 2 s, ε = 0.2 s, eq. 26p).
 use nalgebra::DMatrix;
-use ptc::control::{Controller, ItcController, PdGravity, PrescribedTime, Switching};
+use ptc::control::{ItcController, PdGravity, PrescribedTime, Simulated, Switching};
 use ptc::{mapping::FractionalPolynomial, plant::EulerLagrange, sim::*};
 
 /// 1 kg on a massless 1 m rod; `q` (rad) is the angle from hanging straight down.
@@ -14,7 +14,7 @@ impl EulerLagrange for Pendulum {
     fn gravity(&mut self, q: &[f64], g: &mut [f64]) { g[0] = 9.81 * q[0].sin() }
 }
 /// `|q(τ)|` (rad) from `q = 1 rad`, `q̇ = 0` under `c`: the last sample of a run to `t = τ = 2 s`.
-pub fn error_at_tau(c: &mut dyn Controller) -> ptc::Result<f64> {
+pub fn error_at_tau(c: &mut dyn Simulated) -> ptc::Result<f64> {
     let opts = SimOptions {
         t_end: 2.0,
         ..Default::default()

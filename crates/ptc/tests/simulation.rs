@@ -13,11 +13,11 @@ const GOAL: [f64; 2] = [90.0 * DEG, 0.0];
 mod common;
 use common::paper_itc;
 
-fn paper_ptc() -> impl Controller {
+fn paper_ptc() -> impl Simulated {
     common::paper_ptc(Switching::time(1.0))
 }
 
-fn paper_itc_ctrl() -> impl Controller {
+fn paper_itc_ctrl() -> impl Simulated {
     ItcController::new(TwoLinkPaper::default(), paper_itc()).unwrap()
 }
 
@@ -41,7 +41,7 @@ fn opts(t_end: f64) -> SimOptions {
 
 /// Theorem 1 / Theorem 3: before switching, `q_PTC(t) = q_ITC(κ(t))` and
 /// `q̇_PTC(t) = κ̇(t) q̇_ITC(κ(t))`.
-fn check_retiming<C1: Controller, C2: Controller, P: EulerLagrange>(
+fn check_retiming<C1: Simulated, C2: Simulated, P: EulerLagrange>(
     plant: &mut P,
     mut itc: C1,
     mut ptc: C2,
@@ -358,11 +358,11 @@ impl Controller for Bad {
             }
         }
     }
+}
+
+impl Simulated for Bad {
     fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.torque(t, q, qd, out)
-    }
-    fn status(&self) -> ControllerStatus {
-        ControllerStatus::default()
     }
 }
 
@@ -384,8 +384,10 @@ fn blow_up_stops_with_when_and_why_and_keeps_the_trajectory() {
     )
     .unwrap();
     match &sol.status {
-        Status::Failed { t, reason } => {
+        Status::Failed(reason) => {
+            let t = &reason.t();
             assert!(*t > 0.0 && *t < 50.0);
+            let reason = reason.to_string();
             assert!(
                 reason.contains("max_state") || reason.contains("non-finite"),
                 "{reason}"
@@ -410,9 +412,10 @@ fn blow_up_stops_with_when_and_why_and_keeps_the_trajectory() {
     )
     .unwrap();
     match &sol.status {
-        Status::Failed { t, reason } => {
-            assert!((*t - 1.0).abs() < 0.1, "t = {t}");
-            assert!(reason.contains("non-finite"), "{reason}");
+        Status::Failed(reason) => {
+            let t = reason.t();
+            assert!((t - 1.0).abs() < 0.1, "t = {t}");
+            assert!(reason.to_string().contains("non-finite"), "{reason}");
             assert!(sol.trajectory.t.last().unwrap() >= &0.99);
         }
         s => panic!("expected a failure, got {s:?}"),
@@ -628,8 +631,11 @@ fn auto_after_switching_is_accurate_and_takes_one_step_per_disturbance_sample() 
     );
     assert!(dq < 1e-9 && dv < 1e-8, "auto: |Δq| {dq:e}, |Δq̇| {dv:e}");
     assert!(auto.stats.matrix_functions > 0, "exprb32 was not used");
-    assert_eq!(auto.integrators, vec![(0.0, "dopri5"), (19.0, "exprb32")]);
-    assert_eq!(dopri.integrators, vec![(0.0, "dopri5")]);
+    assert_eq!(
+        auto.integrators,
+        vec![(0.0, Integrator::Dopri5), (19.0, Integrator::Exprb32)]
+    );
+    assert_eq!(dopri.integrators, vec![(0.0, Integrator::Dopri5)]);
     // 1900 samples before switching, 3100 after: Dormand–Prince alone needs ~36 000 steps.
     assert!(
         auto.stats.steps * 3 < dopri.stats.steps,
@@ -667,7 +673,9 @@ fn auto_hands_a_smooth_fast_disturbance_over_to_another_method() {
     );
     assert!(auto.stats.rhs_evaluations * 4 < exprb.stats.rhs_evaluations);
     assert!(
-        auto.integrators.iter().any(|&(_, m)| m == "rodas4"),
+        auto.integrators
+            .iter()
+            .any(|&(_, m)| m == Integrator::Rodas4),
         "{:?}",
         auto.integrators
     );
@@ -735,4 +743,55 @@ fn closed_loop_time_derivative_is_exact_once_the_gains_are_frozen() {
     }
     assert_eq!(v[0], 0.0);
     assert!(v[2] != 0.0);
+}
+
+/// The controller's own instants (`t0 + τ − ε`, `t0 + τ`) are on the output grid without
+/// `extra_outputs`; listing them there too gives the same run.
+#[test]
+fn controller_instants_are_on_the_output_grid_without_extra_outputs() {
+    let o = SimOptions {
+        t_end: 25.0,
+        output_dt: 0.3,
+        ..Default::default()
+    };
+    let run = |c: &mut dyn Simulated, o: &SimOptions| {
+        let sol = simulate(
+            &mut TwoLinkPaper::default(),
+            c,
+            &NoDisturbance { n: 2 },
+            &[0.0, 0.0],
+            &[0.0, 0.0],
+            o,
+        )
+        .unwrap();
+        assert_eq!(sol.status, Status::Completed);
+        sol
+    };
+    let on_grid = |sol: &Solution, t: f64| sol.trajectory.t.contains(&t);
+    let plain = run(&mut paper_ptc(), &o);
+    assert!(on_grid(&plain, 19.0) && on_grid(&plain, 20.0));
+    assert!(err_at(&plain, 19.0) < 1e-9, "{:e}", err_at(&plain, 19.0));
+    let listed = run(
+        &mut paper_ptc(),
+        &SimOptions {
+            extra_outputs: vec![20.0, 19.0, 19.0],
+            ..o.clone()
+        },
+    );
+    assert_eq!(plain, listed);
+    // state switching only: t0 + τ, also once switched (earlier); the ITC has none
+    let mut state = PrescribedTime::new(
+        TwoLinkPaper::default(),
+        paper_itc(),
+        FractionalPolynomial::paper_example(),
+        0.0,
+        Switching::state(1e-3),
+    )
+    .unwrap();
+    let s = run(&mut state, &o);
+    assert!(s.t_switch.unwrap() < 19.0);
+    assert!(on_grid(&s, 20.0) && !on_grid(&s, 19.0));
+    let itc = run(&mut paper_itc_ctrl(), &o);
+    assert!(!on_grid(&itc, 19.0) && !on_grid(&itc, 20.0));
+    assert_eq!(itc.trajectory.len() + 2, plain.trajectory.len());
 }

@@ -207,7 +207,7 @@ impl SwitchClock {
         self.t_s = Some(ts);
     }
 
-    /// The switching time in effect at `t` (see [`crate::control::Controller::switch_time`]).
+    /// The switching time in effect at `t` (see [`crate::control::Simulated::switch_time`]).
     #[must_use]
     pub fn switch_time(&self, t: f64) -> Option<f64> {
         match (self.t_s, self.phase(t)) {
@@ -221,6 +221,22 @@ impl SwitchClock {
     /// Clears the latch.
     pub fn reset(&mut self) {
         self.t_s = None;
+    }
+
+    /// The instants worth an output sample whatever the state: `t0 + τ − ε` if time switching,
+    /// and `t0 + τ`. Returns how many were written.
+    pub fn output_instants(&self, out: &mut [f64; 2]) -> usize {
+        match self.switching.epsilon {
+            Some(eps) => {
+                out[0] = self.t0 + self.tau - eps;
+                out[1] = self.t0 + self.tau;
+                2
+            }
+            None => {
+                out[0] = self.t0 + self.tau;
+                1
+            }
+        }
     }
 
     /// Kinks of the law independent of the state: `t0 + τ − ε` if time switching, else `t0 + τ`

@@ -1,10 +1,10 @@
 //! The nominal ITC response, simulated once and evaluated for the design tools.
 
-use crate::control::{Controller, ControllerStatus, Itc};
+use crate::control::{Controller, Itc, Simulated};
 use crate::error::{check_all_finite, Error, Result};
 use crate::plant::{EulerLagrange, ForwardDynamics};
 use crate::sim::disturbance::NoDisturbance;
-use crate::sim::{simulate, Method, SimOptions, Status};
+use crate::sim::{simulate, Failure, Method, SimOptions, Status};
 use nalgebra::DMatrix;
 
 /// The closed loop of the nominal model under an ITC `u = f(q̇, q)` (eq. 1 with `u = f`),
@@ -161,17 +161,14 @@ impl<P: EulerLagrange, F: Itc<P> + ?Sized> Controller for BorrowedItc<'_, P, F> 
     fn torque(&mut self, _t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.itc.torque(&mut self.model, q, qd, out);
     }
+}
+
+impl<P: EulerLagrange, F: Itc<P> + ?Sized> Simulated for BorrowedItc<'_, P, F> {
     fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.torque(t, q, qd, out);
     }
     fn time_invariant_at(&self, _t: f64) -> bool {
         true
-    }
-    fn status(&self) -> ControllerStatus {
-        ControllerStatus {
-            kappa_dot: 1.0,
-            ..Default::default()
-        }
     }
 }
 
@@ -235,10 +232,10 @@ where
         itc,
     };
     let sol = simulate(&mut plant, &mut ctrl, &NoDisturbance { n }, q0, qd0, &opts)?;
-    if let Status::Failed { t, reason } = &sol.status {
+    if let Status::Failed(failure) = sol.status {
         return Err(Error::Simulation {
-            t: *t,
-            reason: format!("nominal ITC run: {reason}"),
+            context: Some("nominal ITC run".into()),
+            failure,
         });
     }
     let tr = sol.trajectory;
@@ -256,8 +253,8 @@ where
         let r = k * n..(k + 1) * n;
         if !fd.acceleration(&mut plant, q, qd, f, &mut qdd[r.clone()]) {
             return Err(Error::Simulation {
-                t: tr.t[k],
-                reason: "nominal ITC run: inertia matrix not positive definite".into(),
+                context: Some("nominal ITC run".into()),
+                failure: Failure::SingularMass { t: tr.t[k] },
             });
         }
         plant.gravity(q, &mut g[r.clone()]);

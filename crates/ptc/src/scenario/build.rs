@@ -2,8 +2,8 @@
 
 use super::schema::*;
 use crate::control::{
-    link_by_name, ComputedTorque, Controller, Itc, ItcController, JointLimit, JointLimits,
-    LinkSegment, Obstacle, ObstacleAvoidance, PdGravity, PrescribedTime, Switching,
+    link_by_name, ComputedTorque, Itc, ItcController, JointLimit, JointLimits, LinkSegment,
+    Obstacle, ObstacleAvoidance, PdGravity, PrescribedTime, Simulated, Switching,
 };
 use crate::error::{Error, Result};
 use crate::mapping::{Scaled, TimeScale};
@@ -273,7 +273,8 @@ impl BuiltScenario {
     pub fn t_epsilon(&self) -> Option<f64> {
         self.switching.epsilon.map(|e| self.t_tau() - e)
     }
-    /// The simulation options (with `t0 + τ − ε` and `t0 + τ` among the output instants).
+    /// The simulation options. `t0 + τ − ε` and `t0 + τ` are among the output instants of every
+    /// case, the ITC's too (a PTC adds them itself), so that both are compared at the same instants.
     #[must_use]
     pub fn sim_options(&self) -> &SimOptions {
         &self.options
@@ -325,7 +326,7 @@ impl BuiltScenario {
     }
 
     /// The ITC or the PTC, as a trait object.
-    pub fn controller(&self, kind: ControllerKind) -> Result<Box<dyn Controller>> {
+    pub fn controller(&self, kind: ControllerKind) -> Result<Box<dyn Simulated>> {
         Ok(match kind {
             ControllerKind::Itc => Box::new(self.itc_controller()?),
             ControllerKind::Ptc => Box::new(self.ptc_controller()?),

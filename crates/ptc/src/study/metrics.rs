@@ -214,13 +214,13 @@ impl Summary {
                     integrators: s
                         .integrators
                         .iter()
-                        .map(|&(from, method)| IntegratorUse { from, method })
+                        .map(|&(from, method)| IntegratorUse {
+                            from,
+                            method: method.name(),
+                        })
                         .collect(),
                     wall_seconds: c.wall_seconds,
-                    status: match &s.status {
-                        Status::Completed => "completed".into(),
-                        Status::Failed { t, reason } => format!("failed at t = {t} s: {reason}"),
-                    },
+                    status: s.status.to_string(),
                     csv: None,
                 }
             })

@@ -75,13 +75,14 @@ impl CaseRun {
     pub fn failure(&self) -> Option<String> {
         match &self.solution.status {
             Status::Completed => None,
-            Status::Failed { t, reason } => Some(format!(
-                "{}{}: simulation stopped at t = {t} s: {reason}",
+            Status::Failed(failure) => Some(format!(
+                "{}{}: simulation stopped at t = {} s: {failure}",
                 self.case.name(),
                 self.case
                     .seed
                     .map(|s| format!(" (seed {s})"))
-                    .unwrap_or_default()
+                    .unwrap_or_default(),
+                failure.t()
             )),
         }
     }
