@@ -2,11 +2,10 @@
 //! it): design tools that work on a scenario's nominal model and ITC.
 
 use crate::files;
-use crate::plot::{self, Color, Figure, Marker, Panel, Series, SeriesStyle};
 use anyhow::{Context, Result};
 use ptc::design::{assess, design_ptc, Assessment, DesignOptions, DesignReport, DESIGN_TOLERANCES};
 use ptc::scenario::{BuiltScenario, Scenario};
-use ptc::sim::{simulate, Solution, Status};
+use ptc::sim::{simulate, Status};
 use ptc::study::peak_torque_split;
 use serde::Serialize;
 use std::io::Write;
@@ -177,88 +176,6 @@ fn write_predicted_csv(path: &Path, a: &Assessment) -> Result<()> {
     })
 }
 
-fn assess_figure(built: &BuiltScenario, a: &Assessment, sol: &Solution) -> Figure {
-    let sc = built.spec();
-    let n = a.n.min(4);
-    let tr = &sol.trajectory;
-    let deg = 180.0 / std::f64::consts::PI;
-    let pred =
-        SeriesStyle::dashed(Color::DARK_RED, 3).labelled("predicted from the ITC (Theorem 3)");
-    let simst = SeriesStyle::solid(Color::DARK_BLUE, 2).labelled("simulated PTC");
-    let bound =
-        SeriesStyle::dashed(Color::GRAY, 2).labelled("± torque bound (Remark after Theorem 3)");
-    let mut vlines = vec![Marker {
-        at: sc.ptc_t0() + sc.ptc.tau,
-        label: "τ".into(),
-        style: SeriesStyle::dashed(Color::BLACK, 1)
-            .labelled(format!("t0 + τ = {} s", sc.ptc_t0() + sc.ptc.tau)),
-    }];
-    if let Some(ts) = a.t_switch {
-        vlines.push(Marker {
-            at: ts,
-            label: "tₛ".into(),
-            style: SeriesStyle::dashed(Color::DARK_GREEN, 1)
-                .labelled(format!("predicted switch tₛ = {ts:.4} s")),
-        });
-    }
-    let col = |v: &[f64], nn: usize, i: usize, f: f64| -> Vec<f64> {
-        v.chunks(nn).map(|r| r[i] * f).collect()
-    };
-    let mut panels = Vec::new();
-    for (name, unit, f, pv, sv) in [
-        ("q", "deg", deg, &a.q, &tr.q),
-        ("dq/dt", "deg/s", deg, &a.qd, &tr.qd),
-        ("u", "N·m", 1.0, &a.u, &tr.u),
-    ] {
-        for i in 0..n {
-            let mut series = vec![
-                Series {
-                    t: tr.t.clone(),
-                    y: col(sv, tr.n, i, f),
-                    style: simst.clone(),
-                },
-                Series {
-                    t: a.s.clone(),
-                    y: col(pv, a.n, i, f),
-                    style: pred.clone(),
-                },
-            ];
-            if name == "u" {
-                series.push(Series {
-                    t: a.s.clone(),
-                    y: a.u_bound.clone(),
-                    style: bound.clone(),
-                });
-                series.push(Series {
-                    t: a.s.clone(),
-                    y: a.u_bound.iter().map(|b| -b).collect(),
-                    style: bound.clone(),
-                });
-            }
-            panels.push(Panel {
-                title: format!("{name} joint {}", i + 1),
-                x_label: "t [s]".into(),
-                y_label: format!("{name}{} [{unit}]", i + 1),
-                series,
-                vlines: vlines.clone(),
-                ..Panel::default()
-            });
-        }
-    }
-    let mut fig = Figure {
-        title: Some(format!(
-            "{}: PTC predicted from one ITC run vs simulated (nominal model)",
-            sc.name
-        )),
-        rows: 3,
-        cols: n,
-        panels,
-        ..Figure::default()
-    };
-    fig.collect_legend();
-    fig
-}
-
 /// `ptc assess`: simulates the nominal ITC once, predicts the PTC (Theorem 3) and its torque bound,
 /// simulates the PTC directly for comparison (on the nominal model, with the design tolerances),
 /// and writes `predicted-ptc.csv`, `simulated-ptc.csv`, `assess.json` and `assess.png`/`.svg`.
@@ -340,8 +257,8 @@ pub fn assess_cmd(built: &BuiltScenario, out: &Path) -> Result<AssessSummary> {
     write_predicted_csv(&out.join("predicted-ptc.csv"), &a)?;
     files::write_trajectory(&out.join("simulated-ptc.csv"), &sol.trajectory)?;
     files::write_json(&out.join("assess.json"), &summary)?;
-    plot::render(
-        &assess_figure(built, &a, &sol),
+    ptc_plot::render(
+        &ptc_plot::figures::assess(built, &a, &sol),
         &out.join("assess.png"),
         &out.join("assess.svg"),
     )?;

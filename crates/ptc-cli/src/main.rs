@@ -8,7 +8,6 @@ mod figures;
 mod files;
 mod model_cmd;
 mod obstacle_outputs;
-mod plot;
 mod run;
 
 use anyhow::{bail, Context, Result};

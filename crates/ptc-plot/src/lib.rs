@@ -1,5 +1,6 @@
-//! Figures: a small data model independent of the simulation library, and
-//! its rendering to PNG and SVG with plotters.
+//! Figures of prescribed-time control studies: a small data model, its rendering to PNG and SVG
+//! with plotters, and the figures of the `ptc` studies built from the library's results
+//! ([`figures`]).
 //!
 //! A [`Figure`] is a grid of [`Panel`]s, each holding [`Series`] (polylines),
 //! vertical/horizontal [`Marker`]s and, for x–y panels, [`CircleShape`]s
@@ -13,15 +14,16 @@
 //! the line; empty series are ignored; a lone point is drawn as a dot;
 //! everything is clipped to the panel's axis ranges.
 
+#![warn(missing_docs)]
+
 mod fig2;
+pub mod figures;
 pub mod font;
 pub mod geom;
 mod render;
 
 pub use fig2::{fig2, Fig2Case};
-pub use render::render;
-#[cfg(test)]
-pub use render::{render_rgb, render_svg};
+pub use render::{render, render_png, render_png_bytes, render_rgb, render_svg, render_svg_string};
 
 /// An sRGB colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -52,9 +52,31 @@ pub fn render_svg(fig: &Figure, path: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Renders `fig` as SVG text in memory (what [`render_svg`] writes).
+pub fn render_svg_string(fig: &Figure) -> anyhow::Result<String> {
+    font::ensure_registered()?;
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, size_of(fig)).into_drawing_area();
+        draw_figure(&root, fig)?;
+        root.present()?;
+    }
+    Ok(out)
+}
+
+/// Renders `fig` as a PNG file in memory (what [`render_png`] writes).
+pub fn render_png_bytes(fig: &Figure) -> anyhow::Result<Vec<u8>> {
+    use image::ImageEncoder;
+    let (rgb, (w, h)) = render_rgb(fig)?;
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut out)
+        .write_image(&rgb, w, h, image::ColorType::Rgb8)
+        .context("encoding PNG")?;
+    Ok(out)
+}
+
 /// Renders `fig` into memory: returns the RGB bytes (3 per pixel, row by
 /// row) and the `(width, height)` they cover.
-#[cfg_attr(not(test), allow(dead_code))] // drawing in memory: used by the tests
 pub fn render_rgb(fig: &Figure) -> anyhow::Result<(Vec<u8>, (u32, u32))> {
     font::ensure_registered()?;
     let (w, h) = size_of(fig);

@@ -4,7 +4,7 @@
 //! (no fontconfig, no freetype). plotters is built with its `ab_glyph`
 //! feature, which looks fonts up in a process-wide table filled by
 //! [`plotters::style::register_font`]; we put DejaVu Sans (bundled in
-//! `crates/ptc-cli/assets/`, see `LICENSE-DejaVu.txt` there) into that table
+//! `crates/ptc-plot/assets/`, see `LICENSE-DejaVu.txt` there) into that table
 //! under the family name [`FAMILY`] exactly once.
 
 use std::sync::OnceLock;
@@ -15,7 +15,7 @@ use plotters::style::FontStyle;
 pub const FAMILY: &str = "sans-serif";
 
 /// DejaVu Sans 2.37, embedded into the binary.
-static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static DEJAVU_SANS: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
 

@@ -239,6 +239,26 @@ fn in_memory_render_is_not_blank_and_has_text() {
 }
 
 #[test]
+fn in_memory_png_and_svg_equal_the_files() {
+    let fig = fig2(&synthetic_cases(19.0), 19.0, Some(18.0));
+    let dir = std::env::temp_dir().join(format!("ptc-plot-mem-{}", std::process::id()));
+    let (png, svg) = (dir.join("f.png"), dir.join("f.svg"));
+    render(&fig, &png, &svg).unwrap();
+    let bytes = render_png_bytes(&fig).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let (a, b) = (
+        image::load_from_memory(&bytes).unwrap().to_rgb8(),
+        image::open(&png).unwrap().to_rgb8(),
+    );
+    assert_eq!(a.dimensions(), b.dimensions());
+    assert_eq!(a.as_raw(), b.as_raw());
+    let text = render_svg_string(&fig).unwrap();
+    assert!(text.starts_with("<svg"));
+    assert_eq!(text, std::fs::read_to_string(&svg).unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn nan_inf_empty_and_single_points_do_not_panic() {
     let t = vec![0.0, 1.0, 2.0, 3.0, 4.0];
     let bad = Fig2Case {
