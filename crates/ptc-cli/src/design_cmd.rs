@@ -24,6 +24,69 @@ pub struct DesignArgs {
     pub out: Option<PathBuf>,
     /// Horizon of the ITC run on which Assumption 1 is checked (s); automatic if absent.
     pub itc_horizon: Option<f64>,
+    /// Control period (s) to design for: the sampled-loop analysis and its `ε`.
+    pub sample_period: Option<f64>,
+    /// Computational delay of the sampled loop (whole samples).
+    pub delay: usize,
+    /// Margin of the spectral radius after switching (`≤ 1 − margin`).
+    pub margin: f64,
+    /// Where to write the report as JSON.
+    pub json: Option<PathBuf>,
+}
+
+/// The machine-readable report of `ptc design --json`.
+#[derive(Serialize)]
+struct DesignJson<'a> {
+    scenario: &'a str,
+    tau: f64,
+    t0: f64,
+    branch: &'static str,
+    mapping: &'a ptc::mapping::MappingSpec,
+    mapping_text: String,
+    epsilon: f64,
+    epsilon_rule: &'a str,
+    sigma: Option<f64>,
+    t_switch: Option<f64>,
+    predicted_peak_torque: f64,
+    assumption1_holds: bool,
+    designed_scenario: String,
+    sampled: Option<SampledJson>,
+}
+
+#[derive(Serialize)]
+struct SampledJson {
+    period: f64,
+    delay: usize,
+    margin: f64,
+    spectral_radius_after_switch: f64,
+    max_spectral_radius_before_switch: f64,
+    stable: bool,
+    smallest_epsilon: Option<f64>,
+    largest_kappa_dot: Option<f64>,
+    unstable_below_epsilon: Option<f64>,
+    epsilon_used: f64,
+}
+
+fn print_sampled(a: &ptc::design::SampledAnalysis, what: &str) {
+    let f = |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{v:.6} s"));
+    println!(
+        "sampled {what}: T = {} s, delay {} samples: spectral radius {:.6} after the switch at t = {} s, \
+         at most {:.6} before it: {}",
+        a.period,
+        a.delay,
+        a.spectral_radius_after_switch,
+        a.t_switch,
+        a.max_spectral_radius_before_switch,
+        if a.stable { "stable" } else { "UNSTABLE" }
+    );
+    println!(
+        "        smallest ε with spectral radius ≤ 1 − {} = {}: {} (κ̇ at the switch {}); unstable for ε < {}",
+        a.margin,
+        1.0 - a.margin,
+        f(a.smallest_epsilon),
+        a.largest_kappa_dot.map_or("—".into(), |k| format!("{k:.3}")),
+        f(a.unstable_below_epsilon)
+    );
 }
 
 /// Algorithm 1's options from a scenario: `τ`, `t0`, and the command's limits.
@@ -55,7 +118,67 @@ pub fn design(built: &BuiltScenario, args: &DesignArgs) -> Result<PathBuf> {
     let sc = built.spec();
     let report = run_design(built, args)?;
     print!("{report}");
-    let designed = sc.with_designed_ptc(&report);
+    let mut designed = sc.with_designed_ptc(&report);
+    let mut sampled = None;
+    if let Some(period) = args.sample_period {
+        let before = designed
+            .build()
+            .context("the designed scenario does not build")?
+            .analyze_sampling(period, args.delay, args.margin)?;
+        print_sampled(&before, "check of the design");
+        let eps = match (before.smallest_epsilon, before.unstable_below_epsilon) {
+            (Some(e), _) => e.max(report.epsilon),
+            (None, Some(lim)) => {
+                println!(
+                    "warning: no ε gives a spectral radius ≤ {} at T = {period} s; ε = 1.1 × the stability limit",
+                    1.0 - args.margin
+                );
+                (1.1 * lim).max(report.epsilon)
+            }
+            (None, None) => anyhow::bail!(
+                "the PTC is unstable at the control period T = {period} s (delay {}) from t0 on: \
+                 no ε helps, the ITC itself is too fast for this period",
+                args.delay
+            ),
+        };
+        if eps >= designed.ptc.tau {
+            anyhow::bail!(
+                "at the control period T = {period} s the PTC needs ε = {eps} s ≥ τ = {} s: \
+                 choose a longer τ or a shorter period",
+                designed.ptc.tau
+            );
+        }
+        designed.ptc.switching.epsilon = Some(eps);
+        designed.description = format!("{}; ε for T = {period} s", designed.description);
+        designed.sampling = Some(ptc::scenario::SamplingSpec {
+            period,
+            delay: args.delay,
+            resolution: Vec::new(),
+            velocity: ptc::scenario::VelocitySpec::Measured,
+            filter: None,
+            position_noise: 0.0,
+            velocity_noise: 0.0,
+            jitter: 0.0,
+        });
+        let after = designed
+            .build()
+            .context("the designed scenario does not build")?
+            .analyze_sampling(period, args.delay, args.margin)?;
+        println!("sampled ε = {eps} s for the control period T = {period} s");
+        print_sampled(&after, "designed PTC");
+        sampled = Some(SampledJson {
+            period,
+            delay: args.delay,
+            margin: args.margin,
+            spectral_radius_after_switch: after.spectral_radius_after_switch,
+            max_spectral_radius_before_switch: after.max_spectral_radius_before_switch,
+            stable: after.stable,
+            smallest_epsilon: before.smallest_epsilon,
+            largest_kappa_dot: before.largest_kappa_dot,
+            unstable_below_epsilon: before.unstable_below_epsilon,
+            epsilon_used: eps,
+        });
+    }
     let text = designed.to_toml()?;
     let out = args
         .out
@@ -76,6 +199,33 @@ pub fn design(built: &BuiltScenario, args: &DesignArgs) -> Result<PathBuf> {
         .and_then(|s| s.build())
         .with_context(|| format!("the designed scenario {} does not load", out.display()))?;
     post_switch_check(&loaded, &report, args.torque_limit)?;
+    if let Some(path) = &args.json {
+        let j = DesignJson {
+            scenario: &sc.name,
+            tau: report.tau,
+            t0: report.t0,
+            branch: match report.branch {
+                ptc::design::Branch::Exponential => "exponential",
+                ptc::design::Branch::FamilySearch => "family-search",
+            },
+            mapping: &report.mapping,
+            mapping_text: report.mapping.to_string(),
+            epsilon: designed.ptc.switching.epsilon.unwrap_or(report.epsilon),
+            epsilon_rule: &report.epsilon_rule,
+            sigma: report.sigma,
+            t_switch: designed
+                .ptc
+                .switching
+                .epsilon
+                .map(|e| report.t0 + report.tau - e),
+            predicted_peak_torque: report.peak_torque().value,
+            assumption1_holds: report.assumption.holds,
+            designed_scenario: out.display().to_string(),
+            sampled,
+        };
+        files::write_json(path, &j)?;
+        println!("report written to {}", path.display());
+    }
     println!("designed scenario written to {}", out.display());
     Ok(out)
 }

@@ -99,6 +99,20 @@ enum Command {
         /// linearisation's slowest eigenvalue).
         #[arg(long)]
         itc_horizon: Option<f64>,
+        /// Control period T (s) of the sampled loop the PTC will run in: prints the spectral
+        /// radius of the zero-order-hold closed loop after the switch and along the gain schedule,
+        /// and designs ε for it (the designed scenario gets a [sampling] section).
+        #[arg(long)]
+        sample_period: Option<f64>,
+        /// Computational delay of the sampled loop, in whole samples (with --sample-period).
+        #[arg(long, default_value_t = 0)]
+        delay: usize,
+        /// Margin: ε keeps the spectral radius after the switch at or below 1 − margin.
+        #[arg(long, default_value_t = 0.02)]
+        margin: f64,
+        /// Write the report as JSON to this file (with "sampled" when --sample-period is given).
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
     /// Predict the PTC of a scenario from one simulation of its nominal ITC (Theorem 3) with the
     /// torque bound of the Remark after Theorem 3, and compare with a direct PTC simulation:
@@ -224,6 +238,10 @@ fn real_main() -> Result<std::process::ExitCode> {
             accuracy,
             out,
             itc_horizon,
+            sample_period,
+            delay,
+            margin,
+            json,
         } => {
             let (sc, origin) = load_scenario(Some(&scenario))?;
             design_cmd::design(
@@ -234,6 +252,10 @@ fn real_main() -> Result<std::process::ExitCode> {
                     accuracy,
                     out,
                     itc_horizon,
+                    sample_period,
+                    delay,
+                    margin,
+                    json,
                 },
             )?;
             Ok(std::process::ExitCode::SUCCESS)

@@ -258,3 +258,61 @@ fn design_fails_when_no_candidate_satisfies_assumption1_on_the_horizon() {
     assert!(err.contains("‖q̇‖ =") && err.contains("ratio"), "{err}");
     assert!(!dir.join("d.toml").exists());
 }
+
+/// `--sample-period`: the paper's design (κ̇(τ − ε) = 400) is unstable at 1 kHz; the design
+/// moves ε to the margin, writes the JSON report and a scenario with `[sampling]` whose sampled
+/// run converges.
+#[test]
+fn design_for_a_control_period_writes_the_sampled_report_and_a_stable_scenario() {
+    let dir = tmp("sampled");
+    let (file, json) = (dir.join("designed.toml"), dir.join("report.json"));
+    let out = ptc()
+        .args(["design", "paper-fig2", "--sample-period", "0.001", "--out"])
+        .arg(&file)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("UNSTABLE"), "{stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let s = &v["sampled"];
+    assert_eq!(s["period"], 0.001);
+    assert_eq!(s["delay"], 0);
+    assert_eq!(s["stable"], true);
+    let eps = s["epsilon_used"].as_f64().unwrap();
+    assert!(eps > s["unstable_below_epsilon"].as_f64().unwrap());
+    assert!(s["spectral_radius_after_switch"].as_f64().unwrap() <= 0.98 + 1e-9);
+    assert!(s["max_spectral_radius_before_switch"].as_f64().unwrap() < 1.0);
+    assert_eq!(v["epsilon"].as_f64(), Some(eps));
+    let t: toml::Value = toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    assert_eq!(t["sampling"]["period"].as_float(), Some(0.001));
+    assert_eq!(t["ptc"]["switching"]["epsilon"].as_float(), Some(eps));
+    let run = ptc()
+        .args(["run", "--runs", "1", "--quiet", "--out"])
+        .arg(dir.join("run"))
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let sum: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run/summary.json")).unwrap())
+            .unwrap();
+    let ptc = sum["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "ptc-nominal")
+        .unwrap();
+    assert!(ptc["error_at_end"].as_f64().unwrap() < 1e-8, "{ptc}");
+}

@@ -364,3 +364,23 @@ fn runs_that_are_not_drawn_record_only_what_the_summary_needs() {
         }
     }
 }
+
+#[test]
+fn the_error_at_switch_is_taken_at_each_case_s_own_latched_switch() {
+    // state switching latches before the scheduled t0 + τ − ε
+    let mut sc = builtin("textbook-fl");
+    sc.ptc.switching.sigma = Some(1e-3);
+    sc.monte_carlo.runs = 1;
+    let r = sc.build().unwrap().run().unwrap();
+    let scheduled = r.summary.t_switch.unwrap();
+    let ptc = r.summary.case("ptc-nominal").unwrap();
+    let ts = ptc.t_switch.unwrap();
+    assert!(ts < scheduled - 1e-3, "{ts} vs {scheduled}");
+    // ‖[q − q_d; q̇]‖ = σ at the latch, so ‖q − q_d‖ ≤ σ there (up to the output's interpolation)
+    let e = ptc.error_at_switch.unwrap();
+    assert!(e <= 1.05e-3, "{e}");
+    let run = r.case("ptc-nominal").unwrap();
+    let at_scheduled =
+        ptc::study::error_at(&run.solution.trajectory, &sc.itc.goal, scheduled).unwrap();
+    assert!((e - at_scheduled).abs() > 1e-6, "{e} {at_scheduled}");
+}

@@ -21,6 +21,7 @@ mod exponential_design;
 mod linearize;
 mod lyapunov;
 mod response;
+mod sampled;
 
 pub use algorithm::{
     design_ptc, family_candidates, Branch, CandidateReport, Design, DesignOptions, DesignReport,
@@ -38,3 +39,7 @@ pub use exponential_design::{AlphaRule, ExponentialDesign};
 pub use linearize::{linearize_itc, Linearization, LinearizationMethod};
 pub use lyapunov::{check_hurwitz, eigenvalues, norm2, solve_lyapunov, spectral_abscissa, Godunov};
 pub use response::{simulate_itc, ItcResponse, DESIGN_TOLERANCES};
+pub use sampled::{
+    analyze_sampling, controller_gain, linearize_plant, sampled_closed_loop, spectral_radius,
+    zoh_discretize, SampledAnalysis, SampledPoint,
+};

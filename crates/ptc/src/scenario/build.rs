@@ -14,7 +14,7 @@ use crate::plant::{
 use crate::sim::disturbance::{
     self, Constant, Disturbance, NoDisturbance, NoiseModel, PiecewiseLinear, Sinusoid,
 };
-use crate::sim::{integrate::Tolerances, Method, SimOptions};
+use crate::sim::{integrate::Tolerances, Method, Sampling, SimOptions, VelocitySource};
 use nalgebra::{DMatrix, Vector3};
 use std::path::Path;
 
@@ -170,6 +170,21 @@ impl BuiltScenario {
             sigma: spec.ptc.switching.sigma,
         };
         let options = sim_options(&spec).within("simulation")?;
+        if let Some(sp) = &spec.sampling {
+            sampling_of(sp, 0).validate(n)?;
+            if spec.cases.controllers.contains(&ControllerKind::Ptc)
+                && spec.ptc.switching.epsilon.is_none()
+            {
+                // without a time switch the gains grow without bound before τ
+                if spec.simulation.t_end > spec.ptc_t0() + spec.ptc.tau {
+                    return Err(Error::param(
+                        "ptc.switching.epsilon",
+                        "unset",
+                        "set with [sampling]: a sampled PTC needs its gains frozen before τ",
+                    ));
+                }
+            }
+        }
         let disturbance = build_disturbance(&spec, n).within("disturbance")?;
         let end_effector = if spec.itc.obstacles.is_empty() {
             None
@@ -325,6 +340,60 @@ impl BuiltScenario {
         .within("ptc")
     }
 
+    /// The PTC of the scenario with another switching rule (e.g. a later switch, to follow the
+    /// gain schedule further).
+    pub fn ptc_controller_with(
+        &self,
+        switching: Switching,
+    ) -> Result<PrescribedTime<AnyPlant, ScenarioItc, Box<dyn TimeScale>>> {
+        PrescribedTime::new(
+            self.nominal.clone(),
+            self.itc.clone(),
+            self.kappa()?,
+            self.ptc_t0(),
+            switching,
+        )
+        .within("ptc")
+    }
+
+    /// The scenario's PTC in a sampled loop of period `period` with `delay` samples of delay:
+    /// the spectral radius after its switch and along its gain schedule, the verdict, and the
+    /// smallest `ε` with a spectral radius `≤ 1 − margin` (see
+    /// [`crate::design::analyze_sampling`]). Needs time switching (`ptc.switching.epsilon`).
+    pub fn analyze_sampling(
+        &self,
+        period: f64,
+        delay: usize,
+        margin: f64,
+    ) -> Result<crate::design::SampledAnalysis> {
+        let tau = self.spec.ptc.tau;
+        let epsilon = self.switching.epsilon.ok_or_else(|| {
+            Error::param(
+                "ptc.switching.epsilon",
+                "unset",
+                "set: the sampled-loop analysis needs the time switch t0 + τ − ε",
+            )
+        })?;
+        let kappa = self.kappa()?;
+        let mut schedule = self.ptc_controller_with(Switching {
+            epsilon: Some(1e-9 * tau),
+            sigma: None,
+        })?;
+        let mut plant = self.plant.clone();
+        crate::design::analyze_sampling(
+            &mut plant,
+            &mut schedule,
+            |t| kappa.kappa_dot(t),
+            self.goal(),
+            self.ptc_t0(),
+            tau,
+            epsilon,
+            period,
+            delay,
+            margin,
+        )
+    }
+
     /// The ITC or the PTC, as a trait object.
     pub fn controller(&self, kind: ControllerKind) -> Result<Box<dyn Simulated>> {
         Ok(match kind {
@@ -354,6 +423,13 @@ impl BuiltScenario {
         })
     }
 
+    /// The sampled loop of the run with seed `seed` (its noise and jitter draw from it), if the
+    /// scenario has a `[sampling]` section.
+    #[must_use]
+    pub fn sampling(&self, seed: u64) -> Option<Sampling> {
+        self.spec.sampling.as_ref().map(|s| sampling_of(s, seed))
+    }
+
     /// No disturbance (the nominal cases).
     #[must_use]
     pub fn no_disturbance(&self) -> NoDisturbance {
@@ -364,6 +440,23 @@ impl BuiltScenario {
     /// rayon pool (see [`crate::study::run`]).
     pub fn run(&self) -> Result<crate::study::StudyResult> {
         crate::study::run(self, &crate::study::StudyOptions::default())
+    }
+}
+
+/// The library's sampled loop for a scenario's `[sampling]`.
+fn sampling_of(s: &SamplingSpec, seed: u64) -> Sampling {
+    Sampling {
+        period: s.period,
+        delay: s.delay,
+        resolution: s.resolution.clone(),
+        velocity: match s.velocity {
+            VelocitySpec::Measured => VelocitySource::Measured,
+            VelocitySpec::Difference => VelocitySource::BackwardDifference { filter: s.filter },
+        },
+        position_noise: s.position_noise,
+        velocity_noise: s.velocity_noise,
+        jitter: s.jitter,
+        seed,
     }
 }
 

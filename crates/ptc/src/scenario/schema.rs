@@ -43,6 +43,9 @@ pub struct Scenario {
     /// What to write.
     #[serde(default)]
     pub output: OutputSpec,
+    /// The controller in a sampled loop (zero-order hold); absent: continuous in time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampling: Option<SamplingSpec>,
     /// Directory that relative file paths in the scenario are resolved against (not a field).
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -417,6 +420,47 @@ fn default_seed() -> u64 {
 }
 fn default_fig_runs() -> usize {
     20
+}
+
+/// A sampled control loop (see [`crate::sim::Sampling`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SamplingSpec {
+    /// Sample period `T` (s).
+    pub period: f64,
+    /// Computational delay, in whole samples.
+    #[serde(default)]
+    pub delay: usize,
+    /// Encoder resolution of `q` (rad or m): one value for every joint, or one per joint;
+    /// absent: no quantisation.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub resolution: Vec<f64>,
+    /// `measured` (default) or `difference` (backward difference of the measured positions).
+    #[serde(default)]
+    pub velocity: VelocitySpec,
+    /// Time constant (s) of the first-order filter of the `difference` velocity; absent: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter: Option<f64>,
+    /// Standard deviation of the position measurement noise (rad or m).
+    #[serde(default)]
+    pub position_noise: f64,
+    /// Standard deviation of the velocity measurement noise (rad/s), `measured` velocity only.
+    #[serde(default)]
+    pub velocity_noise: f64,
+    /// Timing jitter: each sample instant moves by up to this much (s), `< period/2`.
+    #[serde(default)]
+    pub jitter: f64,
+}
+
+/// How the sampled controller obtains the velocities.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum VelocitySpec {
+    /// Measured.
+    #[default]
+    Measured,
+    /// The backward difference of the measured positions.
+    Difference,
 }
 
 /// Outputs.

@@ -10,6 +10,8 @@
 //!   outputs and checks the state; `auto.rs`: how [`Method::Auto`] selects the integrator;
 //! - `solution.rs`: the sampled [`Trajectory`], the dense [`StepHistory`], statistics and the
 //!   [`Status`] ([`Solution`]); `failure.rs`: why a run stopped early ([`Failure`]);
+//! - `sampled.rs`: [`simulate_sampled`], the controller in a sampled loop (zero-order hold,
+//!   delay, quantisation, velocity estimation, noise, jitter: [`Sampling`]);
 //! - [`integrate`]: the integrators; [`disturbance`]: disturbance torques; Monte Carlo studies
 //!   ([`monte_carlo`]).
 
@@ -21,6 +23,7 @@ pub mod integrate;
 mod monte_carlo;
 mod options;
 mod problem;
+mod sampled;
 mod solution;
 
 pub use disturbance::NoDisturbance;
@@ -29,6 +32,7 @@ pub use failure::{Failure, StateComponent};
 pub use monte_carlo::{monte_carlo, run_seed};
 pub use options::{Integrator, Method, SimOptions};
 pub use problem::ClosedLoop;
+pub use sampled::{simulate_sampled, Sampling, VelocitySource};
 pub use solution::{Solution, Status, StepHistory, Trajectory};
 
 /// Two instants closer than this (relative, `1e-12·max(1, |t|)`) are the same stop for the

@@ -105,7 +105,8 @@ pub struct CaseSummary {
     pub disturbed: bool,
     /// The seed of a random disturbance.
     pub seed: Option<u64>,
-    /// `‖q − q_d‖` at the switching time (rad).
+    /// `‖q − q_d‖` at the switching time (rad): the case's own latched `t_switch` for a PTC, the
+    /// scenario's scheduled switching time for an ITC.
     pub error_at_switch: Option<f64>,
     /// `‖q − q_d‖` at `t0 + τ` (rad).
     pub error_at_tau: Option<f64>,
@@ -163,7 +164,8 @@ pub struct Summary {
     pub epsilon: Option<f64>,
     /// `σ`.
     pub sigma: Option<f64>,
-    /// The switching time: `t0 + τ − ε`, or the nominal PTC's state switch (s).
+    /// The scheduled switching time `t0 + τ − ε`, or, without `ε`, the nominal PTC's state
+    /// switch (s). With state switching each PTC case may latch earlier: see its `t_switch`.
     pub t_switch: Option<f64>,
     /// The end of the simulations (s).
     pub t_end: f64,
@@ -199,7 +201,9 @@ impl Summary {
                     controller: c.case.controller,
                     disturbed: c.case.disturbed,
                     seed: c.case.seed,
-                    error_at_switch: t_switch.and_then(|t| error_at(tr, goal, t)),
+                    // at the case's own latched switch (a state switch may latch before
+                    // t0 + τ − ε); the ITC at the scheduled one
+                    error_at_switch: s.t_switch.or(t_switch).and_then(|t| error_at(tr, goal, t)),
                     error_at_tau: error_at(tr, goal, t_tau),
                     error_at_end: tr
                         .t

@@ -17,7 +17,7 @@ pub use metrics::{
 
 use crate::error::Result;
 use crate::scenario::{BuiltScenario, ControllerKind};
-use crate::sim::{run_seed, simulate, Solution, Status};
+use crate::sim::{run_seed, simulate, simulate_sampled, Solution, Status};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -181,7 +181,23 @@ pub fn run_case(built: &BuiltScenario, case: &Case, full_output: bool) -> Result
     } else {
         Box::new(built.no_disturbance())
     };
-    let solution = simulate(&mut plant, &mut ctrl, &d, built.q0(), built.dq0(), &opts)?;
+    // a sampled loop draws its sensor noise and jitter from the run's seed (the study's seed for
+    // the nominal cases)
+    let sampling_seed = case
+        .seed
+        .unwrap_or_else(|| run_seed(built.spec().monte_carlo.seed, u64::MAX));
+    let solution = match built.sampling(sampling_seed) {
+        None => simulate(&mut plant, &mut ctrl, &d, built.q0(), built.dq0(), &opts)?,
+        Some(s) => simulate_sampled(
+            &mut plant,
+            &mut ctrl,
+            &d,
+            built.q0(),
+            built.dq0(),
+            &opts,
+            &s,
+        )?,
+    };
     Ok(CaseRun {
         case: *case,
         solution,
