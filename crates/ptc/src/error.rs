@@ -87,12 +87,12 @@ pub enum Error {
     },
     /// An error raised while building one part of a scenario (a robot model, a time-scale
     /// function, a disturbance file, ...).
-    #[error("in [{section}]: {source}")]
+    #[error("in [{section}]: {error}")]
     In {
         /// The part, e.g. `plant` or `ptc.mapping`.
         section: String,
-        /// The error.
-        source: Box<Error>,
+        /// The error (shown in this one's message, so not also a `source`).
+        error: Box<Error>,
     },
 }
 
@@ -148,13 +148,13 @@ impl Error {
                 field: join(field),
                 message,
             },
-            Error::In { section: s, source } => Error::In {
+            Error::In { section: s, error } => Error::In {
                 section: join(s),
-                source,
+                error,
             },
             e => Error::In {
                 section: section.to_string(),
-                source: Box::new(e),
+                error: Box::new(e),
             },
         }
     }
@@ -167,7 +167,7 @@ impl Error {
             | Error::DimensionMismatch { field, .. }
             | Error::NotHurwitz { field, .. }
             | Error::Parse { field, .. } => Some(field),
-            Error::In { source, .. } => source.field(),
+            Error::In { error, .. } => error.field(),
             _ => None,
         }
     }

@@ -695,3 +695,68 @@ fn algorithm1_bad_inputs() {
     )
     .is_err());
 }
+
+/// Eq. A-7 with `α ∈ [0.25, 0.5)` is not covered by Lemma A-1 for the `q̈` condition: on the
+/// textbook arm with computed torque `P = −I`, `D = −10 I` and `τ = 12 s` (`α = 0.43`) Assumption 1
+/// fails numerically, and the design must not take eq. A-7 because the closed loop is exactly
+/// linear; the PTC it takes instead is 45 times closer to the goal at its switch than eq. A-7's.
+#[test]
+fn algorithm1_checks_assumption1_even_for_an_exact_linear_closed_loop() {
+    let slow = || ComputedTorque::diagonal(&[-1.0, -1.0], &[-10.0, -10.0], &GOAL).unwrap();
+    let d = design_ptc(
+        textbook(),
+        slow(),
+        &[0.0; 2],
+        &[0.0; 2],
+        &DesignOptions::new(12.0),
+    )
+    .unwrap();
+    let r = &d.report;
+    let a7 = &r.candidates[0];
+    match a7.mapping {
+        MappingSpec::Exponential { alpha, .. } => assert!(alpha > 0.25 && alpha < 0.5, "{alpha}"),
+        ref m => panic!("{m:?}"),
+    }
+    assert!(!a7.assumption.holds);
+    assert_eq!(r.branch, Branch::FamilySearch);
+    assert!(r.assumption.holds);
+    assert!(r.to_string().contains("α = 0.429126 ∈ [0.25, 0.5)"), "{r}");
+    // the PTC's error at its switch (each with its own ε: κ̇(τ − ε) = 400): the design's, and
+    // eq. A-7's
+    let at_switch = |kappa: Box<dyn ptc::mapping::TimeScale>| {
+        let (mut lo, mut hi) = (0.0, 12.0);
+        for _ in 0..200 {
+            let m = 0.5 * (lo + hi);
+            if kappa.kappa_dot(m) <= 400.0 {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        let eps = 12.0 - lo;
+        let mut ptc =
+            PrescribedTime::new(textbook(), slow(), kappa, 0.0, Switching::time(eps)).unwrap();
+        let ts = 12.0 - eps;
+        let opts = SimOptions {
+            t_end: ts,
+            tol: tight(),
+            ..SimOptions::default()
+        };
+        let sol = simulate(
+            &mut textbook(),
+            &mut ptc,
+            &NoDisturbance { n: 2 },
+            &[0.0; 2],
+            &[0.0; 2],
+            &opts,
+        )
+        .unwrap();
+        let q = sol.trajectory.q_at(sol.trajectory.len() - 1);
+        ((q[0] - GOAL[0]).powi(2) + (q[1] - GOAL[1]).powi(2)).sqrt()
+    };
+    let designed = at_switch(r.mapping.build(12.0).unwrap());
+    let exponential = at_switch(a7.mapping.build(12.0).unwrap());
+    // measured: 2.4e-5 rad against 1.1e-3 rad
+    assert!(designed < 1e-4, "{designed}");
+    assert!(exponential > 10.0 * designed, "{exponential} vs {designed}");
+}

@@ -480,19 +480,34 @@ where
                     d.alpha,
                     2.0 * g.x_norm
                 ));
-                if check.holds || exact {
-                    if !check.holds {
-                        notes.push(
-                            "Assumption 1 does not hold numerically on the horizon, but Corollary 2 (exact Q) does not need it"
-                                .into(),
-                        );
-                    }
+                // Lemma A-1 bounds the ITC's decay by e^{−s/(2‖X‖)}, while μ̇ = e^{−αs/‖X‖} and
+                // μ̇² = e^{−2αs/‖X‖}: the q̇ condition of Assumption 1 is guaranteed for α < 0.5,
+                // the q̈ (or f) condition only for α < 0.25. Either way it is checked numerically
+                // on the simulated run, even for an exact linear closed loop (Corollary 2).
+                if d.alpha < 0.25 {
+                    notes.push(format!(
+                        "α = {:.6} < 0.25: Lemma A-1 (decay rate 1/(2‖X‖)) guarantees both conditions of Assumption 1 \
+                         (μ̇ decays at α/‖X‖, μ̇² at 2α/‖X‖); checked numerically too",
+                        d.alpha
+                    ));
+                } else {
+                    notes.push(format!(
+                        "α = {:.6} ∈ [0.25, 0.5): Lemma A-1 guarantees only ‖q̇‖ ≤ μ̇; the condition on ‖q̈‖ (or ‖f‖) ≤ μ̇² \
+                         (μ̇² decays at 2α/‖X‖ ≥ 1/(2‖X‖)) rests on the numerical check",
+                        d.alpha
+                    ));
+                }
+                if check.holds {
                     chosen = Some((choice, check, Branch::Exponential));
                 } else {
-                    notes.push(
-                        "eq. A-7 fails Assumption 1 on the simulated run (the linearisation is only local); searching slower families"
-                            .into(),
-                    );
+                    notes.push(format!(
+                        "eq. A-7 fails Assumption 1 on the simulated run{}; searching slower families",
+                        if exact {
+                            " (the closed loop is exactly linear, but α is too large for Lemma A-1's bound)"
+                        } else {
+                            " (the linearisation is only local)"
+                        }
+                    ));
                 }
             }
             Err(_) => notes.push(format!(

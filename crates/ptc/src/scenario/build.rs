@@ -520,7 +520,7 @@ pub fn load_urdf(file: &str, base: &Path) -> Result<RobotModel> {
     })?;
     RobotModel::from_urdf_str(&text).map_err(|e| Error::In {
         section: format!("URDF file {}", path.display()),
-        source: Box::new(e),
+        error: Box::new(e),
     })
 }
 
@@ -791,7 +791,7 @@ fn build_disturbance(sc: &Scenario, n: usize) -> Result<DisturbanceSource> {
             DisturbanceSource::Table(PiecewiseLinear::from_csv(&text, n).map_err(|e| {
                 Error::In {
                     section: format!("disturbance file {}", path.display()),
-                    source: Box::new(e),
+                    error: Box::new(e),
                 }
             })?)
         }

@@ -36,7 +36,7 @@ impl RobotModel {
             })?;
         Self::from_urdf_str(text).map_err(|e| Error::In {
             section: format!("built-in URDF {name}"),
-            source: Box::new(e),
+            error: Box::new(e),
         })
     }
 }
