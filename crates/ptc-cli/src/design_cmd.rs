@@ -294,6 +294,9 @@ pub struct AssessSummary {
     pub simulated_peak_torque_whole_run: f64,
     /// The bound `‖g‖ + ‖f̃‖/μ̇² − (μ̈/μ̇³)‖M‖‖q̇‖` (largest over the samples, N·m).
     pub torque_bound: f64,
+    /// The PTC in a sampled loop, with `--sample-period`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sampled: Option<ptc::design::SampledAnalysis>,
 }
 
 fn write_predicted_csv(path: &Path, a: &Assessment) -> Result<()> {
@@ -329,7 +332,11 @@ fn write_predicted_csv(path: &Path, a: &Assessment) -> Result<()> {
 /// `ptc assess`: simulates the nominal ITC once, predicts the PTC (Theorem 3) and its torque bound,
 /// simulates the PTC directly for comparison (on the nominal model, with the design tolerances),
 /// and writes `predicted-ptc.csv`, `simulated-ptc.csv`, `assess.json` and `assess.png`/`.svg`.
-pub fn assess_cmd(built: &BuiltScenario, out: &Path) -> Result<AssessSummary> {
+pub fn assess_cmd(
+    built: &BuiltScenario,
+    out: &Path,
+    sampled: Option<(f64, usize, f64)>,
+) -> Result<AssessSummary> {
     let sc = built.spec();
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create output directory {}", out.display()))?;
@@ -403,6 +410,10 @@ pub fn assess_cmd(built: &BuiltScenario, out: &Path) -> Result<AssessSummary> {
         simulated_peak_torque: sim_peak,
         simulated_peak_torque_whole_run: sol.max_abs_torque.iter().copied().fold(0.0, f64::max),
         torque_bound: a.bound_peak,
+        sampled: match sampled {
+            Some((t, k, m)) => Some(built.analyze_sampling(t, k, m)?),
+            None => None,
+        },
     };
     write_predicted_csv(&out.join("predicted-ptc.csv"), &a)?;
     files::write_trajectory(&out.join("simulated-ptc.csv"), &sol.trajectory)?;
@@ -437,6 +448,9 @@ pub fn assess_cmd(built: &BuiltScenario, out: &Path) -> Result<AssessSummary> {
         a.bound_peak, summary.simulated_peak_torque_whole_run
     );
     println!("  after the switch the gains are frozen and the prediction no longer applies");
+    if let Some(a) = &summary.sampled {
+        print_sampled(a, "loop");
+    }
     println!("  written to {}", out.display());
     Ok(summary)
 }

@@ -123,6 +123,16 @@ enum Command {
         /// Output directory (default: ptc-out/SCENARIO-NAME/assess).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also analyse the PTC in a sampled loop of this period (s); written to assess.json as
+        /// "sampled".
+        #[arg(long)]
+        sample_period: Option<f64>,
+        /// Computational delay of the sampled loop, in whole samples.
+        #[arg(long, default_value_t = 0)]
+        delay: usize,
+        /// Margin of the spectral radius after switching (`≤ 1 − margin`).
+        #[arg(long, default_value_t = 0.02)]
+        margin: f64,
     },
 }
 
@@ -260,10 +270,17 @@ fn real_main() -> Result<std::process::ExitCode> {
             )?;
             Ok(std::process::ExitCode::SUCCESS)
         }
-        Command::Assess { scenario, out } => {
+        Command::Assess {
+            scenario,
+            out,
+            sample_period,
+            delay,
+            margin,
+        } => {
             let (sc, origin) = load_scenario(Some(&scenario))?;
             let out = out.unwrap_or_else(|| PathBuf::from("ptc-out").join(&sc.name).join("assess"));
-            design_cmd::assess_cmd(&build(&sc, &origin)?, &out)?;
+            let sampled = sample_period.map(|t| (t, delay, margin));
+            design_cmd::assess_cmd(&build(&sc, &origin)?, &out, sampled)?;
             Ok(std::process::ExitCode::SUCCESS)
         }
         Command::Model { urdf, check, tol } => {
