@@ -119,6 +119,13 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
         self.status
     }
 
+    /// Starts a new manoeuvre at `t0` (e.g. when a robot controller is activated): the PTC then
+    /// converges by `t0 + τ`. Clears the switching latch; does not allocate. Errors (field `t0`)
+    /// unless `t0` is finite.
+    pub fn restart(&mut self, t0: f64) -> Result<()> {
+        self.clock.restart(t0)
+    }
+
     /// Eq. 19 / 26p evaluated in the given branch.
     #[inline]
     fn eval_phase(&mut self, phase: Phase, q: &[f64], qd: &[f64], out: &mut [f64]) {

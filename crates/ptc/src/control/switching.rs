@@ -223,6 +223,14 @@ impl SwitchClock {
         self.t_s = None;
     }
 
+    /// Starts a new manoeuvre at `t0`: clears the latch and moves the horizon to `[t0, t0 + τ)`.
+    /// Errors (field `t0`) unless `t0` is finite.
+    pub fn restart(&mut self, t0: f64) -> Result<()> {
+        self.t0 = crate::error::check_finite("t0", t0)?;
+        self.t_s = None;
+        Ok(())
+    }
+
     /// The instants worth an output sample whatever the state: `t0 + τ − ε` if time switching,
     /// and `t0 + τ`. Returns how many were written.
     pub fn output_instants(&self, out: &mut [f64; 2]) -> usize {
