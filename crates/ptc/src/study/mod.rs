@@ -7,9 +7,11 @@
 //! plant, controller and disturbance, so the results are bit-identical whatever the number of
 //! threads. The metrics ([`metrics`], [`obstacles`]) are plain functions of the solutions.
 
+pub mod assess;
 pub mod metrics;
 pub mod obstacles;
 
+pub use assess::{assess_scenario, ScenarioAssessment};
 pub use metrics::{
     error_at, peak_torque_split, percentiles, CaseSummary, IntegratorUse, MonteCarloSummary,
     Percentiles, Summary,
