@@ -225,7 +225,7 @@ impl Robot {
 }
 
 /// A model from Python functions: `mass_matrix(q) -> (n, n)`, `coriolis_matrix(q, dq) -> (n, n)`,
-/// `gravity(q) -> (n,)`, each called with float64 arrays.
+/// `gravity(q) -> (n,)`, each called with float64 arrays; `name` defaults to `python-model`.
 #[pyclass(module = "ptc._ptc", frozen)]
 pub struct Model {
     n: usize,
@@ -238,14 +238,15 @@ pub struct Model {
 #[pymethods]
 impl Model {
     #[new]
-    #[pyo3(signature = (dof, mass_matrix, coriolis_matrix, gravity, name="python-model".to_string()))]
+    #[pyo3(signature = (dof, mass_matrix, coriolis_matrix, gravity, name=None))]
     fn py_new(
         dof: usize,
         mass_matrix: Py<PyAny>,
         coriolis_matrix: Py<PyAny>,
         gravity: Py<PyAny>,
-        name: String,
+        name: Option<String>,
     ) -> PyResult<Self> {
+        let name = name.unwrap_or_else(|| "python-model".into());
         if dof == 0 {
             return Err(ptc_error(
                 "dof: invalid value 0, expected at least 1",

@@ -152,7 +152,8 @@ impl StudyResult {
     }
 
     /// The written case named `name`.
-    fn __getitem__(&self, name: &str) -> PyResult<Case> {
+    fn __getitem__(&self, key: &str) -> PyResult<Case> {
+        let name = key;
         self.result
             .case(name)
             .map(|c| Case::from_run(c, &self.built))
