@@ -43,6 +43,7 @@ __all__ = [
     "ControllerStatus",
     "Design",
     "Figure",
+    "Itc",
     "Model",
     "PrescribedTime",
     "PtcError",
@@ -83,3 +84,11 @@ def PrescribedTime(
         sigma=sigma,
         scale_to_k1=scale_to_k1,
     )
+
+
+_UNUSED_MAPPING = {"kind": "fractional", "terms": [{"a": 1.0, "b": 1.0, "c": 1.0}]}
+
+
+def Itc(model: Robot, itc: Mapping[str, Any]) -> Controller:
+    """The infinite-time controller ``u = f(q̇, q)`` on its own, from a dict of ``[itc]``."""
+    return prescribed_time(model, dict(itc), _UNUSED_MAPPING, 1.0, kind="itc")

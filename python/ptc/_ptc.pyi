@@ -168,6 +168,7 @@ def prescribed_time(
     epsilon: Optional[float] = None,
     sigma: Optional[float] = None,
     scale_to_k1: bool = False,
+    kind: str = "ptc",
 ) -> Controller: ...
 @final
 class Robot:

@@ -184,7 +184,7 @@ fn describe(obj: &Bound<'_, PyAny>) -> String {
 
 /// Row-major samples (`n` per row) as an `(N, n)` array.
 pub(crate) fn rows<'py>(py: Python<'py>, v: &[f64], n: usize) -> Bound<'py, PyArray2<f64>> {
-    let rows = if n == 0 { 0 } else { v.len() / n };
+    let rows = v.len().checked_div(n).unwrap_or(0);
     PyArray1::from_slice(py, v)
         .reshape([rows, n])
         .expect("the length is rows × n")

@@ -212,8 +212,9 @@ impl Controller {
 /// (a dict of `[ptc.mapping]`), `τ`, `t0`, the switching `ε`/`σ` and the nominal model (a
 /// `Robot` from a URDF or a built-in model). Built and validated by the library's scenario
 /// layer, so errors name the field as in a scenario file (`itc.p`, `ptc.mapping.terms[0].a`).
+/// With `kind = "itc"` the ITC on its own.
 #[pyfunction]
-#[pyo3(signature = (model, itc, mapping, tau, t0=0.0, epsilon=None, sigma=None, scale_to_k1=false))]
+#[pyo3(signature = (model, itc, mapping, tau, t0=0.0, epsilon=None, sigma=None, scale_to_k1=false, kind="ptc"))]
 #[allow(clippy::too_many_arguments)]
 pub fn prescribed_time(
     model: PyRef<'_, Robot>,
@@ -224,7 +225,9 @@ pub fn prescribed_time(
     epsilon: Option<f64>,
     sigma: Option<f64>,
     scale_to_k1: bool,
+    kind: &str,
 ) -> PyResult<Controller> {
+    let kind = crate::scenario::controller_kind(kind)?;
     let plant = model.spec_value()?;
     let itc_v = py_to_value(itc.as_any(), "itc")?;
     let goal = itc_v
@@ -281,5 +284,5 @@ pub fn prescribed_time(
     let built = guard("building the controller", || {
         scenario.build().map_err(lib_err)
     })?;
-    Controller::from_built(&built, ControllerKind::Ptc)
+    Controller::from_built(&built, kind)
 }
