@@ -25,6 +25,16 @@ def per_call(f, calls: int) -> float:
     return best
 
 
+def best_of(f, times: int = 5):
+    """The fastest of `times` calls of `f` (s) and its result."""
+    best, out = float("inf"), None
+    for _ in range(times):
+        t = time.perf_counter()
+        out = f()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
 def main() -> None:
     s = ptc.Scenario.builtin("paper-fig2")
     k = s.controller("ptc")
@@ -52,12 +62,8 @@ def main() -> None:
     s.set("simulation.t_end", 25.0)
     r = s.plant()
     model = ptc.Model(2, r.mass_matrix, r.coriolis_matrix, r.gravity)
-    t = time.perf_counter()
-    lib = s.simulate("ptc")
-    t_lib = time.perf_counter() - t
-    t = time.perf_counter()
-    py = s.simulate("ptc", plant=model)
-    t_py = time.perf_counter() - t
+    t_lib, lib = best_of(lambda: s.simulate("ptc"))
+    t_py, py = best_of(lambda: s.simulate("ptc", plant=model))
     print(
         f"PTC on the paper's arm to {25.0} s: library model {t_lib * 1e3:.1f} ms, "
         f"model from Python functions {t_py * 1e3:.1f} ms ({t_py / t_lib:.0f}× slower; "
@@ -66,5 +72,41 @@ def main() -> None:
     )
 
 
+def planar_arm_in_numpy() -> ptc.Model:
+    """The textbook planar two-link arm (the library's `two-link-planar` defaults) in NumPy."""
+    l1, lc1, lc2, m1, m2, i1, i2, g0 = 1.0, 0.5, 0.5, 1.0, 1.0, 0.33, 0.33, 9.81
+
+    def M(q):
+        c2 = np.cos(q[1])
+        a = m1 * lc1**2 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * c2) + i1 + i2
+        b = m2 * (lc2**2 + l1 * lc2 * c2) + i2
+        return np.array([[a, b], [b, m2 * lc2**2 + i2]])
+
+    def C(q, dq):
+        h = -m2 * l1 * lc2 * np.sin(q[1])
+        return np.array([[h * dq[1], h * (dq[0] + dq[1])], [-h * dq[0], 0.0]])
+
+    def g(q):
+        c1, c12 = np.cos(q[0]), np.cos(q[0] + q[1])
+        return np.array([(m1 * lc1 + m2 * l1) * g0 * c1 + m2 * lc2 * g0 * c12, m2 * lc2 * g0 * c12])
+
+    return ptc.Model(2, M, C, g, name="planar arm in NumPy")
+
+
+def numpy_model_slowdown() -> None:
+    s = ptc.Scenario.builtin("paper-fig2")
+    s.update({"plant": {"model": "two-link-planar"}, "simulation": {"t_end": 25.0}})
+    s.set("itc.joint_limits", [])
+    model = planar_arm_in_numpy()
+    t_lib, lib = best_of(lambda: s.simulate("ptc"))
+    t_py, py = best_of(lambda: s.simulate("ptc", plant=model))
+    print(
+        f"PTC on the planar arm to 25 s: library model {t_lib * 1e3:.1f} ms, the model written in "
+        f"NumPy {t_py * 1e3:.1f} ms ({t_py / t_lib:.0f}× slower); same result to "
+        f"{np.max(np.abs(py.q - lib.q)):.1e} rad"
+    )
+
+
 if __name__ == "__main__":
     main()
+    numpy_model_slowdown()

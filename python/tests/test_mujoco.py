@@ -9,7 +9,7 @@ import pytest
 
 from conftest import ROOT
 
-pytest.importorskip("mujoco", reason="MuJoCo (pip install mujoco) is not available on this platform")
+pytest.importorskip("mujoco", reason="MuJoCo is not installed (scripts/test installs it where PyPI has a wheel for this platform)")
 sys.path.insert(0, str(ROOT / "examples" / "python"))
 import mujoco_panda as ex  # noqa: E402
 

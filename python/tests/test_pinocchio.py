@@ -8,7 +8,7 @@ import pytest
 import ptc
 from conftest import REFERENCE
 
-pin = pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is not available on this platform")
+pin = pytest.importorskip("pinocchio", reason="Pinocchio is not installed (scripts/test installs pin where PyPI has a wheel for this platform)")
 
 
 @pytest.mark.parametrize("urdf", ["panda.urdf", "double_pendulum_simple.urdf"])
