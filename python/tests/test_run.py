@@ -63,6 +63,12 @@ def test_monte_carlo_percentiles(fig2: ptc.StudyResult) -> None:
         assert mc[k]["p50"] == v[int(np.floor(0.5 * 5 + 0.5))]
         assert mc[k]["p95"] == v[int(np.floor(0.95 * 5 + 0.5))]
     assert mc["ptc"]["max"] < mc["itc"]["p50"]
+    pct = fig2.percentiles
+    for k in ("itc", "ptc"):
+        assert pct[k] == {key: mc[k][key] for key in ("p50", "p95", "max", "failed_runs")}
+    nominal_only = ptc.Scenario.builtin("paper-fig2")
+    nominal_only.set("cases.disturbed", False)
+    assert nominal_only.run().percentiles == {}
 
 
 def _numbers(x, path=""):

@@ -127,6 +127,26 @@ impl StudyResult {
         value_to_py(py, &v)
     }
 
+    /// The Monte Carlo percentiles of `‖q − q_d‖` at `t0 + τ` per controller (`p50`, `p95`,
+    /// `max`, `failed_runs`), as in the summary; empty without disturbed runs.
+    #[getter]
+    fn percentiles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        if let Some(mc) = &self.result.summary.monte_carlo {
+            for (name, p) in [("itc", &mc.itc), ("ptc", &mc.ptc)] {
+                if let Some(p) = p {
+                    let e = PyDict::new(py);
+                    e.set_item("p50", p.p50)?;
+                    e.set_item("p95", p.p95)?;
+                    e.set_item("max", p.max)?;
+                    e.set_item("failed_runs", p.failed_runs)?;
+                    d.set_item(name, e)?;
+                }
+            }
+        }
+        Ok(d)
+    }
+
     /// The written cases: the nominal cases and disturbed run 0, in the summary's order.
     #[getter]
     fn cases(&self) -> Vec<Case> {

@@ -82,3 +82,29 @@ pub fn assess_scenario(built: &BuiltScenario) -> Result<ScenarioAssessment> {
         comparison,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    #[test]
+    fn paper_fig2_prediction_matches_the_direct_simulation() {
+        let built = Scenario::builtin("paper-fig2").unwrap().build().unwrap();
+        let r = assess_scenario(&built).unwrap();
+        assert!(r.comparison.samples > 100);
+        assert!(r.comparison.max_q_error < 1e-4, "{:?}", r.comparison);
+        let ts = r.assessment.t_switch.unwrap();
+        assert!((ts - 19.0).abs() < 1e-9, "{ts}");
+        assert_eq!(r.simulation.t_switch, Some(ts));
+        assert!(r.assessment.bound_peak >= r.assessment.peak.value);
+    }
+
+    #[test]
+    fn a_late_ptc_start_is_refused_naming_the_field() {
+        let mut sc = Scenario::builtin("paper-fig2").unwrap();
+        sc.ptc.t0 = Some(1.0);
+        let e = assess_scenario(&sc.build().unwrap()).unwrap_err();
+        assert_eq!(e.field(), Some("ptc.t0"));
+    }
+}
