@@ -2,6 +2,7 @@
 //! it): design tools that work on a scenario's nominal model and ITC.
 
 use crate::files;
+use crate::out::{say, sayln};
 use anyhow::{Context, Result};
 use ptc::design::{assess, design_ptc, Assessment, DesignOptions, DesignReport, DESIGN_TOLERANCES};
 use ptc::scenario::{BuiltScenario, Scenario};
@@ -54,7 +55,7 @@ pub fn run_design(built: &BuiltScenario, args: &DesignArgs) -> Result<DesignRepo
 pub fn design(built: &BuiltScenario, args: &DesignArgs) -> Result<PathBuf> {
     let sc = built.spec();
     let report = run_design(built, args)?;
-    print!("{report}");
+    say!("{report}")?;
     let designed = sc.with_designed_ptc(&report);
     let text = designed.to_toml()?;
     let out = args
@@ -76,7 +77,7 @@ pub fn design(built: &BuiltScenario, args: &DesignArgs) -> Result<PathBuf> {
         .and_then(|s| s.build())
         .with_context(|| format!("the designed scenario {} does not load", out.display()))?;
     post_switch_check(&loaded, &report, args.torque_limit)?;
-    println!("designed scenario written to {}", out.display());
+    sayln!("designed scenario written to {}", out.display())?;
     Ok(out)
 }
 
@@ -99,16 +100,16 @@ fn post_switch_check(built: &BuiltScenario, r: &DesignReport, limit: Option<f64>
     )?;
     let ts = sol.t_switch.or(r.t_switch()).unwrap_or(f64::INFINITY);
     let (before, after) = peak_torque_split(&sol.trajectory, ts);
-    println!(
+    sayln!(
         "check   designed PTC simulated on the nominal model to t = {} s: peak torque {before:.6} N·m before the switch, \
          {after:.6} N·m after it (frozen gains, not predicted)",
         opts.t_end
-    );
+    )?;
     if let Some(u) = limit.filter(|&u| after > u) {
-        println!(
+        sayln!(
             "warning: after the switch the frozen-gain PTC needs {after:.6} N·m > the torque limit {u} N·m; \
              the limit is only guaranteed before the switch"
-        );
+        )?;
     }
     Ok(())
 }
@@ -262,31 +263,32 @@ pub fn assess_cmd(built: &BuiltScenario, out: &Path) -> Result<AssessSummary> {
         &out.join("assess.png"),
         &out.join("assess.svg"),
     )?;
-    println!(
+    sayln!(
         "{}: PTC predicted from one nominal ITC run (Theorem 3), τ = {} s",
-        sc.name, sc.ptc.tau
-    );
-    println!(
+        sc.name,
+        sc.ptc.tau
+    )?;
+    sayln!(
         "  predicted switch at {}, simulated at {}",
         a.t_switch.map_or("—".into(), |t| format!("{t:.6} s")),
         sol.t_switch.map_or("—".into(), |t| format!("{t:.6} s"))
-    );
-    println!(
+    )?;
+    sayln!(
         "  prediction vs direct simulation before switching ({samples} samples): max |Δq| = {eq:.3e} rad, max |Δq̇| = {edq:.3e} rad/s"
-    );
-    println!(
+    )?;
+    sayln!(
         "  peak torque before switching: predicted {:.6} N·m (joint {}, t = {:.4} s, ITC time {:.4} s), simulated {:.6} N·m",
         a.peak.value,
         a.peak.joint + 1,
         a.peak.at,
         a.peak.at_itc.unwrap_or(f64::NAN),
         sim_peak
-    );
-    println!(
+    )?;
+    sayln!(
         "  torque bound (Remark after Theorem 3): {:.6} N·m; simulated peak over the whole run (after switching too): {:.6} N·m",
         a.bound_peak, summary.simulated_peak_torque_whole_run
-    );
-    println!("  after the switch the gains are frozen and the prediction no longer applies");
-    println!("  written to {}", out.display());
+    )?;
+    sayln!("  after the switch the gains are frozen and the prediction no longer applies")?;
+    sayln!("  written to {}", out.display())?;
     Ok(summary)
 }

@@ -8,12 +8,16 @@ mod figures;
 mod files;
 mod model_cmd;
 mod obstacle_outputs;
+mod out;
 mod run;
+
+use out::{say, sayln};
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use ptc::scenario::{self, BuiltScenario, Scenario};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Prescribed-time control of Euler–Lagrange systems (Shakouri & Assadian).
 ///
@@ -149,7 +153,21 @@ fn build(sc: &Scenario, origin: &str) -> Result<BuiltScenario> {
         .with_context(|| format!("in scenario file {origin}"))
 }
 
+/// Set by the first Ctrl-C (SIGINT) or SIGTERM: runs stop starting, what finished is written.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Exit status after an interrupt (128 + SIGINT).
+const EXIT_INTERRUPTED: u8 = 130;
+
 fn main() -> std::process::ExitCode {
+    // First Ctrl-C: stop cleanly (finished cases are kept); a second one: stop at once.
+    let _ = ctrlc::set_handler(|| {
+        if INTERRUPTED.swap(true, Ordering::SeqCst) {
+            eprintln!("interrupted again: stopping at once");
+            std::process::exit(i32::from(EXIT_INTERRUPTED));
+        }
+        eprintln!("interrupted: finishing the runs in progress, then writing what finished");
+    });
     match real_main() {
         Ok(code) => code,
         Err(e) => {
@@ -193,9 +211,20 @@ fn real_main() -> Result<std::process::ExitCode> {
             }
             let pool = pool.build().context("cannot start the worker threads")?;
             let built = build(&sc, &origin)?;
-            let res = pool.install(|| run::run(&built, &run::RunOptions { out, quiet }))?;
+            let res = pool.install(|| {
+                run::run(
+                    &built,
+                    &run::RunOptions {
+                        out,
+                        quiet,
+                        cancel: &INTERRUPTED,
+                    },
+                )
+            })?;
             let failures = res.failures();
-            if failures.is_empty() {
+            if res.interrupted {
+                Ok(std::process::ExitCode::from(EXIT_INTERRUPTED))
+            } else if failures.is_empty() {
                 Ok(std::process::ExitCode::SUCCESS)
             } else {
                 for f in &failures {
@@ -207,14 +236,14 @@ fn real_main() -> Result<std::process::ExitCode> {
         Command::Scenarios => {
             for name in scenario::builtin_names() {
                 let sc = Scenario::builtin(name)?;
-                println!("{name:<18} {}", sc.description);
+                sayln!("{name:<18} {}", sc.description)?;
             }
             Ok(std::process::ExitCode::SUCCESS)
         }
         Command::Scenario {
             action: ScenarioAction::Show { name },
         } => {
-            print!("{}", scenario::builtin_text(&name)?);
+            say!("{}", scenario::builtin_text(&name)?)?;
             Ok(std::process::ExitCode::SUCCESS)
         }
         Command::Design {
@@ -226,8 +255,11 @@ fn real_main() -> Result<std::process::ExitCode> {
             itc_horizon,
         } => {
             let (sc, origin) = load_scenario(Some(&scenario))?;
+            let built = sc
+                .build_for_design()
+                .with_context(|| format!("in scenario file {origin}"))?;
             design_cmd::design(
-                &build(&sc, &origin)?,
+                &built,
                 &design_cmd::DesignArgs {
                     tau,
                     torque_limit,
@@ -245,11 +277,12 @@ fn real_main() -> Result<std::process::ExitCode> {
             Ok(std::process::ExitCode::SUCCESS)
         }
         Command::Model { urdf, check, tol } => {
+            ptc::plant::urdf::reference::check_tolerance("--tol", tol)?;
             let model = scenario::load_urdf(&urdf, std::path::Path::new("."))?;
-            print!("{}", model_cmd::describe(&model));
+            say!("{}", model_cmd::describe(&model))?;
             if let Some(reference) = check {
                 let report = model_cmd::check(&model, &reference, tol)?;
-                println!("{report}");
+                sayln!("{report}")?;
                 if !report.passed(tol) {
                     eprintln!("error: largest relative error above --tol = {tol:e}");
                     return Ok(std::process::ExitCode::from(1));

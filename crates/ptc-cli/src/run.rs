@@ -1,12 +1,15 @@
 //! `ptc run`: the study of a scenario (from the library), then its files, figures and report.
 
 use crate::files;
-use anyhow::{Context, Result};
+use crate::out::sayln;
+use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 use ptc::scenario::BuiltScenario;
-use ptc::study::{self, StudyOptions, StudyResult, Summary};
+use ptc::study::{self, CaseRun, StudyOptions, StudyResult, Summary};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// Options of `ptc run`.
@@ -15,13 +18,21 @@ pub struct RunOptions {
     pub out: PathBuf,
     /// Quiet: no progress bar or report.
     pub quiet: bool,
+    /// Set by Ctrl-C: no further run starts.
+    pub cancel: &'static AtomicBool,
 }
 
 /// Runs a scenario's study and writes its outputs into `opts.out`; returns the study.
+///
+/// The directory is locked while the run writes into it (a second run into it fails at once);
+/// the files an earlier run listed in `.ptc-outputs` are removed first; each written case's CSV
+/// is written as soon as the case finishes, so an interrupted run keeps them, and `summary.json`
+/// then lists what finished.
 pub fn run(built: &BuiltScenario, opts: &RunOptions) -> Result<StudyResult> {
     let start = Instant::now();
-    std::fs::create_dir_all(&opts.out)
-        .with_context(|| format!("cannot create output directory {}", opts.out.display()))?;
+    let out = &opts.out;
+    let _lock = files::lock_dir(out)?;
+    let mut manifest = files::Manifest::take_over(out)?;
     let sc = built.spec();
     let bar = if !opts.quiet && std::io::stderr().is_terminal() {
         let b = ProgressBar::new(study::cases(built).len() as u64);
@@ -38,52 +49,103 @@ pub fn run(built: &BuiltScenario, opts: &RunOptions) -> Result<StudyResult> {
         ProgressBar::hidden()
     };
     let tick = || bar.inc(1);
-    let mut result = study::run(
+    // Written cases' CSV files, as they finish (from the worker threads).
+    let written: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let write_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    let on_written = |c: &CaseRun| {
+        if !sc.output.csv {
+            return;
+        }
+        let file = format!("{}.csv", c.case.name());
+        match files::write_trajectory(&out.join(&file), &c.solution.trajectory) {
+            Ok(()) => lock(&written).push(file),
+            Err(e) => {
+                lock(&write_error).get_or_insert(e);
+                opts.cancel.store(true, Ordering::Relaxed);
+            }
+        }
+    };
+    let result = study::run(
         built,
         &StudyOptions {
             progress: Some(&tick),
+            on_written: Some(&on_written),
+            cancel: Some(opts.cancel),
             ..StudyOptions::default()
         },
-    )?;
+    );
     bar.finish_and_clear();
-
-    if sc.output.csv {
-        let written = result.cases.iter().filter(|c| c.case.is_written());
-        for (k, c) in written.enumerate() {
-            let file = format!("{}.csv", c.case.name());
-            files::write_trajectory(&opts.out.join(&file), &c.solution.trajectory)?;
-            result.summary.cases[k].csv = Some(file);
+    let written = std::mem::take(&mut *lock(&written));
+    for f in &written {
+        manifest.add(f);
+    }
+    if let Some(e) = lock(&write_error).take() {
+        manifest.save()?;
+        return Err(e);
+    }
+    let mut result = result?;
+    for c in result.summary.cases.iter_mut() {
+        let file = format!("{}.csv", c.name);
+        if written.contains(&file) {
+            c.csv = Some(file);
         }
     }
     result.summary.wall_seconds = start.elapsed().as_secs_f64();
-    files::write_json(&opts.out.join("summary.json"), &result.summary)?;
+    files::write_json(&out.join("summary.json"), &result.summary)?;
+    manifest.add("summary.json");
+    if result.interrupted {
+        manifest.save()?;
+        eprintln!(
+            "interrupted: {} of {} runs finished; kept in {}: {}",
+            result.cases.len(),
+            study::cases(built).len(),
+            out.display(),
+            manifest.files().join(", ")
+        );
+        return Ok(result);
+    }
     if sc.output.figure {
-        crate::figures::write_fig2(built, &result, &opts.out)?;
+        crate::figures::write_fig2(built, &result, out)?;
+        manifest.add("figure.png");
+        manifest.add("figure.svg");
     }
     if !opts.quiet {
-        print_report(built, &result.summary, &opts.out);
+        print_report(built, &result.summary, out)?;
     }
-    crate::obstacle_outputs::write(built, &result, &opts.out, opts.quiet)?;
+    for f in crate::obstacle_outputs::write(built, &result, out, opts.quiet)? {
+        manifest.add(&f);
+    }
+    manifest.save()?;
     Ok(result)
+}
+
+/// Locks a mutex, also one a panicking thread left poisoned (its data is a list of names).
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 fn fmt_opt(x: Option<f64>) -> String {
     x.map_or("—".into(), |v| format!("{v:.3e}"))
 }
 
-fn print_report(built: &BuiltScenario, s: &Summary, out: &Path) {
-    println!(
+fn print_report(built: &BuiltScenario, s: &Summary, out: &Path) -> Result<()> {
+    sayln!(
         "scenario {}: τ = {} s, switching at {}",
         built.name(),
         s.tau,
         fmt_opt(s.t_switch)
-    );
-    println!(
+    )?;
+    sayln!(
         "{:<16} {:>14} {:>14} {:>14} {:>8} {:>9}  status",
-        "case", "‖e‖ at t_s", "‖e‖ at τ", "‖e‖ at end", "steps", "wall ms"
-    );
+        "case",
+        "‖e‖ at t_s",
+        "‖e‖ at τ",
+        "‖e‖ at end",
+        "steps",
+        "wall ms"
+    )?;
     for c in &s.cases {
-        println!(
+        sayln!(
             "{:<16} {:>14} {:>14} {:>14} {:>8} {:>9.2}  {}",
             c.name,
             fmt_opt(c.error_at_switch),
@@ -92,24 +154,26 @@ fn print_report(built: &BuiltScenario, s: &Summary, out: &Path) {
             c.steps,
             c.wall_seconds * 1e3,
             c.status
-        );
+        )?;
     }
     if let Some(mc) = &s.monte_carlo {
-        println!(
+        sayln!(
             "Monte Carlo: {} disturbed runs per controller in {:.2} s (all cases)",
-            mc.runs, mc.wall_seconds
-        );
+            mc.runs,
+            mc.wall_seconds
+        )?;
         for (name, p) in [("itc", &mc.itc), ("ptc", &mc.ptc)] {
             if let Some(p) = p {
-                println!(
+                sayln!(
                     "  {name}: ‖q − q_d‖ at τ  p50 {}  p95 {}  max {}  failed {}",
                     fmt_opt(p.p50),
                     fmt_opt(p.p95),
                     fmt_opt(p.max),
                     p.failed_runs
-                );
+                )?;
             }
         }
     }
-    println!("outputs in {}", out.display());
+    sayln!("outputs in {}", out.display())?;
+    Ok(())
 }

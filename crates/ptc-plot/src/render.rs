@@ -29,26 +29,40 @@ pub fn render(fig: &Figure, png_path: &Path, svg_path: &Path) -> anyhow::Result<
     png.and(svg)
 }
 
-/// Writes `fig` as a PNG file of `fig.size` pixels.
+/// Writes `fig` as a PNG file of `fig.size` pixels. The file is written under a temporary
+/// name and renamed into place, so it is either complete or absent (never torn).
 pub fn render_png(fig: &Figure, path: &Path) -> anyhow::Result<()> {
-    font::ensure_registered()?;
-    create_parent(path)?;
-    let root = BitMapBackend::new(path, size_of(fig)).into_drawing_area();
-    draw_figure(&root, fig).with_context(|| format!("drawing {}", path.display()))?;
-    root.present()
-        .with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    let bytes = render_png_bytes(fig).with_context(|| format!("drawing {}", path.display()))?;
+    write_atomic(path, &bytes)
 }
 
 /// Writes `fig` as an SVG file of `fig.size` pixels (text is kept as text,
-/// in the generic `sans-serif` family).
+/// in the generic `sans-serif` family); written like [`render_png`].
 pub fn render_svg(fig: &Figure, path: &Path) -> anyhow::Result<()> {
-    font::ensure_registered()?;
+    let text = render_svg_string(fig).with_context(|| format!("drawing {}", path.display()))?;
+    write_atomic(path, text.as_bytes())
+}
+
+/// Writes `bytes` to a temporary file next to `path`, syncs it and renames it into place;
+/// creates missing parent directories. Errors name the file.
+fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    use std::io::Write;
     create_parent(path)?;
-    let root = SVGBackend::new(path, size_of(fig)).into_drawing_area();
-    draw_figure(&root, fig).with_context(|| format!("drawing {}", path.display()))?;
-    root.present()
-        .with_context(|| format!("writing {}", path.display()))?;
+    let name = path
+        .file_name()
+        .with_context(|| format!("{} is not a file name", path.display()))?
+        .to_string_lossy();
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e).with_context(|| format!("cannot write {}", path.display()));
+    }
     Ok(())
 }
 

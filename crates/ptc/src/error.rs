@@ -216,3 +216,32 @@ pub fn check_all_finite(field: &str, v: &[f64]) -> Result<()> {
     }
     Ok(())
 }
+
+/// The largest input file [`read_input_file`] reads (64 MiB).
+pub const MAX_INPUT_FILE_BYTES: u64 = 64 << 20;
+
+/// Reads an input file (a scenario, a URDF, a disturbance table, a reference) as UTF-8 text.
+///
+/// Only regular files are read: a FIFO, a device or a directory is refused before it is opened
+/// (reading a FIFO would block until a writer comes, `/dev/zero` never ends), and so is a file
+/// above [`MAX_INPUT_FILE_BYTES`]. Errors are [`Error::Io`] naming the path.
+pub fn read_input_file(path: &std::path::Path) -> Result<String> {
+    let io = |message: String| Error::Io {
+        path: path.display().to_string(),
+        message,
+    };
+    let meta = std::fs::metadata(path).map_err(|e| io(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(io(
+            "not a regular file (a FIFO, a device or a directory cannot be read as input)".into(),
+        ));
+    }
+    if meta.len() > MAX_INPUT_FILE_BYTES {
+        return Err(io(format!(
+            "{} bytes, above the largest input file of {MAX_INPUT_FILE_BYTES} bytes",
+            meta.len()
+        )));
+    }
+    let text = std::fs::read(path).map_err(|e| io(e.to_string()))?;
+    String::from_utf8(text).map_err(|e| io(format!("not UTF-8 text: {e}")))
+}

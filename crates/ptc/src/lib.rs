@@ -27,6 +27,8 @@
 pub mod control;
 pub mod design;
 pub mod error;
+#[cfg(feature = "serde")]
+pub mod fuzz;
 pub mod mapping;
 pub mod plant;
 #[cfg(feature = "serde")]

@@ -149,9 +149,13 @@ fn validation_errors_name_their_field() {
             "paper-fig2",
             "nominal (degrees of freedom, as [plant])",
             Box::new(|s| {
+                // the mimic finger joint locked (a scenario refuses it free), 8 joints left
                 s.nominal = Some(PlantSpec::Urdf {
                     file: "builtin:panda".into(),
-                    lock: vec![],
+                    lock: vec![ptc::scenario::LockSpec {
+                        joint: "panda_finger_joint2".into(),
+                        value: 0.0,
+                    }],
                     gravity: None,
                 })
             }),

@@ -19,7 +19,12 @@ use nalgebra::{DMatrix, Vector3};
 use std::path::Path;
 
 /// The largest number of Monte Carlo runs a scenario may ask for.
-pub const MAX_RUNS: usize = 1_000_000;
+/// (Each run's summary is kept in memory: 10⁵ runs per controller take a few hundred MB.)
+pub const MAX_RUNS: usize = 100_000;
+
+/// The largest number of values the full-output trajectories of a study may hold together
+/// (10⁸ values, 800 MB): the written cases and the `figure_runs` disturbed runs.
+pub const MAX_STUDY_OUTPUT_VALUES: f64 = 1e8;
 
 /// The ITC of a scenario: the base law (eq. 36's PD + g, a PD, or Corollary 2's computed torque),
 /// plus the joint-limit potentials (eq. 37) and obstacle avoidance, added in this order.
@@ -128,7 +133,8 @@ impl<T> Within<T> for Result<T> {
 }
 
 impl BuiltScenario {
-    pub(super) fn new(spec: Scenario) -> Result<Self> {
+    pub(super) fn new(spec: Scenario, require_switching: bool) -> Result<Self> {
+        check_name(&spec.name)?;
         let plant = build_plant(&spec.plant, &spec.base_dir).within("plant")?;
         let n = plant.dof();
         if n == 0 {
@@ -161,6 +167,9 @@ impl BuiltScenario {
         crate::error::check_all_finite("initial.q", &spec.initial.q)?;
         crate::error::check_all_finite("initial.dq", &spec.initial.dq)?;
         let itc = build_itc(&spec, &nominal).within("itc")?;
+        if let Some(l) = itc.joint_limits() {
+            check_joint_limits(l, &spec)?;
+        }
         if let Some(av) = itc.avoidance() {
             av.clone()
                 .check_collision_free(&mut nominal.clone(), "initial.q", &spec.initial.q)?;
@@ -170,6 +179,11 @@ impl BuiltScenario {
             sigma: spec.ptc.switching.sigma,
         };
         let options = sim_options(&spec).within("simulation")?;
+        check_cases(&spec)?;
+        check_times(&spec)?;
+        if require_switching {
+            check_switching(&spec)?;
+        }
         let disturbance = build_disturbance(&spec, n).within("disturbance")?;
         let end_effector = if spec.itc.obstacles.is_empty() {
             None
@@ -177,6 +191,7 @@ impl BuiltScenario {
             Some(end_effector(&spec.itc, &nominal).within("itc")?)
         };
         let mc = &spec.monte_carlo;
+        check_memory(&spec, &options, n)?;
         if mc.runs > MAX_RUNS {
             return Err(Error::param(
                 "monte_carlo.runs",
@@ -405,6 +420,13 @@ fn build_plant(spec: &PlantSpec, base: &Path) -> Result<AnyPlant> {
                     lock.iter().map(|l| (l.joint.as_str(), l.value)).collect();
                 model.lock_joints(&l).within("lock")?
             };
+            if let Some(j) = model.joints().find(|j| j.mimic.is_some()) {
+                return Err(Error::param(
+                    "lock",
+                    format!("joint `{}` (it mimics `{}`) not locked", j.name, j.mimic.as_deref().unwrap_or("")),
+                    "every moving joint with a URDF <mimic> locked: the model would treat it as an independent joint",
+                ));
+            }
             if let Some(g) = gravity {
                 crate::error::check_all_finite("gravity", g)?;
                 model.set_gravity(Vector3::new(g[0], g[1], g[2]));
@@ -421,10 +443,7 @@ pub fn load_urdf(file: &str, base: &Path) -> Result<RobotModel> {
         return RobotModel::builtin(name);
     }
     let path = base.join(file);
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let text = crate::error::read_input_file(&path)?;
     RobotModel::from_urdf_str(&text).map_err(|e| Error::In {
         section: format!("URDF file {}", path.display()),
         source: Box::new(e),
@@ -642,6 +661,8 @@ fn sim_options(sc: &Scenario) -> Result<SimOptions> {
         },
         output_dt: s.output_dt,
         max_step: s.max_step,
+        max_steps: s.max_steps,
+        max_wall_seconds: s.max_wall_seconds,
         extra_outputs: extra,
         ..SimOptions::default()
     };
@@ -691,10 +712,7 @@ fn build_disturbance(sc: &Scenario, n: usize) -> Result<DisturbanceSource> {
         }
         DisturbanceSpec::Csv { file } => {
             let path = sc.base_dir.join(file);
-            let text = std::fs::read_to_string(&path).map_err(|e| Error::Io {
-                path: path.display().to_string(),
-                message: e.to_string(),
-            })?;
+            let text = crate::error::read_input_file(&path)?;
             DisturbanceSource::Table(PiecewiseLinear::from_csv(&text, n).map_err(|e| {
                 Error::In {
                     section: format!("disturbance file {}", path.display()),
@@ -703,4 +721,169 @@ fn build_disturbance(sc: &Scenario, n: usize) -> Result<DisturbanceSource> {
             })?)
         }
     })
+}
+
+/// Eq. 37 is zero only within `[q_min + ρ, q_max − ρ]` and singular at the limits: the goal must
+/// be where the potential vanishes (else it is no equilibrium), the initial position strictly
+/// inside the limits.
+fn check_joint_limits(l: &JointLimits, spec: &Scenario) -> Result<()> {
+    for lim in l.limits() {
+        let j = lim.joint;
+        let (lo, hi) = (lim.q_min + lim.rho, lim.q_max - lim.rho);
+        if let Some(&g) = spec.itc.goal.get(j) {
+            if !(g >= lo && g <= hi) {
+                return Err(Error::param(
+                    format!("itc.goal[{j}]"),
+                    g,
+                    format!(
+                        "within the joint limits of joint {} less their influence distance, \
+                         [q_min + rho, q_max − rho] = [{lo}, {hi}]: eq. 37's potential vanishes \
+                         only there, so elsewhere the goal is not an equilibrium",
+                        j + 1
+                    ),
+                ));
+            }
+        }
+        if let Some(&q) = spec.initial.q.get(j) {
+            if !(q > lim.q_min && q < lim.q_max) {
+                return Err(Error::param(
+                    format!("initial.q[{j}]"),
+                    q,
+                    format!(
+                        "strictly inside the joint limits of joint {}, ({}, {}): eq. 37 is \
+                         singular at and beyond them",
+                        j + 1,
+                        lim.q_min,
+                        lim.q_max
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// At least one case, each controller once.
+fn check_cases(spec: &Scenario) -> Result<()> {
+    let c = &spec.cases;
+    if c.controllers.is_empty() {
+        return Err(Error::param(
+            "cases.controllers",
+            "[]",
+            "at least one of \"itc\", \"ptc\"",
+        ));
+    }
+    for (k, a) in c.controllers.iter().enumerate() {
+        if c.controllers[..k].contains(a) {
+            return Err(Error::param(
+                "cases.controllers",
+                format!(
+                    "{:?}",
+                    c.controllers.iter().map(|c| c.name()).collect::<Vec<_>>()
+                ),
+                format!("each controller at most once (\"{a}\" is listed twice)"),
+            ));
+        }
+    }
+    if !c.nominal && !c.disturbed {
+        return Err(Error::param(
+            "cases",
+            "nominal = false, disturbed = false",
+            "at least one of `nominal`, `disturbed` true: there is nothing to run",
+        ));
+    }
+    Ok(())
+}
+
+/// The PTC starts inside the simulated interval.
+fn check_times(spec: &Scenario) -> Result<()> {
+    let (t0, t_end) = (spec.simulation.t0, spec.simulation.t_end);
+    if let Some(p) = spec.ptc.t0 {
+        if !(p >= t0 && p < t_end) {
+            return Err(Error::param(
+                "ptc.t0",
+                p,
+                format!(
+                    "in the simulated interval [simulation.t0, simulation.t_end) = [{t0}, {t_end})"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A PTC without switching (no `ε`, and no `σ` or `σ = 0`) integrates eq. 19 into its
+/// singularity at `t0 + τ`: refused unless the simulation ends before `t0 + τ`.
+fn check_switching(spec: &Scenario) -> Result<()> {
+    if !spec.cases.controllers.contains(&ControllerKind::Ptc) {
+        return Ok(());
+    }
+    let sw = &spec.ptc.switching;
+    let none = sw.epsilon.is_none() && sw.sigma.is_none_or(|s| s == 0.0);
+    let t_tau = spec.ptc_t0() + spec.ptc.tau;
+    if none && spec.simulation.t_end >= t_tau {
+        return Err(Error::param(
+            "ptc.switching",
+            match sw.sigma {
+                Some(_) => "sigma = 0 alone",
+                None => "absent",
+            },
+            format!(
+                "an `epsilon` in (0, tau) or a `sigma` > 0: without switching the PTC's gains grow \
+                 without bound towards t0 + tau = {t_tau} s (eq. 19 is singular there), which the \
+                 simulation (t_end = {} s) would reach; or end the simulation before t0 + tau",
+                spec.simulation.t_end
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The full-output trajectories of a study fit in [`MAX_STUDY_OUTPUT_VALUES`].
+fn check_memory(spec: &Scenario, options: &SimOptions, n: usize) -> Result<()> {
+    let c = &spec.cases;
+    let disturbed_full = if !c.disturbed {
+        0
+    } else if spec.disturbance_is_random() {
+        spec.monte_carlo
+            .figure_runs
+            .clamp(1, spec.monte_carlo.runs.max(1))
+    } else {
+        1
+    };
+    let runs = c.controllers.len() * (usize::from(c.nominal) + disturbed_full);
+    let points = (options.t_end - options.t0) / options.output_dt + 1.0;
+    let values = runs as f64 * points * (1 + 4 * n) as f64;
+    if values > MAX_STUDY_OUTPUT_VALUES {
+        return Err(Error::param(
+            "monte_carlo.figure_runs",
+            spec.monte_carlo.figure_runs,
+            format!(
+                "small enough that the {runs} full-output runs of {points:.0} output instants \
+                 fit in {MAX_STUDY_OUTPUT_VALUES:e} values (fewer `figure_runs`, or a larger \
+                 simulation.output_dt)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The name becomes a directory name (`ptc-out/NAME`): a plain name that cannot leave it.
+fn check_name(name: &str) -> Result<()> {
+    let ok = !name.is_empty()
+        && name.len() <= 100
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.' | '+'));
+    if !ok {
+        return Err(Error::param(
+            "name",
+            format!("{name:?}"),
+            "a plain name of 1 to 100 ASCII letters, digits, `-`, `_`, `+` and `.`, not \
+             starting with `.` (it names the output directory ptc-out/NAME, and so cannot \
+             hold a path)",
+        ));
+    }
+    Ok(())
 }

@@ -21,7 +21,7 @@
 mod build;
 pub mod schema;
 
-pub use build::{load_urdf, BuiltScenario, ScenarioItc, MAX_RUNS};
+pub use build::{load_urdf, BuiltScenario, ScenarioItc, MAX_RUNS, MAX_STUDY_OUTPUT_VALUES};
 pub use schema::*;
 
 use crate::error::{Error, Result};
@@ -91,10 +91,7 @@ impl Scenario {
     /// Reads a scenario file; relative paths in it are resolved against the file's directory.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = crate::error::read_input_file(path)?;
         let mut s = Self::from_toml_str(&text)?;
         s.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Ok(s)
@@ -167,7 +164,17 @@ impl Scenario {
     }
 
     /// Validates every part once and builds them (see [`BuiltScenario`]).
+    ///
+    /// A scenario whose PTC has no switching rule (no `ptc.switching.epsilon`, and no
+    /// `sigma` or `sigma = 0`) is refused, naming `ptc.switching`, unless the simulation ends
+    /// before `t0 + τ`: eq. 19's gains grow without bound towards `t0 + τ`.
     pub fn build(&self) -> Result<BuiltScenario> {
-        BuiltScenario::new(self.clone())
+        BuiltScenario::new(self.clone(), true)
+    }
+
+    /// [`Scenario::build`] without requiring a switching rule: for the PTC design of
+    /// [`crate::design`], which chooses `ε` and `σ` itself.
+    pub fn build_for_design(&self) -> Result<BuiltScenario> {
+        BuiltScenario::new(self.clone(), false)
     }
 }

@@ -343,6 +343,24 @@ pub struct SimSpec {
     /// Output grid spacing (s).
     #[serde(default = "default_sample")]
     pub output_dt: f64,
+    /// Step budget of each run: it stops as a failure ("step budget ran out", trajectory kept)
+    /// after this many accepted steps. Default 10⁶.
+    #[serde(
+        default = "default_max_steps",
+        skip_serializing_if = "is_default_max_steps"
+    )]
+    pub max_steps: u64,
+    /// Wall-clock budget of each run (s): it stops as a failure ("wall-clock budget ran out",
+    /// trajectory kept) after this long. Default: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_wall_seconds: Option<f64>,
+}
+
+fn default_max_steps() -> u64 {
+    crate::sim::DEFAULT_MAX_STEPS
+}
+fn is_default_max_steps(n: &u64) -> bool {
+    *n == crate::sim::DEFAULT_MAX_STEPS
 }
 
 fn default_rtol() -> f64 {

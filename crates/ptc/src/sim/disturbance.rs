@@ -174,12 +174,12 @@ impl PiecewiseLinear {
         Ok(Self { n, t, d, uniform })
     }
 
-    /// Parses CSV text `t,d1,...,dn` (an optional header line of non-numbers is skipped; `#` starts
-    /// a comment line). Errors name the line and the column.
+    /// Parses CSV text `t,d1,...,dn` (an optional first line without numbers is a header and
+    /// skipped; `#` starts a comment line). Errors name the line and the column.
     pub fn from_csv(text: &str, n: usize) -> Result<Self> {
         let mut t = Vec::new();
         let mut d = Vec::new();
-        let mut seen_data = false;
+        let mut first = true;
         for (lineno, line) in text.lines().enumerate() {
             let line = line.trim();
             if line.is_empty() || line.starts_with('#') {
@@ -188,8 +188,12 @@ impl PiecewiseLinear {
             let fields: Vec<&str> = line.split(',').map(|s| s.trim()).collect();
             let parsed: std::result::Result<Vec<f64>, _> =
                 fields.iter().map(|f| f.parse::<f64>()).collect();
+            let header = first && fields.iter().all(|f| f.parse::<f64>().is_err());
+            first = false;
             match parsed {
-                Err(_) if !seen_data => continue, // header
+                // Only a first line without any number is a header; a first line with numbers
+                // and a malformed field is an error like any other.
+                Err(_) if header => continue,
                 Err(_) => {
                     let col = fields
                         .iter()
@@ -203,7 +207,6 @@ impl PiecewiseLinear {
                     )));
                 }
                 Ok(v) => {
-                    seen_data = true;
                     if v.len() != n + 1 {
                         return Err(Error::Data(format!(
                             "line {}: expected {} columns (t,d1..d{n}), found {}",
@@ -321,6 +324,10 @@ pub enum NoiseModel {
     Wiener,
 }
 
+/// The largest number of values (`(n + 1)` per sample) a sampled random disturbance may hold:
+/// 2·10⁷ values, 160 MB.
+pub const MAX_TABLE_VALUES: f64 = 2e7;
+
 /// Random disturbance `d(t) = ∫₀ᵗ d'(s) ds` with zero-mean normal `d'` of standard deviation `σ`
 /// (N·m), independent per joint, on `[t0, t_end]` with sample period `h` (Section IV-B). Before `t0`
 /// it is `0`; after `t_end` it is held.
@@ -344,14 +351,22 @@ pub fn integrated_noise(
     if t_end.partial_cmp(&t0) != Some(std::cmp::Ordering::Greater) {
         return Err(Error::param("t_end", t_end, format!("> t0 = {t0}")));
     }
-    let steps = ((t_end - t0) / sample_period).ceil() as usize;
-    if steps > 50_000_000 {
+    // Memory: (steps + 1)·(n + 1) values, at most MAX_TABLE_VALUES (160 MB).
+    let steps_f = ((t_end - t0) / sample_period).ceil();
+    let per_sample = (n + 1) as f64;
+    if !((steps_f + 1.0) * per_sample <= MAX_TABLE_VALUES) {
         return Err(Error::param(
             "disturbance.sample_period",
             sample_period,
-            format!("at least (t_end − t0)/5e7 = {:e} s", (t_end - t0) / 5e7),
+            format!(
+                "at least {:e} s: (t_end − t0)/sample_period samples of {} values each must stay \
+                 within {MAX_TABLE_VALUES:e} values",
+                (t_end - t0) * per_sample / MAX_TABLE_VALUES,
+                n + 1
+            ),
         ));
     }
+    let steps = steps_f as usize;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut t = Vec::with_capacity(steps + 1);
     let mut d = Vec::with_capacity(n * (steps + 1));

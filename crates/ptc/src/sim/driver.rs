@@ -23,7 +23,7 @@ use crate::plant::EulerLagrange;
 /// Every kink of the controller (switching time) and of the disturbance (sample instants) is a step
 /// boundary; a state-switching event is located on the dense output to 1e-12 s and latched, and the
 /// integration restarts there. A failure (non-finite state or torque, step-size collapse, state beyond
-/// `max_state`, singular inertia) stops the run: the result's [`Solution::status`] says when and why and
+/// `max_state`, singular inertia, the step or wall-clock budget running out) stops the run: the result's [`Solution::status`] says when and why and
 /// the trajectory up to then is kept.
 ///
 /// Returns `Err` only for invalid arguments.
@@ -41,7 +41,14 @@ where
     D: Disturbance + ?Sized,
 {
     let mut run = Run::start(plant, controller, disturbance, q0, qd0, opts)?;
+    let started = std::time::Instant::now();
+    let mut steps: u64 = 0;
     while let Some(stop) = run.next_stop() {
+        if let Err(failure) = run.check_budgets(steps, started) {
+            run.status = Status::Failed(failure);
+            break;
+        }
+        steps += 1;
         let end = match run.take_step(stop) {
             Ok(end) => end,
             Err(failure) => {
@@ -59,6 +66,15 @@ where
         run.select_integrator(end.t, frozen)?;
     }
     Ok(run.finish())
+}
+
+/// The larger of `a` and `b`, NaN if either is (`f64::max` would drop a NaN torque).
+fn max_keep_nan(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
 }
 
 /// Where an accepted step ended.
@@ -91,7 +107,7 @@ impl Recorder {
     {
         let (u, d) = sys.inputs(t, y);
         for (m, u) in self.max_u.iter_mut().zip(u) {
-            *m = m.max(u.abs());
+            *m = max_keep_nan(*m, u.abs());
         }
         self.trajectory.push(t, y, u, d);
     }
@@ -134,6 +150,7 @@ where
     ) -> Result<Self> {
         opts.validate()?;
         let n = plant.dof();
+        opts.check_output_size(n)?;
         if q0.len() != n {
             return Err(Error::dim("q0", n, q0.len()));
         }
@@ -235,6 +252,23 @@ where
         (stop - t > tol).then_some(stop)
     }
 
+    /// The step and wall-clock budgets, before a step: `steps` accepted so far since `started`.
+    fn check_budgets(&self, steps: u64, started: std::time::Instant) -> Result<(), Failure> {
+        let t = self.stepper.t();
+        if steps >= self.opts.max_steps {
+            return Err(Failure::StepBudget {
+                t,
+                steps: self.opts.max_steps,
+            });
+        }
+        if let Some(seconds) = self.opts.max_wall_seconds {
+            if started.elapsed().as_secs_f64() >= seconds {
+                return Err(Failure::WallBudget { t, seconds });
+            }
+        }
+        Ok(())
+    }
+
     /// One accepted step that ends at or before `stop`, cut short at a state-switching event if
     /// one happens inside; leaves the state at its end in `self.y`.
     fn take_step(&mut self, stop: f64) -> Result<StepEnd, Failure> {
@@ -316,7 +350,7 @@ where
             return Err(Failure::NonFiniteTorque { t, joint });
         }
         for (m, u) in self.out.max_u.iter_mut().zip(u) {
-            *m = m.max(u.abs());
+            *m = max_keep_nan(*m, u.abs());
         }
         Ok(())
     }

@@ -102,6 +102,22 @@ pub enum Failure {
         /// When (s).
         t: f64,
     },
+    /// The step budget [`super::SimOptions::max_steps`] ran out before `t_end`.
+    #[error("step budget ran out: {steps} accepted steps (simulation.max_steps) without reaching the end")]
+    StepBudget {
+        /// When (s).
+        t: f64,
+        /// The budget (accepted steps).
+        steps: u64,
+    },
+    /// The wall-clock budget [`super::SimOptions::max_wall_seconds`] ran out before `t_end`.
+    #[error("wall-clock budget ran out: {seconds} s (simulation.max_wall_seconds) without reaching the end")]
+    WallBudget {
+        /// When (s, simulated time).
+        t: f64,
+        /// The budget (s of wall-clock time).
+        seconds: f64,
+    },
     /// The iteration matrix of the implicit integrator (Rodas4) was singular for every step size
     /// tried.
     #[error("singular iteration matrix at t = {t} s")]
@@ -122,7 +138,9 @@ impl Failure {
             | Failure::SingularMass { t }
             | Failure::StepCollapse { t, .. }
             | Failure::NonFiniteDerivative { t }
-            | Failure::SingularIterationMatrix { t } => t,
+            | Failure::SingularIterationMatrix { t }
+            | Failure::StepBudget { t, .. }
+            | Failure::WallBudget { t, .. } => t,
         }
     }
 

@@ -59,6 +59,13 @@ impl std::fmt::Display for Integrator {
     }
 }
 
+/// The default step budget [`SimOptions::max_steps`].
+pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
+
+/// The largest number of values (`(1 + 4 n)` per output instant: `t`, `q`, `q̇`, `u`, `d`) an
+/// output grid may hold: 2·10⁷ values, 160 MB.
+pub const MAX_OUTPUT_VALUES: f64 = 2e7;
+
 /// Options of a simulation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimOptions {
@@ -79,6 +86,14 @@ pub struct SimOptions {
     /// Keep every accepted step (for [`super::Solution::state_at`], dense output over the whole
     /// run).
     pub keep_steps: bool,
+    /// Step budget: the run stops with [`super::Failure::StepBudget`] (trajectory kept) after this
+    /// many accepted steps without reaching `t_end`. The default, [`DEFAULT_MAX_STEPS`], is far
+    /// above what any built-in scenario needs (about 8000 steps) and stops a run that grinds
+    /// (a stiff or diverging closed loop, a tiny `max_step`) within about a minute.
+    pub max_steps: u64,
+    /// Wall-clock budget (s): the run stops with [`super::Failure::WallBudget`] (trajectory kept)
+    /// once this much time has passed. `None`: no wall-clock limit (runs stay deterministic).
+    pub max_wall_seconds: Option<f64>,
     /// Extra output instants, merged into the grid. The controller's own instants
     /// ([`crate::control::Simulated::output_instants`]: `t0 + τ − ε` and `t0 + τ` for a PTC) are
     /// always on it; listing them here too changes nothing.
@@ -96,6 +111,8 @@ impl Default for SimOptions {
             max_step: None,
             max_state: 1e8,
             keep_steps: false,
+            max_steps: DEFAULT_MAX_STEPS,
+            max_wall_seconds: None,
             extra_outputs: Vec::new(),
         }
     }
@@ -116,13 +133,7 @@ impl SimOptions {
         check_positive("tolerances.rtol", self.tol.rtol)?;
         check_positive("tolerances.atol", self.tol.atol)?;
         check_positive("output_dt", self.output_dt)?;
-        if (self.t_end - self.t0) / self.output_dt > 1e8 {
-            return Err(Error::param(
-                "output_dt",
-                self.output_dt,
-                "at least (t_end − t0)/1e8",
-            ));
-        }
+        self.check_output_size(1)?;
         if let Some(h) = self.max_step {
             check_positive("max_step", h)?;
         }
@@ -130,7 +141,33 @@ impl SimOptions {
             check_positive("integrator.h", h)?;
         }
         check_positive("max_state", self.max_state)?;
+        if self.max_steps == 0 {
+            return Err(Error::param("max_steps", 0, "at least 1"));
+        }
+        if let Some(w) = self.max_wall_seconds {
+            check_positive("max_wall_seconds", w)?;
+        }
         check_all_finite("extra_outputs", &self.extra_outputs)?;
+        Ok(())
+    }
+
+    /// Checks that the output grid of a run with `n` degrees of freedom fits in
+    /// [`MAX_OUTPUT_VALUES`] (so that it is never allocated beyond what memory allows).
+    pub fn check_output_size(&self, n: usize) -> Result<()> {
+        let per_point = (1 + 4 * n) as f64;
+        let points = (self.t_end - self.t0) / self.output_dt + 1.0;
+        if !(points * per_point <= MAX_OUTPUT_VALUES) {
+            let min_dt = (self.t_end - self.t0) * per_point / MAX_OUTPUT_VALUES;
+            return Err(Error::param(
+                "output_dt",
+                self.output_dt,
+                format!(
+                    "at least {min_dt:e} s: (t_end − t0)/output_dt output instants of {} values \
+                     each must stay within {MAX_OUTPUT_VALUES:e} values",
+                    1 + 4 * n
+                ),
+            ));
+        }
         Ok(())
     }
 

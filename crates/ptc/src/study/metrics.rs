@@ -4,7 +4,21 @@
 use super::CaseRun;
 use crate::scenario::{BuiltScenario, ControllerKind};
 use crate::sim::{Status, Trajectory};
-use serde::Serialize;
+use serde::{Serialize, Serializer};
+
+/// Numbers as JSON numbers, non-finite ones as `"NaN"`, `"inf"`, `"-inf"`.
+fn finite_or_text<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    let mut seq = s.serialize_seq(Some(v.len()))?;
+    for &x in v {
+        if x.is_finite() {
+            seq.serialize_element(&x)?;
+        } else {
+            seq.serialize_element(&x.to_string())?;
+        }
+    }
+    seq.end()
+}
 
 /// `‖q − q_d‖` at time `t` from the output trajectory (exact where `t` is an output instant,
 /// linear in between); `None` if the run did not reach `t`.
@@ -113,7 +127,9 @@ pub struct CaseSummary {
     pub error_at_end: Option<f64>,
     /// The latched switching time of the PTC (s).
     pub t_switch: Option<f64>,
-    /// Largest `|u_i|` per joint (N·m).
+    /// Largest `|u_i|` per joint (N·m). In JSON a non-finite value is written as the string
+    /// `"NaN"`, `"inf"` or `"-inf"` (JSON has no such numbers; `null` would hide it).
+    #[serde(serialize_with = "finite_or_text")]
     pub max_abs_torque: Vec<f64>,
     /// Accepted steps.
     pub steps: u64,

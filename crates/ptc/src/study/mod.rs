@@ -19,6 +19,7 @@ use crate::error::Result;
 use crate::scenario::{BuiltScenario, ControllerKind};
 use crate::sim::{run_seed, simulate, Solution, Status};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// One simulation of a study.
@@ -97,6 +98,13 @@ pub struct StudyOptions<'a> {
     pub full_output_runs: Option<usize>,
     /// Called once per finished run (from the worker threads).
     pub progress: Option<&'a (dyn Fn() + Sync)>,
+    /// Called with each written case (nominal, and disturbed run 0; see [`Case::is_written`]) as
+    /// soon as it finishes, from the worker threads: to write its files while the others run.
+    pub on_written: Option<&'a (dyn Fn(&CaseRun) + Sync)>,
+    /// Cancellation: once set, no further run starts; [`run`] returns the finished runs with
+    /// [`StudyResult::interrupted`] set. (A run in progress finishes; each is bounded by its
+    /// step budget.)
+    pub cancel: Option<&'a AtomicBool>,
 }
 
 /// What a study computed.
@@ -107,6 +115,9 @@ pub struct StudyResult {
     pub cases: Vec<CaseRun>,
     /// The summary: the metrics of the written cases and the Monte Carlo percentiles.
     pub summary: Summary,
+    /// Whether [`StudyOptions::cancel`] stopped the study before every run was done: `cases`
+    /// then holds the finished runs only.
+    pub interrupted: bool,
 }
 
 impl StudyResult {
@@ -196,18 +207,32 @@ pub fn run(built: &BuiltScenario, opts: &StudyOptions) -> Result<StudyResult> {
         .full_output_runs
         .unwrap_or(built.spec().monte_carlo.figure_runs.max(1));
     let jobs = cases(built);
-    let results: Vec<Result<CaseRun>> = jobs
+    let cancelled = || opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
+    let results: Vec<Option<Result<CaseRun>>> = jobs
         .par_iter()
         .map(|c| {
+            if cancelled() {
+                return None;
+            }
             let full = c.index.is_none_or(|i| i < keep);
             let r = run_case(built, c, full);
+            if let (Ok(run), Some(f)) = (&r, opts.on_written) {
+                if c.is_written() {
+                    f(run);
+                }
+            }
             if let Some(p) = opts.progress {
                 p();
             }
-            r
+            Some(r)
         })
         .collect();
-    let cases: Vec<CaseRun> = results.into_iter().collect::<Result<_>>()?;
+    let interrupted = results.iter().any(Option::is_none);
+    let cases: Vec<CaseRun> = results.into_iter().flatten().collect::<Result<_>>()?;
     let summary = Summary::new(built, &cases, start.elapsed().as_secs_f64());
-    Ok(StudyResult { cases, summary })
+    Ok(StudyResult {
+        cases,
+        summary,
+        interrupted,
+    })
 }

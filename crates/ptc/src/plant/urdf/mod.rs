@@ -30,6 +30,8 @@ pub mod crba;
 mod data;
 pub mod kinematics;
 mod model;
+#[cfg(feature = "serde")]
+pub mod reference;
 pub mod rnea;
 mod robot;
 mod spatial;
@@ -40,5 +42,5 @@ pub use nalgebra;
 
 pub use builtin::BUILTIN_URDF;
 pub use data::RobotData;
-pub use model::{JointInfo, JointLimits, JointType, LinkInfo, RobotModel};
+pub use model::{JointInfo, JointLimits, JointType, LinkInfo, RobotModel, MAX_URDF_DEPTH};
 pub use robot::Robot;

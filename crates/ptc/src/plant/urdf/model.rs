@@ -46,7 +46,8 @@ impl std::fmt::Display for JointType {
     }
 }
 
-/// Joint limits. Continuous joints have `lower = −∞`, `upper = +∞`.
+/// Joint limits. Continuous joints have `lower = −∞`, `upper = +∞`, and so do revolute and
+/// prismatic joints without a `<limit>` element (which the URDF format requires for them).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointLimits {
     /// Lower position limit (rad or m).
@@ -76,6 +77,9 @@ pub struct JointInfo {
     pub axis: Vector3<f64>,
     /// Position, velocity and effort limits.
     pub limits: JointLimits,
+    /// The joint this one mimics (URDF `<mimic joint=...>`), if any. The model treats every
+    /// moving joint as independent; a scenario refuses a moving mimic joint (lock it instead).
+    pub mimic: Option<String>,
 }
 
 /// One URDF link's inertial data.
@@ -154,6 +158,97 @@ fn pose_to_iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
     )
 }
 
+/// The largest accepted link mass (kg).
+const MAX_MASS: f64 = 1e9;
+/// The largest accepted entry of a link's inertia matrix (kg·m²).
+const MAX_INERTIA: f64 = 1e12;
+/// The largest accepted coordinate of an origin (m) and angle (rad).
+const MAX_COORDINATE: f64 = 1e4;
+/// The deepest element nesting accepted in a URDF document (a URDF needs 4 or 5).
+pub const MAX_URDF_DEPTH: usize = 64;
+
+/// An origin's `xyz` and `rpy`: finite and within [`MAX_COORDINATE`].
+fn check_pose(what: &str, p: &urdf_rs::Pose) -> Result<()> {
+    for (part, v) in [("xyz", &p.xyz), ("rpy", &p.rpy)] {
+        if v.iter().any(|x| !x.is_finite()) {
+            return err(format!("{what}: {part} has a non-finite entry"));
+        }
+        if v.iter().any(|x| x.abs() > MAX_COORDINATE) {
+            return err(format!(
+                "{what}: {part} has an entry beyond ±{MAX_COORDINATE:e}"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// What [`prescan`] learns from the raw document that the parsed form does not keep: the joints
+/// that have a `<limit>` element.
+struct Prescan {
+    joints_with_limit: std::collections::HashSet<String>,
+}
+
+/// Reads the document once as plain XML (no recursion): refuses nesting deeper than
+/// [`MAX_URDF_DEPTH`] (the URDF parser recurses per level) and notes which joints have a
+/// `<limit>`.
+fn prescan(text: &str) -> Result<Prescan> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(text);
+    let mut depth = 0usize;
+    let mut joint: Option<String> = None;
+    let mut joint_depth = 0usize;
+    let mut with_limit = std::collections::HashSet::new();
+    loop {
+        let ev = reader
+            .read_event()
+            .map_err(|e| Error::Model(format!("malformed URDF: {e}")))?;
+        let (start, empty) = match &ev {
+            Event::Start(e) => (Some(e), false),
+            Event::Empty(e) => (Some(e), true),
+            Event::End(_) => {
+                if joint.is_some() && depth == joint_depth {
+                    joint = None;
+                }
+                depth = depth.saturating_sub(1);
+                continue;
+            }
+            Event::Eof => break,
+            _ => continue,
+        };
+        if let Some(e) = start {
+            let level = depth + 1;
+            if level > MAX_URDF_DEPTH {
+                return err(format!(
+                    "malformed URDF: elements nested deeper than {MAX_URDF_DEPTH} levels"
+                ));
+            }
+            match e.local_name().as_ref() {
+                b"joint" if level == 2 && !empty => {
+                    let name = e
+                        .try_get_attribute("name")
+                        .ok()
+                        .flatten()
+                        .and_then(|a| a.unescape_value().ok().map(|v| v.into_owned()));
+                    joint = name;
+                    joint_depth = level;
+                }
+                b"limit" if level == joint_depth + 1 => {
+                    if let Some(j) = &joint {
+                        with_limit.insert(j.clone());
+                    }
+                }
+                _ => {}
+            }
+            if !empty {
+                depth = level;
+            }
+        }
+    }
+    Ok(Prescan {
+        joints_with_limit: with_limit,
+    })
+}
+
 fn err<T>(msg: String) -> Result<T> {
     Err(Error::Model(msg))
 }
@@ -195,7 +290,28 @@ fn check_link(link: &urdf_rs::Link) -> Result<LinkInfo> {
             ));
         }
     }
-    let r = Rotation3::from_euler_angles(inr.origin.rpy[0], inr.origin.rpy[1], inr.origin.rpy[2]);
+    if mass > MAX_MASS || vals.iter().any(|x| x.abs() > MAX_INERTIA) {
+        return err(format!(
+            "link `{name}`: mass {mass} kg or an inertia entry beyond the largest accepted \
+             ({MAX_MASS:e} kg, {MAX_INERTIA:e} kg·m²)"
+        ));
+    }
+    if mass > 0.0 {
+        // Principal moments of a physical body satisfy the triangle inequality.
+        let ev = ilocal.symmetric_eigenvalues();
+        let (a, b, c) = (ev[0], ev[1], ev[2]);
+        let slack = 1e-9 * (a + b + c);
+        if a + b < c - slack || a + c < b - slack || b + c < a - slack {
+            return err(format!(
+                "link `{name}`: principal moments of inertia {a:.6e}, {b:.6e}, {c:.6e} violate \
+                 the triangle inequality (each at most the sum of the other two), so no mass \
+                 distribution has them"
+            ));
+        }
+    }
+    let o = &inr.origin;
+    check_pose(&format!("link `{name}`: inertial origin"), o)?;
+    let r = Rotation3::from_euler_angles(o.rpy[0], o.rpy[1], o.rpy[2]);
     let rm = *r.matrix();
     Ok(LinkInfo {
         name: name.clone(),
@@ -205,7 +321,7 @@ fn check_link(link: &urdf_rs::Link) -> Result<LinkInfo> {
     })
 }
 
-fn check_joint(j: &urdf_rs::Joint) -> Result<JointInfo> {
+fn check_joint(j: &urdf_rs::Joint, has_limit: bool) -> Result<JointInfo> {
     let name = &j.name;
     let joint_type = match j.joint_type {
         urdf_rs::JointType::Revolute => JointType::Revolute,
@@ -219,27 +335,34 @@ fn check_joint(j: &urdf_rs::Joint) -> Result<JointInfo> {
             ));
         }
     };
+    check_pose(&format!("joint `{name}`: origin"), &j.origin)?;
     let origin = pose_to_iso(&j.origin);
-    if origin.translation.vector.iter().any(|x| !x.is_finite())
-        || origin.rotation.coords.iter().any(|x| !x.is_finite())
-    {
-        return err(format!("joint `{name}`: origin has a non-finite entry"));
-    }
     let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
-    let na = a.norm();
-    let axis = if joint_type.is_moving() {
-        if !na.is_finite() || na < 1e-12 {
+    // Scaled by its largest entry first, so that a huge axis normalises without overflow.
+    let amax = a.amax();
+    let axis = if !amax.is_finite() {
+        if joint_type.is_moving() {
+            return err(format!("joint `{name}`: axis has a non-finite entry"));
+        }
+        Vector3::x()
+    } else if amax < 1e-12 {
+        if joint_type.is_moving() {
             return err(format!("joint `{name}`: axis has zero length"));
         }
-        a / na
-    } else if na.is_finite() && na > 1e-12 {
-        a / na
-    } else {
         Vector3::x()
+    } else {
+        let b = a / amax;
+        b / b.norm()
     };
     let l = &j.limit;
     let limits = match joint_type {
         JointType::Continuous => JointLimits {
+            lower: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+            effort: l.effort,
+            velocity: l.velocity,
+        },
+        JointType::Revolute | JointType::Prismatic if !has_limit => JointLimits {
             lower: f64::NEG_INFINITY,
             upper: f64::INFINITY,
             effort: l.effort,
@@ -268,6 +391,7 @@ fn check_joint(j: &urdf_rs::Joint) -> Result<JointInfo> {
         origin,
         axis,
         limits,
+        mimic: j.mimic.as_ref().map(|m| m.joint.clone()),
     })
 }
 
@@ -275,20 +399,30 @@ impl RobotModel {
     /// Parses a URDF file. Meshes and other geometry are ignored.
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::Model(format!("cannot read `{}`: {e}", path.display())))?;
+        let text = crate::error::read_input_file(path).map_err(|e| Error::Model(e.to_string()))?;
         Self::from_urdf_str(&text)
     }
 
     /// Parses a URDF document held in a string.
+    ///
+    /// Errors (never panics) on any input: malformed XML, nesting deeper than
+    /// [`MAX_URDF_DEPTH`], unsupported joints, non-finite or out-of-range numbers, inertias that
+    /// are not positive definite or violate the triangle inequality, trees that are not one tree.
     pub fn from_urdf_str(text: &str) -> Result<Self> {
+        let scan = prescan(text)?;
         let robot = urdf_rs::read_from_string(text)
             .map_err(|e| Error::Model(format!("malformed URDF: {e}")))?;
-        Self::from_urdf(&robot)
+        Self::from_parsed(&robot, |name| scan.joints_with_limit.contains(name))
     }
 
-    /// Builds the model from an already parsed [`urdf_rs::Robot`].
+    /// Builds the model from an already parsed [`urdf_rs::Robot`]. The parsed form does not tell
+    /// whether a joint had a `<limit>`: a revolute or prismatic joint is taken with the limits
+    /// it holds (`[0, 0]` when there was none); [`RobotModel::from_urdf_str`] knows better.
     pub fn from_urdf(robot: &urdf_rs::Robot) -> Result<Self> {
+        Self::from_parsed(robot, |_| true)
+    }
+
+    fn from_parsed(robot: &urdf_rs::Robot, has_limit: impl Fn(&str) -> bool) -> Result<Self> {
         let links = robot
             .links
             .iter()
@@ -297,7 +431,7 @@ impl RobotModel {
         let joints = robot
             .joints
             .iter()
-            .map(check_joint)
+            .map(|j| check_joint(j, has_limit(&j.name)))
             .collect::<Result<Vec<_>>>()?;
         Self::build(
             robot.name.clone(),
@@ -325,6 +459,7 @@ impl RobotModel {
         let mut joint_names: HashMap<&str, usize> = HashMap::new();
         let mut parent_joint: Vec<Option<usize>> = vec![None; links.len()];
         let mut children: Vec<Vec<usize>> = vec![Vec::new(); links.len()];
+        let mut child_of: Vec<usize> = Vec::with_capacity(joints.len());
         for (k, j) in joints.iter().enumerate() {
             if joint_names.insert(j.name.as_str(), k).is_some() {
                 return err(format!("joint `{}` is defined twice", j.name));
@@ -355,6 +490,7 @@ impl RobotModel {
             }
             parent_joint[c] = Some(k);
             children[p].push(k);
+            child_of.push(c);
         }
         let roots: Vec<usize> = (0..links.len())
             .filter(|&k| parent_joint[k].is_none())
@@ -381,45 +517,43 @@ impl RobotModel {
         // Accumulated spatial inertia per body in the body frame: (m, m c, I about origin).
         let mut acc: Vec<(f64, Vector3<f64>, Matrix3<f64>)> = Vec::new();
 
-        struct Ctx<'a> {
-            links: &'a [LinkInfo],
-            joints: &'a [JointInfo],
-            children: &'a [Vec<usize>],
-            bodies: &'a mut Vec<Body>,
-            moving: &'a mut Vec<usize>,
-            link_frames: &'a mut Vec<Option<LinkFrame>>,
-            acc: &'a mut Vec<(f64, Vector3<f64>, Matrix3<f64>)>,
+        // Iterative (an explicit stack, no recursion): a chain of any length cannot overflow the
+        // stack. `Enter` visits a link (through the joint that leads to it); `Close` ends the
+        // subtree of a body.
+        enum Task {
+            Enter {
+                joint: Option<usize>,
+                link: usize,
+                body: Option<usize>,
+                x: Isometry3<f64>,
+            },
+            Close(usize),
         }
-        fn visit(ctx: &mut Ctx<'_>, link: usize, body: Option<usize>, x: Isometry3<f64>) {
-            let rot = *x.rotation.to_rotation_matrix().matrix();
-            let trans = x.translation.vector;
-            ctx.link_frames[link] = Some(LinkFrame { body, rot, trans });
-            if let Some(b) = body {
-                let li = &ctx.links[link];
-                if li.mass > 0.0 {
-                    let c = trans + rot * li.com;
-                    let ic = rot * li.inertia * rot.transpose();
-                    let s = super::spatial::SpatialInertia::from_com(li.mass, &c, &ic);
-                    let a = &mut ctx.acc[b];
-                    a.0 += s.m;
-                    a.1 += s.h;
-                    a.2 += s.i;
+        let mut stack = vec![Task::Enter {
+            joint: None,
+            link: root,
+            body: None,
+            x: Isometry3::identity(),
+        }];
+        while let Some(task) = stack.pop() {
+            let (link, body, x) = match task {
+                Task::Close(idx) => {
+                    let end = bodies.len();
+                    bodies[idx].subtree_end = end;
+                    continue;
                 }
-            }
-            for &jk in &ctx.children[link] {
-                let j = &ctx.joints[jk];
-                // cannot fail: every joint's child link was looked up when `children` was built
-                let child = ctx
-                    .links
-                    .iter()
-                    .position(|l| l.name == j.child)
-                    .expect("child link checked");
-                if j.joint_type.is_moving() {
+                Task::Enter {
+                    joint: Some(jk),
+                    link,
+                    body,
+                    x,
+                } if joints[jk].joint_type.is_moving() => {
+                    let j = &joints[jk];
                     let pl = x * j.origin;
                     let rot_pl = *pl.rotation.to_rotation_matrix().matrix();
                     let k = skew(&j.axis);
-                    let idx = ctx.bodies.len();
-                    ctx.bodies.push(Body {
+                    let idx = bodies.len();
+                    bodies.push(Body {
                         parent: body,
                         subtree_end: idx + 1,
                         kind: if j.joint_type == JointType::Prismatic {
@@ -436,26 +570,49 @@ impl RobotModel {
                         com: Vector3::zeros(),
                         inertia_com: Matrix3::zeros(),
                     });
-                    ctx.acc.push((0.0, Vector3::zeros(), Matrix3::zeros()));
-                    ctx.moving.push(jk);
-                    visit(ctx, child, Some(idx), Isometry3::identity());
-                    let end = ctx.bodies.len();
-                    ctx.bodies[idx].subtree_end = end;
-                } else {
-                    visit(ctx, child, body, x * j.origin);
+                    acc.push((0.0, Vector3::zeros(), Matrix3::zeros()));
+                    moving.push(jk);
+                    stack.push(Task::Close(idx));
+                    (link, Some(idx), Isometry3::identity())
+                }
+                Task::Enter {
+                    joint: Some(jk),
+                    link,
+                    body,
+                    x,
+                } => (link, body, x * joints[jk].origin),
+                Task::Enter {
+                    joint: None,
+                    link,
+                    body,
+                    x,
+                } => (link, body, x),
+            };
+            let rot = *x.rotation.to_rotation_matrix().matrix();
+            let trans = x.translation.vector;
+            link_frames[link] = Some(LinkFrame { body, rot, trans });
+            if let Some(b) = body {
+                let li = &links[link];
+                if li.mass > 0.0 {
+                    let c = trans + rot * li.com;
+                    let ic = rot * li.inertia * rot.transpose();
+                    let s = super::spatial::SpatialInertia::from_com(li.mass, &c, &ic);
+                    let a = &mut acc[b];
+                    a.0 += s.m;
+                    a.1 += s.h;
+                    a.2 += s.i;
                 }
             }
+            // Reversed, so that the first child in file order is visited first.
+            for &jk in children[link].iter().rev() {
+                stack.push(Task::Enter {
+                    joint: Some(jk),
+                    link: child_of[jk],
+                    body,
+                    x,
+                });
+            }
         }
-        let mut ctx = Ctx {
-            links: &links,
-            joints: &joints,
-            children: &children,
-            bodies: &mut bodies,
-            moving: &mut moving,
-            link_frames: &mut link_frames,
-            acc: &mut acc,
-        };
-        visit(&mut ctx, root, None, Isometry3::identity());
 
         if let Some(k) = link_frames.iter().position(|f| f.is_none()) {
             return err(format!(
@@ -463,8 +620,7 @@ impl RobotModel {
                 links[k].name, links[root].name
             ));
         }
-        // cannot fail: a `None` (unreachable link) was returned as an error just above
-        let link_frames: Vec<LinkFrame> = link_frames.into_iter().map(|f| f.unwrap()).collect();
+        let link_frames: Vec<LinkFrame> = link_frames.into_iter().flatten().collect();
 
         // Convert accumulated inertias to (mass, com, inertia about com).
         for (b, (m, h, io)) in bodies.iter_mut().zip(acc.iter()) {

@@ -1,0 +1,6 @@
+#![no_main]
+//! `ptc::fuzz::disturbance_csv` on every input (see `crates/ptc/src/fuzz.rs`).
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| ptc::fuzz::disturbance_csv(data));
