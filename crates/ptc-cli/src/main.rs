@@ -156,6 +156,9 @@ fn build(sc: &Scenario, origin: &str) -> Result<BuiltScenario> {
 /// Set by the first Ctrl-C (SIGINT) or SIGTERM: runs stop starting, what finished is written.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
+/// The most worker threads `--threads` may ask for.
+const MAX_THREADS: usize = 1024;
+
 /// Exit status after an interrupt (128 + SIGINT).
 const EXIT_INTERRUPTED: u8 = 130;
 
@@ -178,7 +181,20 @@ fn main() -> std::process::ExitCode {
 }
 
 fn real_main() -> Result<std::process::ExitCode> {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version through `say!`, so that a failing standard output is an error
+        Err(e)
+            if matches!(
+                e.kind(),
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+            ) =>
+        {
+            say!("{}", e.render())?;
+            return Ok(std::process::ExitCode::SUCCESS);
+        }
+        Err(e) => e.exit(),
+    };
     match cli.command {
         Command::Run {
             scenario,
@@ -204,8 +220,8 @@ fn real_main() -> Result<std::process::ExitCode> {
             let out = out.unwrap_or_else(|| PathBuf::from("ptc-out").join(&sc.name));
             let mut pool = rayon::ThreadPoolBuilder::new();
             if let Some(t) = threads {
-                if t == 0 {
-                    bail!("--threads must be at least 1");
+                if !(1..=MAX_THREADS).contains(&t) {
+                    bail!("--threads {t}: must be in 1..={MAX_THREADS}");
                 }
                 pool = pool.num_threads(t);
             }
