@@ -354,7 +354,8 @@ pub fn integrated_noise(
     // Memory: (steps + 1)·(n + 1) values, at most MAX_TABLE_VALUES (160 MB).
     let steps_f = ((t_end - t0) / sample_period).ceil();
     let per_sample = (n + 1) as f64;
-    if !((steps_f + 1.0) * per_sample <= MAX_TABLE_VALUES) {
+    let values = (steps_f + 1.0) * per_sample;
+    if values.is_nan() || values > MAX_TABLE_VALUES {
         return Err(Error::param(
             "disturbance.sample_period",
             sample_period,

@@ -156,7 +156,8 @@ impl SimOptions {
     pub fn check_output_size(&self, n: usize) -> Result<()> {
         let per_point = (1 + 4 * n) as f64;
         let points = (self.t_end - self.t0) / self.output_dt + 1.0;
-        if !(points * per_point <= MAX_OUTPUT_VALUES) {
+        let values = points * per_point;
+        if values.is_nan() || values > MAX_OUTPUT_VALUES {
             let min_dt = (self.t_end - self.t0) * per_point / MAX_OUTPUT_VALUES;
             return Err(Error::param(
                 "output_dt",

@@ -197,7 +197,7 @@ fn worst(a: f64, b: f64) -> f64 {
 
 /// Checks a relative tolerance: finite, in `[0, 1)`.
 pub fn check_tolerance(field: &str, tol: f64) -> Result<f64> {
-    if !(tol >= 0.0 && tol < 1.0) {
+    if !(0.0..1.0).contains(&tol) {
         return Err(Error::param(
             field,
             tol,
