@@ -331,3 +331,18 @@ fn a_model_without_degrees_of_freedom_is_an_input_error_in_every_command() {
         assert!(err.contains("0 degrees of freedom"), "{cmd}: {err}");
     }
 }
+
+#[test]
+fn design_with_a_huge_horizon_or_tau_ends_on_the_step_budget() {
+    let dir = tmp("design-budget");
+    for flag in ["--itc-horizon", "--tau"] {
+        let out = ptc()
+            .args(["design", "paper-fig2", flag, "1e12", "--out"])
+            .arg(dir.join("d.toml"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag}: {err}");
+        assert!(err.contains("step budget ran out"), "{flag}: {err}");
+    }
+}
