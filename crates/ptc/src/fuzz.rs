@@ -104,6 +104,7 @@ pub fn disturbance_csv(data: &[u8]) {
         let Ok(table) = PiecewiseLinear::from_csv(text, n) else {
             continue;
         };
+        // not empty: `PiecewiseLinear::new` refuses a table without samples
         let t = table.times();
         let (a, b) = (t[0], t[t.len() - 1]);
         let mut out = vec![0.0; n];

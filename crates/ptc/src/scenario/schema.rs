@@ -170,6 +170,7 @@ impl GainSpec {
                         format!("a {n}×{n} matrix (a list of {n} rows of {n})"),
                     ));
                 }
+                // in bounds: `n` rows of `n` entries, checked just above
                 DMatrix::from_fn(n, n, |i, j| rows[i][j])
             }
         })

@@ -198,7 +198,7 @@ impl PiecewiseLinear {
                     let col = fields
                         .iter()
                         .position(|f| f.parse::<f64>().is_err())
-                        .unwrap_or(0);
+                        .unwrap_or(0); // some field failed to parse, so `col` is one of them
                     return Err(Error::Data(format!(
                         "line {}, column {}: `{}` is not a number",
                         lineno + 1,
@@ -215,6 +215,7 @@ impl PiecewiseLinear {
                             v.len()
                         )));
                     }
+                    // in bounds: `v` has n + 1 ≥ 1 entries, checked just above
                     t.push(v[0]);
                     d.extend_from_slice(&v[1..]);
                 }
