@@ -162,8 +162,10 @@ const MAX_THREADS: usize = 1024;
 /// Exit status after an interrupt (128 + SIGINT).
 const EXIT_INTERRUPTED: u8 = 130;
 
-fn main() -> std::process::ExitCode {
-    // First Ctrl-C: stop cleanly (finished cases are kept); a second one: stop at once.
+/// For `ptc run`: the first Ctrl-C stops cleanly (no further run starts, finished cases are
+/// kept); a second one stops at once. Other commands keep the default (stop at once; their files
+/// are written atomically, so none is left torn).
+fn catch_interrupts() {
     let _ = ctrlc::set_handler(|| {
         if INTERRUPTED.swap(true, Ordering::SeqCst) {
             eprintln!("interrupted again: stopping at once");
@@ -171,6 +173,9 @@ fn main() -> std::process::ExitCode {
         }
         eprintln!("interrupted: finishing the runs in progress, then writing what finished");
     });
+}
+
+fn main() -> std::process::ExitCode {
     match real_main() {
         Ok(code) => code,
         Err(e) => {
@@ -227,6 +232,7 @@ fn real_main() -> Result<std::process::ExitCode> {
             }
             let pool = pool.build().context("cannot start the worker threads")?;
             let built = build(&sc, &origin)?;
+            catch_interrupts();
             let res = pool.install(|| {
                 run::run(
                     &built,
