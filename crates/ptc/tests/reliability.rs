@@ -94,6 +94,14 @@ fn budgets_are_validated_and_default_to_the_documented_values() {
     let mut bad = sc.clone();
     bad.simulation.max_steps = 0;
     assert_names(&build_err(&bad), "simulation.max_steps");
+    for rtol in [1e-20, 0.5, f64::INFINITY] {
+        let mut bad = sc.clone();
+        bad.simulation.rtol = rtol;
+        assert_names(&build_err(&bad), "simulation.rtol");
+    }
+    let mut bad = sc.clone();
+    bad.simulation.atol = f64::NAN;
+    assert_names(&build_err(&bad), "simulation.atol");
     let mut bad = sc.clone();
     bad.simulation.max_wall_seconds = Some(f64::NAN);
     assert_names(&build_err(&bad), "simulation.max_wall_seconds");

@@ -130,8 +130,18 @@ impl SimOptions {
                 format!("> t0 = {}", self.t0),
             ));
         }
-        check_positive("tolerances.rtol", self.tol.rtol)?;
-        check_positive("tolerances.atol", self.tol.atol)?;
+        check_positive("rtol", self.tol.rtol)?;
+        check_positive("atol", self.tol.atol)?;
+        // Below ~1e-14 no f64 step can meet the tolerance (the run would grind into a step
+        // collapse); at 0.1 and above the result has no digit to trust.
+        if !(1e-14..0.1).contains(&self.tol.rtol) {
+            return Err(Error::param(
+                "rtol",
+                self.tol.rtol,
+                "in [1e-14, 0.1): a relative tolerance that double precision can meet and that \
+                 leaves a digit to trust",
+            ));
+        }
         check_positive("output_dt", self.output_dt)?;
         self.check_output_size(1)?;
         if let Some(h) = self.max_step {
