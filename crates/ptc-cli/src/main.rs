@@ -153,7 +153,7 @@ fn build(sc: &Scenario, origin: &str) -> Result<BuiltScenario> {
         .with_context(|| format!("in scenario file {origin}"))
 }
 
-/// Set by the first Ctrl-C (SIGINT) or SIGTERM: runs stop starting, what finished is written.
+/// Set by the first Ctrl-C (SIGINT) during `ptc run`: runs stop starting, what finished is written.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 /// The most worker threads `--threads` may ask for.
