@@ -2,6 +2,7 @@
 //! it): design tools that work on a scenario's nominal model and ITC.
 
 use crate::files;
+use crate::out::{say, sayln};
 use anyhow::{Context, Result};
 use ptc::design::{assess, design_ptc, Assessment, DesignOptions, DesignReport, DESIGN_TOLERANCES};
 use ptc::scenario::{BuiltScenario, Scenario};
@@ -67,9 +68,9 @@ struct SampledJson {
     epsilon_used: f64,
 }
 
-fn print_sampled(a: &ptc::design::SampledAnalysis, what: &str) {
+fn print_sampled(a: &ptc::design::SampledAnalysis, what: &str) -> Result<()> {
     let f = |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{v:.6} s"));
-    println!(
+    sayln!(
         "sampled {what}: T = {} s, delay {} samples: spectral radius {:.6} after the switch at t = {} s, \
          at most {:.6} before it: {}",
         a.period,
@@ -78,15 +79,16 @@ fn print_sampled(a: &ptc::design::SampledAnalysis, what: &str) {
         a.t_switch,
         a.max_spectral_radius_before_switch,
         if a.stable { "stable" } else { "UNSTABLE" }
-    );
-    println!(
+    )?;
+    sayln!(
         "        smallest ε with spectral radius ≤ 1 − {} = {}: {} (κ̇ at the switch {}); unstable for ε < {}",
         a.margin,
         1.0 - a.margin,
         f(a.smallest_epsilon),
         a.largest_kappa_dot.map_or("—".into(), |k| format!("{k:.3}")),
         f(a.unstable_below_epsilon)
-    );
+    )?;
+    Ok(())
 }
 
 /// Algorithm 1's options from a scenario: `τ`, `t0`, and the command's limits.
@@ -117,7 +119,7 @@ pub fn run_design(built: &BuiltScenario, args: &DesignArgs) -> Result<DesignRepo
 pub fn design(built: &BuiltScenario, args: &DesignArgs) -> Result<PathBuf> {
     let sc = built.spec();
     let report = run_design(built, args)?;
-    print!("{report}");
+    say!("{report}")?;
     let mut designed = sc.with_designed_ptc(&report);
     let mut sampled = None;
     if let Some(period) = args.sample_period {
@@ -125,14 +127,14 @@ pub fn design(built: &BuiltScenario, args: &DesignArgs) -> Result<PathBuf> {
             .build()
             .context("the designed scenario does not build")?
             .analyze_sampling(period, args.delay, args.margin)?;
-        print_sampled(&before, "check of the design");
+        print_sampled(&before, "check of the design")?;
         let eps = match (before.smallest_epsilon, before.unstable_below_epsilon) {
             (Some(e), _) => e.max(report.epsilon),
             (None, Some(lim)) => {
-                println!(
+                sayln!(
                     "warning: no ε gives a spectral radius ≤ {} at T = {period} s; ε = 1.1 × the stability limit",
                     1.0 - args.margin
-                );
+                )?;
                 (1.1 * lim).max(report.epsilon)
             }
             (None, None) => anyhow::bail!(
@@ -164,8 +166,8 @@ pub fn design(built: &BuiltScenario, args: &DesignArgs) -> Result<PathBuf> {
             .build()
             .context("the designed scenario does not build")?
             .analyze_sampling(period, args.delay, args.margin)?;
-        println!("sampled ε = {eps} s for the control period T = {period} s");
-        print_sampled(&after, "designed PTC");
+        sayln!("sampled ε = {eps} s for the control period T = {period} s")?;
+        print_sampled(&after, "designed PTC")?;
         sampled = Some(SampledJson {
             period,
             delay: args.delay,
@@ -224,9 +226,9 @@ pub fn design(built: &BuiltScenario, args: &DesignArgs) -> Result<PathBuf> {
             sampled,
         };
         files::write_json(path, &j)?;
-        println!("report written to {}", path.display());
+        sayln!("report written to {}", path.display())?;
     }
-    println!("designed scenario written to {}", out.display());
+    sayln!("designed scenario written to {}", out.display())?;
     Ok(out)
 }
 
@@ -249,16 +251,16 @@ fn post_switch_check(built: &BuiltScenario, r: &DesignReport, limit: Option<f64>
     )?;
     let ts = sol.t_switch.or(r.t_switch()).unwrap_or(f64::INFINITY);
     let (before, after) = peak_torque_split(&sol.trajectory, ts);
-    println!(
+    sayln!(
         "check   designed PTC simulated on the nominal model to t = {} s: peak torque {before:.6} N·m before the switch, \
          {after:.6} N·m after it (frozen gains, not predicted)",
         opts.t_end
-    );
+    )?;
     if let Some(u) = limit.filter(|&u| after > u) {
-        println!(
+        sayln!(
             "warning: after the switch the frozen-gain PTC needs {after:.6} N·m > the torque limit {u} N·m; \
              the limit is only guaranteed before the switch"
-        );
+        )?;
     }
     Ok(())
 }
@@ -423,34 +425,35 @@ pub fn assess_cmd(
         &out.join("assess.png"),
         &out.join("assess.svg"),
     )?;
-    println!(
+    sayln!(
         "{}: PTC predicted from one nominal ITC run (Theorem 3), τ = {} s",
-        sc.name, sc.ptc.tau
-    );
-    println!(
+        sc.name,
+        sc.ptc.tau
+    )?;
+    sayln!(
         "  predicted switch at {}, simulated at {}",
         a.t_switch.map_or("—".into(), |t| format!("{t:.6} s")),
         sol.t_switch.map_or("—".into(), |t| format!("{t:.6} s"))
-    );
-    println!(
+    )?;
+    sayln!(
         "  prediction vs direct simulation before switching ({samples} samples): max |Δq| = {eq:.3e} rad, max |Δq̇| = {edq:.3e} rad/s"
-    );
-    println!(
+    )?;
+    sayln!(
         "  peak torque before switching: predicted {:.6} N·m (joint {}, t = {:.4} s, ITC time {:.4} s), simulated {:.6} N·m",
         a.peak.value,
         a.peak.joint + 1,
         a.peak.at,
         a.peak.at_itc.unwrap_or(f64::NAN),
         sim_peak
-    );
-    println!(
+    )?;
+    sayln!(
         "  torque bound (Remark after Theorem 3): {:.6} N·m; simulated peak over the whole run (after switching too): {:.6} N·m",
         a.bound_peak, summary.simulated_peak_torque_whole_run
-    );
-    println!("  after the switch the gains are frozen and the prediction no longer applies");
+    )?;
+    sayln!("  after the switch the gains are frozen and the prediction no longer applies")?;
     if let Some(a) = &summary.sampled {
-        print_sampled(a, "loop");
+        print_sampled(a, "loop")?;
     }
-    println!("  written to {}", out.display());
+    sayln!("  written to {}", out.display())?;
     Ok(summary)
 }

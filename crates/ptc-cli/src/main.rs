@@ -8,12 +8,16 @@ mod figures;
 mod files;
 mod model_cmd;
 mod obstacle_outputs;
+mod out;
 mod run;
+
+use out::{say, sayln};
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use ptc::scenario::{self, BuiltScenario, Scenario};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Prescribed-time control of Euler–Lagrange systems (Shakouri & Assadian).
 ///
@@ -173,6 +177,28 @@ fn build(sc: &Scenario, origin: &str) -> Result<BuiltScenario> {
         .with_context(|| format!("in scenario file {origin}"))
 }
 
+/// Set by the first Ctrl-C (SIGINT) during `ptc run`: runs stop starting, what finished is written.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// The most worker threads `--threads` may ask for.
+const MAX_THREADS: usize = 1024;
+
+/// Exit status after an interrupt (128 + SIGINT).
+const EXIT_INTERRUPTED: u8 = 130;
+
+/// For `ptc run`: the first Ctrl-C stops cleanly (no further run starts, finished cases are
+/// kept); a second one stops at once. Other commands keep the default (stop at once; their files
+/// are written atomically, so none is left torn).
+fn catch_interrupts() {
+    let _ = ctrlc::set_handler(|| {
+        if INTERRUPTED.swap(true, Ordering::SeqCst) {
+            eprintln!("interrupted again: stopping at once");
+            std::process::exit(i32::from(EXIT_INTERRUPTED));
+        }
+        eprintln!("interrupted: finishing the runs in progress, then writing what finished");
+    });
+}
+
 fn main() -> std::process::ExitCode {
     match real_main() {
         Ok(code) => code,
@@ -184,7 +210,20 @@ fn main() -> std::process::ExitCode {
 }
 
 fn real_main() -> Result<std::process::ExitCode> {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version through `say!`, so that a failing standard output is an error
+        Err(e)
+            if matches!(
+                e.kind(),
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+            ) =>
+        {
+            say!("{}", e.render())?;
+            return Ok(std::process::ExitCode::SUCCESS);
+        }
+        Err(e) => e.exit(),
+    };
     match cli.command {
         Command::Run {
             scenario,
@@ -210,16 +249,28 @@ fn real_main() -> Result<std::process::ExitCode> {
             let out = out.unwrap_or_else(|| PathBuf::from("ptc-out").join(&sc.name));
             let mut pool = rayon::ThreadPoolBuilder::new();
             if let Some(t) = threads {
-                if t == 0 {
-                    bail!("--threads must be at least 1");
+                if !(1..=MAX_THREADS).contains(&t) {
+                    bail!("--threads {t}: must be in 1..={MAX_THREADS}");
                 }
                 pool = pool.num_threads(t);
             }
             let pool = pool.build().context("cannot start the worker threads")?;
             let built = build(&sc, &origin)?;
-            let res = pool.install(|| run::run(&built, &run::RunOptions { out, quiet }))?;
+            catch_interrupts();
+            let res = pool.install(|| {
+                run::run(
+                    &built,
+                    &run::RunOptions {
+                        out,
+                        quiet,
+                        cancel: &INTERRUPTED,
+                    },
+                )
+            })?;
             let failures = res.failures();
-            if failures.is_empty() {
+            if res.interrupted {
+                Ok(std::process::ExitCode::from(EXIT_INTERRUPTED))
+            } else if failures.is_empty() {
                 Ok(std::process::ExitCode::SUCCESS)
             } else {
                 for f in &failures {
@@ -231,14 +282,14 @@ fn real_main() -> Result<std::process::ExitCode> {
         Command::Scenarios => {
             for name in scenario::builtin_names() {
                 let sc = Scenario::builtin(name)?;
-                println!("{name:<18} {}", sc.description);
+                sayln!("{name:<18} {}", sc.description)?;
             }
             Ok(std::process::ExitCode::SUCCESS)
         }
         Command::Scenario {
             action: ScenarioAction::Show { name },
         } => {
-            print!("{}", scenario::builtin_text(&name)?);
+            say!("{}", scenario::builtin_text(&name)?)?;
             Ok(std::process::ExitCode::SUCCESS)
         }
         Command::Design {
@@ -254,8 +305,11 @@ fn real_main() -> Result<std::process::ExitCode> {
             json,
         } => {
             let (sc, origin) = load_scenario(Some(&scenario))?;
+            let built = sc
+                .build_for_design()
+                .with_context(|| format!("in scenario file {origin}"))?;
             design_cmd::design(
-                &build(&sc, &origin)?,
+                &built,
                 &design_cmd::DesignArgs {
                     tau,
                     torque_limit,
@@ -284,11 +338,12 @@ fn real_main() -> Result<std::process::ExitCode> {
             Ok(std::process::ExitCode::SUCCESS)
         }
         Command::Model { urdf, check, tol } => {
+            ptc::plant::urdf::reference::check_tolerance("--tol", tol)?;
             let model = scenario::load_urdf(&urdf, std::path::Path::new("."))?;
-            print!("{}", model_cmd::describe(&model));
+            say!("{}", model_cmd::describe(&model))?;
             if let Some(reference) = check {
                 let report = model_cmd::check(&model, &reference, tol)?;
-                println!("{report}");
+                sayln!("{report}")?;
                 if !report.passed(tol) {
                     eprintln!("error: largest relative error above --tol = {tol:e}");
                     return Ok(std::process::ExitCode::from(1));

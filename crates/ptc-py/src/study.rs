@@ -106,7 +106,11 @@ pub(crate) fn run_study(
     let summary = study::Summary::new(&built, &cases, start.elapsed().as_secs_f64());
     Ok(StudyResult {
         built,
-        result: study::StudyResult { cases, summary },
+        result: study::StudyResult {
+            cases,
+            summary,
+            interrupted: false,
+        },
     })
 }
 
