@@ -98,7 +98,9 @@ def test_parts_are_validated() -> None:
         ptc.PrescribedTime(robot, {**ITC, "p": [-0.1, -0.1, -0.1]}, MAPPING, tau=20.0, epsilon=1.0)
     assert e.value.field is not None and e.value.field.startswith("itc.p")
     with pytest.raises(ptc.PtcError) as e:
-        ptc.PrescribedTime(robot, ITC, {"kind": "fractional", "terms": [{"a": -1.0, "b": 1.0, "c": 1.0}]}, tau=20.0)
+        ptc.PrescribedTime(
+            robot, ITC, {"kind": "fractional", "terms": [{"a": -1.0, "b": 1.0, "c": 1.0}]}, tau=20.0, epsilon=1.0
+        )
     assert "ptc.mapping" in str(e.value)
     with pytest.raises(ptc.PtcError, match="epsilon"):
         ptc.PrescribedTime(robot, ITC, MAPPING, tau=20.0, epsilon=30.0)

@@ -270,7 +270,7 @@ pub fn prescribed_time(
         "itc": itc_v,
         "ptc": ptc_v,
         "simulation": { "t0": num(t0, "t0")?, "t_end": num(t_end, "tau")? },
-        "cases": { "controllers": ["ptc"], "nominal": true, "disturbed": false },
+        "cases": { "controllers": [kind.name()], "nominal": true, "disturbed": false },
     });
     let scenario: ptc::scenario::Scenario =
         serde_path_to_error::deserialize(spec).map_err(|e| {

@@ -258,3 +258,31 @@ fn bad_sampling_parameters_name_their_field() {
     let e = sc.build().unwrap_err();
     assert!(e.to_string().contains("ptc.switching.epsilon"), "{e}");
 }
+
+#[test]
+fn the_step_budget_stops_a_sampled_run_with_its_trajectory() {
+    // a diverging loop (1 kHz, paper's ε) with a small budget stops on the budget, not later
+    let mut sc = paper_sampled(1e-3, 0, None);
+    sc.simulation.max_steps = 2000;
+    let built = sc.build().unwrap();
+    let mut c = built.ptc_controller().unwrap();
+    let mut p = built.plant().clone();
+    let sol = simulate_sampled(
+        &mut p,
+        &mut c,
+        &built.no_disturbance(),
+        built.q0(),
+        built.dq0(),
+        built.sim_options(),
+        &built.sampling(1).unwrap(),
+    )
+    .unwrap();
+    match &sol.status {
+        Status::Failed(Failure::StepBudget { t, steps }) => {
+            assert_eq!(*steps, 2000);
+            assert!(*t > 19.0 && *t < 21.0, "{t}");
+        }
+        s => panic!("{s}"),
+    }
+    assert!(sol.trajectory.len() > 1900);
+}

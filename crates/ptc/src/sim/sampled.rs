@@ -239,7 +239,9 @@ impl Sensors<'_> {
 ///
 /// The trajectory holds the true state, the applied torque and the disturbance on the output
 /// grid. A loop that diverges stops as a failed run ([`Failure::MaxState`], ...) with the
-/// trajectory up to then. Returns `Err` only for invalid arguments.
+/// trajectory up to then. The budgets of `opts` apply: `max_steps` counts the integration steps
+/// beyond one per sample, `max_wall_seconds` the wall-clock time. Returns `Err` only for invalid
+/// arguments.
 pub fn simulate_sampled<Pl, C, D>(
     plant: &mut Pl,
     controller: &mut C,
@@ -287,6 +289,7 @@ where
         ));
     }
     controller.reset();
+    let started = std::time::Instant::now();
     let dim = 2 * n;
     let mut stepper = Dopri5::new(dim, opts.tol)?;
     if let Some(h) = opts.max_step {
@@ -385,6 +388,23 @@ where
                 break 'samples;
             }
             let t_new = stepper.t();
+            // the budgets: steps beyond one per sample, and the wall clock
+            if stepper.stats().steps > opts.max_steps.saturating_add(j) {
+                status = Status::Failed(Failure::StepBudget {
+                    t: t_new,
+                    steps: opts.max_steps,
+                });
+                break 'samples;
+            }
+            if let Some(w) = opts.max_wall_seconds {
+                if started.elapsed().as_secs_f64() > w {
+                    status = Status::Failed(Failure::WallBudget {
+                        t: t_new,
+                        seconds: w,
+                    });
+                    break 'samples;
+                }
+            }
             while next_out < grid.len() && grid[next_out] <= t_new && grid[next_out] < t_next {
                 let tg = grid[next_out];
                 stepper.interpolate(tg, &mut ybuf);
