@@ -101,6 +101,27 @@ unsafe fn copy_message(msg: &str, buf: *mut c_char, len: usize) -> usize {
     msg.len()
 }
 
+/// The handle built by a constructor, or NULL with the message (or the caught panic) in `err`.
+unsafe fn into_handle<T>(
+    r: std::thread::Result<Result<T, String>>,
+    what: &str,
+    err: *mut c_char,
+    err_len: usize,
+) -> *mut T {
+    match r {
+        Ok(Ok(h)) => Box::into_raw(Box::new(h)),
+        Ok(Err(e)) => {
+            copy_message(&e, err, err_len);
+            std::ptr::null_mut()
+        }
+        Err(_) => {
+            let msg = format!("internal error (panic) while building the {what}");
+            copy_message(&msg, err, err_len);
+            std::ptr::null_mut()
+        }
+    }
+}
+
 unsafe fn text_of<'a>(text: *const c_char, len: usize) -> Result<&'a str, String> {
     if text.is_null() {
         return Err("text is a null pointer".into());
@@ -144,21 +165,7 @@ pub unsafe extern "C" fn ptc_controller_from_toml(
             last_error: Message::None,
         })
     }));
-    match r {
-        Ok(Ok(c)) => Box::into_raw(Box::new(c)),
-        Ok(Err(e)) => {
-            copy_message(&e, err, err_len);
-            std::ptr::null_mut()
-        }
-        Err(_) => {
-            copy_message(
-                "internal error (panic) while building the controller",
-                err,
-                err_len,
-            );
-            std::ptr::null_mut()
-        }
-    }
+    into_handle(r, "controller", err, err_len)
 }
 
 /// Builds a PTC from parts: eq. 36's PD (+ gravity compensation if `gravity_compensation` is
@@ -197,21 +204,7 @@ pub unsafe extern "C" fn ptc_controller_pd(
             last_error: Message::None,
         })
     }));
-    match r {
-        Ok(Ok(c)) => Box::into_raw(Box::new(c)),
-        Ok(Err(e)) => {
-            copy_message(&e, err, err_len);
-            std::ptr::null_mut()
-        }
-        Err(_) => {
-            copy_message(
-                "internal error (panic) while building the controller",
-                err,
-                err_len,
-            );
-            std::ptr::null_mut()
-        }
-    }
+    into_handle(r, "controller", err, err_len)
 }
 
 /// The controller's degrees of freedom `n` (0 for NULL).
@@ -362,21 +355,7 @@ pub unsafe extern "C" fn ptc_model_from_toml(
             last_error: Message::None,
         })
     }));
-    match r {
-        Ok(Ok(m)) => Box::into_raw(Box::new(m)),
-        Ok(Err(e)) => {
-            copy_message(&e, err, err_len);
-            std::ptr::null_mut()
-        }
-        Err(_) => {
-            copy_message(
-                "internal error (panic) while building the model",
-                err,
-                err_len,
-            );
-            std::ptr::null_mut()
-        }
-    }
+    into_handle(r, "model", err, err_len)
 }
 
 /// A model from URDF text (`len` bytes), with gravity `[0, 0, −9.81]`. Returns NULL on error,
@@ -401,21 +380,7 @@ pub unsafe extern "C" fn ptc_model_from_urdf(
             last_error: Message::None,
         })
     }));
-    match r {
-        Ok(Ok(m)) => Box::into_raw(Box::new(m)),
-        Ok(Err(e)) => {
-            copy_message(&e, err, err_len);
-            std::ptr::null_mut()
-        }
-        Err(_) => {
-            copy_message(
-                "internal error (panic) while building the model",
-                err,
-                err_len,
-            );
-            std::ptr::null_mut()
-        }
-    }
+    into_handle(r, "model", err, err_len)
 }
 
 /// The model's degrees of freedom `n` (0 for NULL).

@@ -4,9 +4,9 @@
 use crate::files;
 use crate::out::{say, sayln};
 use anyhow::{Context, Result};
-use ptc::design::{assess, design_ptc, Assessment, DesignOptions, DesignReport, DESIGN_TOLERANCES};
+use ptc::design::{design_ptc, Assessment, DesignOptions, DesignReport, DESIGN_TOLERANCES};
 use ptc::scenario::{BuiltScenario, Scenario};
-use ptc::sim::{simulate, Status};
+use ptc::sim::simulate;
 use ptc::study::peak_torque_split;
 use serde::Serialize;
 use std::io::Write;
@@ -342,55 +342,8 @@ pub fn assess_cmd(
     let sc = built.spec();
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create output directory {}", out.display()))?;
-    let model = built.nominal().clone();
-    let kappa = built.kappa()?;
-    let t0 = built.ptc_t0();
-    if t0 != sc.simulation.t0 {
-        anyhow::bail!(
-            "`ptc assess` needs the PTC to start with the simulation (ptc.t0 = {t0} s, simulation.t0 = {} s): \
-             Theorem 3 maps the initial state at t0",
-            sc.simulation.t0
-        );
-    }
-    let sw = built.switching();
-    // direct PTC simulation on the nominal model
-    let mut opts = built.sim_options().clone();
-    opts.tol = DESIGN_TOLERANCES;
-    let mut plant = model.clone();
-    let mut ptc = built.ptc_controller()?;
-    let sol = simulate(
-        &mut plant,
-        &mut ptc,
-        &built.no_disturbance(),
-        built.q0(),
-        built.dq0(),
-        &opts,
-    )?;
-    if let Status::Failed(reason) = &sol.status {
-        let t = reason.t();
-        anyhow::bail!("the direct PTC simulation stopped at t = {t} s: {reason}");
-    }
-    let grid: Vec<f64> = sol
-        .trajectory
-        .t
-        .iter()
-        .copied()
-        .filter(|&s| s >= t0)
-        .collect();
-    let mut itc = built.itc().clone();
-    let a = assess(
-        &model,
-        &mut itc,
-        kappa.as_ref(),
-        t0,
-        sw,
-        built.q0(),
-        built.dq0(),
-        &grid,
-        DESIGN_TOLERANCES,
-    )
-    .context("output assessment (Theorem 3) failed")?;
-    let cmp = a.compare(&sol.trajectory);
+    let r = ptc::study::assess_scenario(built).context("`ptc assess`")?;
+    let (a, sol, cmp) = (&r.assessment, &r.simulation, &r.comparison);
     let (samples, eq, edq, sim_peak) = (
         cmp.samples,
         cmp.max_q_error,
@@ -417,11 +370,11 @@ pub fn assess_cmd(
             None => None,
         },
     };
-    write_predicted_csv(&out.join("predicted-ptc.csv"), &a)?;
+    write_predicted_csv(&out.join("predicted-ptc.csv"), a)?;
     files::write_trajectory(&out.join("simulated-ptc.csv"), &sol.trajectory)?;
     files::write_json(&out.join("assess.json"), &summary)?;
     ptc_plot::render(
-        &ptc_plot::figures::assess(built, &a, &sol),
+        &ptc_plot::figures::assess(built, a, sol),
         &out.join("assess.png"),
         &out.join("assess.svg"),
     )?;

@@ -1,6 +1,5 @@
-//! `Scenario.run`: the library's study cases ([`ptc::study::cases`], [`ptc::study::run_case`])
-//! on a rayon pool with the GIL released and a cancellation flag that Ctrl-C sets, summarised by
-//! [`ptc::study::Summary::new`]; and the results as NumPy arrays.
+//! `Scenario.run`: the library's study ([`ptc::study::run`]) on a rayon pool with the GIL
+//! released and its cancellation flag set by Ctrl-C; and the results as NumPy arrays.
 
 use crate::convert::{rows, value_to_py};
 use crate::{guard, lib_err, ptc_error};
@@ -10,20 +9,14 @@ use ptc::sim::{Solution, Status};
 use ptc::study::{self, CaseRun};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-/// Why a run did not produce a case.
-enum RunError {
-    Cancelled,
-    Failed(PyErr),
-}
-
-/// Runs the study of `built` on `threads` threads (all cores if `None`); the calling thread
-/// waits with the GIL released and checks for signals every 20 ms, so Ctrl-C stops the runs not
-/// yet started and raises `KeyboardInterrupt`.
+/// Runs the study of `built` (the library's [`study::run`]) on `threads` threads (all cores if
+/// `None`); the calling thread waits with the GIL released and checks for signals every 20 ms,
+/// so Ctrl-C sets the study's cancellation flag (no further run starts), waits for the runs in
+/// progress and raises `KeyboardInterrupt`.
 pub(crate) fn run_study(
     py: Python<'_>,
     built: Arc<BuiltScenario>,
@@ -40,11 +33,9 @@ pub(crate) fn run_study(
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| ptc_error(format!("threads: cannot start the thread pool: {e}"), None))?;
-    let keep = full_output_runs.unwrap_or(built.spec().monte_carlo.figure_runs.max(1));
-    let jobs = study::cases(&built);
     let cancel = Arc::new(AtomicBool::new(false));
-    let finished = Arc::new(AtomicUsize::new(0));
     let (tx, rx) = mpsc::channel();
+    // `detach` needs a `Sync` closure: the receiver behind a mutex
     let rx = std::sync::Mutex::new(rx);
     let recv = |timeout: Option<Duration>| {
         let rx = rx.lock().unwrap_or_else(|p| p.into_inner());
@@ -53,33 +44,29 @@ pub(crate) fn run_study(
             None => rx.recv().map_err(|_| mpsc::RecvTimeoutError::Disconnected),
         }
     };
-    let start = Instant::now();
     {
-        let (built, cancel, finished) = (built.clone(), cancel.clone(), finished.clone());
+        let (built, cancel) = (built.clone(), cancel.clone());
         std::thread::spawn(move || {
-            let results: Vec<Result<CaseRun, RunError>> = pool.install(|| {
-                jobs.par_iter()
-                    .map(|c| {
-                        if cancel.load(Ordering::Relaxed) {
-                            return Err(RunError::Cancelled);
-                        }
-                        let full = c.index.is_none_or(|i| i < keep);
-                        let r = guard("a simulation", || {
-                            study::run_case(&built, c, full).map_err(lib_err)
-                        })
-                        .map_err(RunError::Failed);
-                        finished.fetch_add(1, Ordering::Relaxed);
-                        r
-                    })
-                    .collect()
+            let result = guard("a simulation", || {
+                pool.install(|| {
+                    study::run(
+                        &built,
+                        &study::StudyOptions {
+                            full_output_runs,
+                            cancel: Some(&cancel),
+                            ..study::StudyOptions::default()
+                        },
+                    )
+                })
+                .map_err(lib_err)
             });
             // the receiver is gone only if the caller was interrupted
-            let _ = tx.send(results);
+            let _ = tx.send(result);
         });
     }
-    let results = loop {
+    let result = loop {
         match py.detach(|| recv(Some(Duration::from_millis(20)))) {
-            Ok(r) => break r,
+            Ok(r) => break r?,
             Err(mpsc::RecvTimeoutError::Timeout) => {
                 if let Err(e) = py.check_signals() {
                     cancel.store(true, Ordering::Relaxed);
@@ -93,25 +80,10 @@ pub(crate) fn run_study(
             }
         }
     };
-    let mut cases = Vec::with_capacity(results.len());
-    for r in results {
-        match r {
-            Ok(c) => cases.push(c),
-            Err(RunError::Failed(e)) => return Err(e),
-            Err(RunError::Cancelled) => {
-                return Err(ptc_error("the study was cancelled", None));
-            }
-        }
+    if result.interrupted {
+        return Err(ptc_error("the study was cancelled", None));
     }
-    let summary = study::Summary::new(&built, &cases, start.elapsed().as_secs_f64());
-    Ok(StudyResult {
-        built,
-        result: study::StudyResult {
-            cases,
-            summary,
-            interrupted: false,
-        },
-    })
+    Ok(StudyResult { built, result })
 }
 
 /// What a study computed: its cases and the summary (`summary.json` of `ptc run`).

@@ -185,7 +185,9 @@ impl BuiltScenario {
             check_switching(&spec)?;
         }
         if let Some(sp) = &spec.sampling {
-            sampling_of(sp, 0).validate(n)?;
+            let sampling = sampling_of(sp, 0);
+            sampling.validate(n)?;
+            sampling.check_span(spec.simulation.t0, spec.simulation.t_end)?;
             if spec.cases.controllers.contains(&ControllerKind::Ptc)
                 && spec.ptc.switching.epsilon.is_none()
             {

@@ -71,6 +71,18 @@ impl Sampling {
         }
     }
 
+    /// Checks that a run from `t0` to `t_end` has at most 1e9 samples (field `sampling.period`).
+    pub fn check_span(&self, t0: f64, t_end: f64) -> Result<()> {
+        if (t_end - t0) / self.period > 1e9 {
+            return Err(Error::param(
+                "sampling.period",
+                self.period,
+                format!("at least (t_end − t0)/1e9 = {:e} s", (t_end - t0) / 1e9),
+            ));
+        }
+        Ok(())
+    }
+
     /// Validates the parameters for `n` joints; errors name the field (`sampling.period`, ...).
     pub fn validate(&self, n: usize) -> Result<()> {
         check_positive("sampling.period", self.period)?;
@@ -277,17 +289,7 @@ where
         return Err(Error::dim("disturbance (joints)", n, disturbance.dof()));
     }
     sampling.validate(n)?;
-    let samples = (opts.t_end - opts.t0) / sampling.period;
-    if samples > 1e9 {
-        return Err(Error::param(
-            "sampling.period",
-            sampling.period,
-            format!(
-                "at least (t_end − t0)/1e9 = {:e} s",
-                (opts.t_end - opts.t0) / 1e9
-            ),
-        ));
-    }
+    sampling.check_span(opts.t0, opts.t_end)?;
     controller.reset();
     let started = std::time::Instant::now();
     let dim = 2 * n;
@@ -321,6 +323,7 @@ where
     let mut queue: std::collections::VecDeque<Vec<f64>> = std::collections::VecDeque::new();
     let mut y = [q0, qd0].concat();
     let mut ybuf = vec![0.0; dim];
+    let mut dbuf = vec![0.0; n];
     let mut next_out = 0usize;
     let mut status = Status::Completed;
     let mut t = opts.t0;
@@ -340,6 +343,7 @@ where
                 &sys.u,
                 disturbance,
                 &mut max_u,
+                &mut dbuf,
             );
             break;
         }
@@ -367,6 +371,7 @@ where
             &sys.u,
             disturbance,
             &mut max_u,
+            &mut dbuf,
         );
         stepper.reset(&mut sys, t, &y);
         while stepper.t() < t_next {
@@ -408,7 +413,7 @@ where
             while next_out < grid.len() && grid[next_out] <= t_new && grid[next_out] < t_next {
                 let tg = grid[next_out];
                 stepper.interpolate(tg, &mut ybuf);
-                push(&mut traj, tg, &ybuf, &sys.u, disturbance);
+                push(&mut traj, tg, &ybuf, &sys.u, disturbance, &mut dbuf);
                 next_out += 1;
             }
             let yn = stepper.y();
@@ -457,6 +462,7 @@ where
             &sys.u,
             disturbance,
             &mut max_u,
+            &mut dbuf,
         );
     }
     let t_last = traj.t.last().copied().unwrap_or(opts.t0);
@@ -472,10 +478,17 @@ where
     })
 }
 
-fn push<D: Disturbance + ?Sized>(traj: &mut Trajectory, t: f64, y: &[f64], u: &[f64], dist: &D) {
-    let mut d = vec![0.0; u.len()];
-    dist.eval(t, &mut d);
-    traj.push(t, y, u, &d);
+/// Records a sample; `d` is a scratch buffer for the disturbance.
+fn push<D: Disturbance + ?Sized>(
+    traj: &mut Trajectory,
+    t: f64,
+    y: &[f64],
+    u: &[f64],
+    dist: &D,
+    d: &mut [f64],
+) {
+    dist.eval(t, d);
+    traj.push(t, y, u, d);
 }
 
 /// Records the output instants up to `t` (inclusive, within round-off) at the state `y`.
@@ -489,9 +502,10 @@ fn record_until<D: Disturbance + ?Sized>(
     u: &[f64],
     dist: &D,
     max_u: &mut [f64],
+    d: &mut [f64],
 ) {
     while *next_out < grid.len() && grid[*next_out] <= t + super::stop_tolerance(grid[*next_out]) {
-        push(traj, grid[*next_out], y, u, dist);
+        push(traj, grid[*next_out], y, u, dist, d);
         *next_out += 1;
     }
     for (m, u) in max_u.iter_mut().zip(u) {
