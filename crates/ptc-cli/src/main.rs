@@ -177,8 +177,13 @@ fn build(sc: &Scenario, origin: &str) -> Result<BuiltScenario> {
         .with_context(|| format!("in scenario file {origin}"))
 }
 
-/// Set by the first Ctrl-C (SIGINT) during `ptc run`: runs stop starting, what finished is written.
-static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+/// Set by the first Ctrl-C (SIGINT) or SIGTERM during `ptc run`: no further run starts, the runs
+/// in progress stop at their next step, and what finished is written.
+static INTERRUPTED: std::sync::LazyLock<ptc::sim::CancelFlag> =
+    std::sync::LazyLock::new(ptc::sim::CancelFlag::new);
+
+/// Whether a first interrupt has been seen (a second one stops at once).
+static INTERRUPTED_ONCE: AtomicBool = AtomicBool::new(false);
 
 /// The most worker threads `--threads` may ask for.
 const MAX_THREADS: usize = 1024;
@@ -186,16 +191,18 @@ const MAX_THREADS: usize = 1024;
 /// Exit status after an interrupt (128 + SIGINT).
 const EXIT_INTERRUPTED: u8 = 130;
 
-/// For `ptc run`: the first Ctrl-C stops cleanly (no further run starts, finished cases are
-/// kept); a second one stops at once. Other commands keep the default (stop at once; their files
-/// are written atomically, so none is left torn).
+/// For `ptc run`: the first Ctrl-C (or SIGTERM, or SIGHUP) stops cleanly (no further run starts,
+/// the runs in progress stop at their next step, finished cases are kept); a second one stops at
+/// once. Other commands keep the default (stop at once; their files are written atomically, so
+/// none is left torn).
 fn catch_interrupts() {
     let _ = ctrlc::set_handler(|| {
-        if INTERRUPTED.swap(true, Ordering::SeqCst) {
+        if INTERRUPTED_ONCE.swap(true, Ordering::SeqCst) {
             eprintln!("interrupted again: stopping at once");
             std::process::exit(i32::from(EXIT_INTERRUPTED));
         }
-        eprintln!("interrupted: finishing the runs in progress, then writing what finished");
+        INTERRUPTED.cancel();
+        eprintln!("interrupted: stopping the runs in progress, then writing what finished");
     });
 }
 

@@ -8,7 +8,6 @@ use ptc::scenario::BuiltScenario;
 use ptc::study::{self, CaseRun, StudyOptions, StudyResult, Summary};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -18,8 +17,8 @@ pub struct RunOptions {
     pub out: PathBuf,
     /// Quiet: no progress bar or report.
     pub quiet: bool,
-    /// Set by Ctrl-C: no further run starts.
-    pub cancel: &'static AtomicBool,
+    /// Set by Ctrl-C: no further run starts, the runs in progress stop.
+    pub cancel: &'static ptc::sim::CancelFlag,
 }
 
 /// Runs a scenario's study and writes its outputs into `opts.out`; returns the study.
@@ -61,7 +60,7 @@ pub fn run(built: &BuiltScenario, opts: &RunOptions) -> Result<StudyResult> {
             Ok(()) => lock(&written).push(file),
             Err(e) => {
                 lock(&write_error).get_or_insert(e);
-                opts.cancel.store(true, Ordering::Relaxed);
+                opts.cancel.cancel();
             }
         }
     };

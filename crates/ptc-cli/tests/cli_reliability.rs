@@ -346,3 +346,80 @@ fn design_with_a_huge_horizon_or_tau_ends_on_the_step_budget() {
         assert!(err.contains("step budget ran out"), "{flag}: {err}");
     }
 }
+
+/// SIGTERM (as from a job scheduler or `kill`) stops a run that is in progress at its next step:
+/// the one run here would take minutes (fixed steps of 0.1 µs), and the command exits 130 saying
+/// what it kept, with a `summary.json` of no finished case.
+#[test]
+fn sigterm_stops_a_run_in_progress() {
+    let dir = tmp("sigterm");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = String::from_utf8(
+        ptc()
+            .args(["scenario", "show", "paper-fig2"])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
+    let mut doc: toml::Table = toml::from_str(&text).unwrap();
+    let sim = doc
+        .entry("simulation")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+        .as_table_mut()
+        .unwrap();
+    sim.insert("method".into(), "rk4".into());
+    sim.insert("h".into(), 1e-7.into());
+    sim.insert("max_steps".into(), toml::Value::Integer(1_000_000_000_000));
+    let cases = doc.get_mut("cases").unwrap().as_table_mut().unwrap();
+    cases.insert("disturbed".into(), false.into());
+    cases.insert("controllers".into(), toml::Value::Array(vec!["ptc".into()]));
+    let file = dir.join("slow.toml");
+    std::fs::write(&file, toml::to_string(&doc).unwrap()).unwrap();
+    let out = dir.join("out");
+    let mut child = ptc()
+        .args(["run", "--quiet", "--threads", "1", "--out"])
+        .arg(&out)
+        .arg(&file)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // let the run start (the lock file appears when the outputs are opened)
+    for _ in 0..600 {
+        if out.join(".ptc-lock").exists() || out.exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let ok = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    // a bound on how long to wait, far below the run's own length
+    let mut waited = 0;
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if waited > 60_000 {
+            child.kill().unwrap();
+            panic!("the run in progress did not stop within 60 s of SIGTERM");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        waited += 50;
+    };
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    assert_eq!(status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted: 0 of 1 runs finished"), "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(s["cases"].as_array().unwrap().is_empty(), "{s}");
+}

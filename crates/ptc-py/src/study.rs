@@ -9,7 +9,6 @@ use ptc::sim::{Solution, Status};
 use ptc::study::{self, CaseRun};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::Duration;
 
@@ -33,7 +32,7 @@ pub(crate) fn run_study(
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| ptc_error(format!("threads: cannot start the thread pool: {e}"), None))?;
-    let cancel = Arc::new(AtomicBool::new(false));
+    let cancel = ptc::sim::CancelFlag::new();
     let (tx, rx) = mpsc::channel();
     // `detach` needs a `Sync` closure: the receiver behind a mutex
     let rx = std::sync::Mutex::new(rx);
@@ -69,8 +68,9 @@ pub(crate) fn run_study(
             Ok(r) => break r?,
             Err(mpsc::RecvTimeoutError::Timeout) => {
                 if let Err(e) = py.check_signals() {
-                    cancel.store(true, Ordering::Relaxed);
-                    // wait for the runs in progress, so that no thread outlives the call
+                    cancel.cancel();
+                    // the runs in progress stop at their next step; wait for them, so that no thread
+                    // outlives the call
                     let _ = py.detach(|| recv(None));
                     return Err(e);
                 }

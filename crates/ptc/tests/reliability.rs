@@ -9,7 +9,6 @@ use ptc::sim::disturbance::{Disturbance, PiecewiseLinear, Sinusoid};
 use ptc::sim::{Failure, Status};
 use ptc::study::{self, StudyOptions};
 use ptc::Error;
-use std::sync::atomic::AtomicBool;
 
 fn builtin(name: &str) -> Scenario {
     Scenario::builtin(name).unwrap()
@@ -488,7 +487,8 @@ fn reference_checks_refuse_empty_or_non_finite_references_and_absurd_tolerances(
 fn a_cancelled_study_returns_what_finished() {
     let sc = builtin("paper-fig2");
     let built = sc.build().unwrap();
-    let cancel = AtomicBool::new(true);
+    let cancel = ptc::sim::CancelFlag::new();
+    cancel.cancel();
     let r = study::run(
         &built,
         &StudyOptions {
@@ -542,4 +542,44 @@ fn non_finite_torques_are_not_hidden_in_the_summary() {
         serde_json::json!(["NaN", "inf"])
     );
     let _ = Error::Data(String::new());
+}
+
+/// A run in progress stops soon after its cancellation flag is set, as a failure that says so,
+/// keeping its trajectory up to then; one whose flag is never set runs on.
+#[test]
+fn a_cancelled_run_stops_in_progress() {
+    let built = builtin("paper-fig2").build().unwrap();
+    let mut opts = built.sim_options().clone();
+    // fixed steps of 1 µs over 50 s: 5·10⁷ steps, far longer than the 0.1 s before the flag is set
+    opts.method = ptc::sim::Method::Rk4 { h: 1e-6 };
+    opts.max_steps = u64::MAX;
+    let flag = ptc::sim::CancelFlag::new();
+    opts.cancel = Some(flag.clone());
+    let setter = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        flag.cancel();
+    });
+    let mut plant = built.plant().clone();
+    let mut ctrl = built
+        .controller(ptc::scenario::ControllerKind::Ptc)
+        .unwrap();
+    let sol = ptc::sim::simulate(
+        &mut plant,
+        &mut ctrl,
+        &built.no_disturbance(),
+        built.q0(),
+        built.dq0(),
+        &opts,
+    )
+    .unwrap();
+    setter.join().unwrap();
+    match &sol.status {
+        ptc::sim::Status::Failed(f @ ptc::sim::Failure::Cancelled { t }) => {
+            assert!(*t > 0.0 && *t < opts.t_end, "{t}");
+            assert_eq!(f.to_string(), format!("cancelled at t = {t} s"));
+        }
+        s => panic!("not cancelled: {s:?}"),
+    }
+    let last = sol.trajectory.t.last().copied().unwrap();
+    assert!(last > 0.0 && last < opts.t_end, "{last}");
 }

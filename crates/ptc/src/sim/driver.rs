@@ -7,7 +7,7 @@ use super::auto::Selector;
 use super::disturbance::Disturbance;
 use super::failure::{Failure, StateComponent};
 use super::integrate::{Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, SolverStats, Stepper};
-use super::options::{Integrator, Method, SimOptions};
+use super::options::{CancelFlag, Integrator, Method, SimOptions};
 use super::problem::ClosedLoop;
 use super::solution::{Solution, Status, StepHistory, Trajectory};
 use crate::control::Simulated;
@@ -265,6 +265,14 @@ where
             if started.elapsed().as_secs_f64() >= seconds {
                 return Err(Failure::WallBudget { t, seconds });
             }
+        }
+        if self
+            .opts
+            .cancel
+            .as_ref()
+            .is_some_and(CancelFlag::is_cancelled)
+        {
+            return Err(Failure::Cancelled { t });
         }
         Ok(())
     }

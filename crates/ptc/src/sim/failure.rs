@@ -118,6 +118,12 @@ pub enum Failure {
         /// The budget (s of wall-clock time).
         seconds: f64,
     },
+    /// The run was cancelled ([`super::SimOptions::cancel`]), e.g. by Ctrl-C.
+    #[error("cancelled at t = {t} s")]
+    Cancelled {
+        /// When (s).
+        t: f64,
+    },
     /// The iteration matrix of the implicit integrator (Rodas4) was singular for every step size
     /// tried.
     #[error("singular iteration matrix at t = {t} s")]
@@ -140,7 +146,8 @@ impl Failure {
             | Failure::NonFiniteDerivative { t }
             | Failure::SingularIterationMatrix { t }
             | Failure::StepBudget { t, .. }
-            | Failure::WallBudget { t, .. } => t,
+            | Failure::WallBudget { t, .. }
+            | Failure::Cancelled { t } => t,
         }
     }
 

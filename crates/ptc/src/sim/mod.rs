@@ -30,7 +30,9 @@ pub use disturbance::NoDisturbance;
 pub use driver::simulate;
 pub use failure::{Failure, StateComponent};
 pub use monte_carlo::{monte_carlo, run_seed};
-pub use options::{Integrator, Method, SimOptions, DEFAULT_MAX_STEPS, MAX_OUTPUT_VALUES};
+pub use options::{
+    CancelFlag, Integrator, Method, SimOptions, DEFAULT_MAX_STEPS, MAX_OUTPUT_VALUES,
+};
 pub use problem::ClosedLoop;
 pub use sampled::{simulate_sampled, Sampling, VelocitySource};
 pub use solution::{Solution, Status, StepHistory, Trajectory};

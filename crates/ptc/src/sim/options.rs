@@ -66,6 +66,38 @@ pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
 /// output grid may hold: 2·10⁷ values, 160 MB.
 pub const MAX_OUTPUT_VALUES: f64 = 2e7;
 
+/// A cancellation flag shared between a simulation and whoever may stop it (a Ctrl-C handler, a
+/// study that is being cancelled): once [`cancel`](Self::cancel)led, a run checks it before each
+/// step and stops with [`super::Failure::Cancelled`], keeping its trajectory. Clones share one
+/// flag; two flags are equal when they are the same flag.
+#[derive(Debug, Clone, Default)]
+pub struct CancelFlag(std::sync::Arc<std::sync::atomic::AtomicBool>);
+
+impl CancelFlag {
+    /// A new flag, not set.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets the flag: runs checking it stop before their next step.
+    pub fn cancel(&self) {
+        self.0.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// Whether the flag is set.
+    #[must_use]
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+impl PartialEq for CancelFlag {
+    fn eq(&self, other: &Self) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
 /// Options of a simulation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimOptions {
@@ -94,6 +126,9 @@ pub struct SimOptions {
     /// Wall-clock budget (s): the run stops with [`super::Failure::WallBudget`] (trajectory kept)
     /// once this much time has passed. `None`: no wall-clock limit (runs stay deterministic).
     pub max_wall_seconds: Option<f64>,
+    /// Cancellation: once the flag is set, the run stops before its next step with
+    /// [`super::Failure::Cancelled`] (trajectory kept). `None`: the run cannot be cancelled.
+    pub cancel: Option<CancelFlag>,
     /// Extra output instants, merged into the grid. The controller's own instants
     /// ([`crate::control::Simulated::output_instants`]: `t0 + τ − ε` and `t0 + τ` for a PTC) are
     /// always on it; listing them here too changes nothing.
@@ -113,6 +148,7 @@ impl Default for SimOptions {
             keep_steps: false,
             max_steps: DEFAULT_MAX_STEPS,
             max_wall_seconds: None,
+            cancel: None,
             extra_outputs: Vec::new(),
         }
     }

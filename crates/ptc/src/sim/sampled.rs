@@ -5,7 +5,7 @@
 use super::disturbance::Disturbance;
 use super::failure::{Failure, StateComponent};
 use super::integrate::{Dopri5, OdeSystem, Stepper};
-use super::options::{Integrator, SimOptions};
+use super::options::{CancelFlag, Integrator, SimOptions};
 use super::solution::{Solution, Status, Trajectory};
 use crate::control::Simulated;
 use crate::error::{check_all_finite, check_finite, check_positive, Error, Result};
@@ -409,6 +409,10 @@ where
                     });
                     break 'samples;
                 }
+            }
+            if opts.cancel.as_ref().is_some_and(CancelFlag::is_cancelled) {
+                status = Status::Failed(Failure::Cancelled { t: t_new });
+                break 'samples;
             }
             while next_out < grid.len() && grid[next_out] <= t_new && grid[next_out] < t_next {
                 let tg = grid[next_out];

@@ -19,9 +19,8 @@ pub use metrics::{
 
 use crate::error::Result;
 use crate::scenario::{BuiltScenario, ControllerKind};
-use crate::sim::{run_seed, simulate, simulate_sampled, Solution, Status};
+use crate::sim::{run_seed, simulate, simulate_sampled, CancelFlag, Failure, Solution, Status};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// One simulation of a study.
@@ -103,10 +102,10 @@ pub struct StudyOptions<'a> {
     /// Called with each written case (nominal, and disturbed run 0; see [`Case::is_written`]) as
     /// soon as it finishes, from the worker threads: to write its files while the others run.
     pub on_written: Option<&'a (dyn Fn(&CaseRun) + Sync)>,
-    /// Cancellation: once set, no further run starts; [`run`] returns the finished runs with
-    /// [`StudyResult::interrupted`] set. (A run in progress finishes; each is bounded by its
-    /// step budget.)
-    pub cancel: Option<&'a AtomicBool>,
+    /// Cancellation: once set, no further run starts and the runs in progress stop before their
+    /// next step ([`crate::sim::Failure::Cancelled`]); [`run`] returns the finished runs with
+    /// [`StudyResult::interrupted`] set (the stopped ones are not among them).
+    pub cancel: Option<&'a CancelFlag>,
 }
 
 /// What a study computed.
@@ -182,9 +181,21 @@ pub fn cases(built: &BuiltScenario) -> Vec<Case> {
 /// Simulates one case. With `full_output = false` only `t0`, the switching time, `t0 + τ` and
 /// the end are recorded.
 pub fn run_case(built: &BuiltScenario, case: &Case, full_output: bool) -> Result<CaseRun> {
+    run_case_cancellable(built, case, full_output, None)
+}
+
+/// [`run_case`], stopped before its next step once `cancel` is set (its solution then fails with
+/// [`crate::sim::Failure::Cancelled`], trajectory kept).
+pub fn run_case_cancellable(
+    built: &BuiltScenario,
+    case: &Case,
+    full_output: bool,
+    cancel: Option<&CancelFlag>,
+) -> Result<CaseRun> {
     let mut plant = built.plant().clone();
     let mut ctrl = built.controller(case.controller)?;
     let mut opts = built.sim_options().clone();
+    opts.cancel = cancel.cloned();
     if !full_output {
         opts.output_dt = opts.t_end - opts.t0;
     }
@@ -225,7 +236,7 @@ pub fn run(built: &BuiltScenario, opts: &StudyOptions) -> Result<StudyResult> {
         .full_output_runs
         .unwrap_or(built.spec().monte_carlo.figure_runs.max(1));
     let jobs = cases(built);
-    let cancelled = || opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
+    let cancelled = || opts.cancel.is_some_and(CancelFlag::is_cancelled);
     let results: Vec<Option<Result<CaseRun>>> = jobs
         .par_iter()
         .map(|c| {
@@ -233,7 +244,12 @@ pub fn run(built: &BuiltScenario, opts: &StudyOptions) -> Result<StudyResult> {
                 return None;
             }
             let full = c.index.is_none_or(|i| i < keep);
-            let r = run_case(built, c, full);
+            let r = run_case_cancellable(built, c, full, opts.cancel);
+            // a run stopped by the cancellation did not finish
+            if matches!(&r, Ok(run) if matches!(run.solution.status, Status::Failed(Failure::Cancelled { .. })))
+            {
+                return None;
+            }
             if let (Ok(run), Some(f)) = (&r, opts.on_written) {
                 if c.is_written() {
                     f(run);
