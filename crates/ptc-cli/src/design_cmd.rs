@@ -340,8 +340,9 @@ pub fn assess_cmd(
     sampled: Option<(f64, usize, f64)>,
 ) -> Result<AssessSummary> {
     let sc = built.spec();
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create output directory {}", out.display()))?;
+    // as `ptc run`: the directory is locked while written, and files of an earlier run removed
+    let _lock = files::lock_dir(out)?;
+    let mut manifest = files::Manifest::take_over(out)?;
     let r = ptc::study::assess_scenario(built).context("`ptc assess`")?;
     let (a, sol, cmp) = (&r.assessment, &r.simulation, &r.comparison);
     let (samples, eq, edq, sim_peak) = (
@@ -378,6 +379,16 @@ pub fn assess_cmd(
         &out.join("assess.png"),
         &out.join("assess.svg"),
     )?;
+    for f in [
+        "predicted-ptc.csv",
+        "simulated-ptc.csv",
+        "assess.json",
+        "assess.png",
+        "assess.svg",
+    ] {
+        manifest.add(f);
+    }
+    manifest.save()?;
     sayln!(
         "{}: PTC predicted from one nominal ITC run (Theorem 3), τ = {} s",
         sc.name,

@@ -130,6 +130,16 @@ fn a_second_run_into_a_locked_directory_fails_at_once() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("in use by another `ptc` run"), "{err}");
     assert!(!dir.join("summary.json").exists());
+    // `ptc assess` takes the same lock
+    let out = ptc()
+        .args(["assess", "textbook-fl", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("in use by another `ptc` run"), "{err}");
+    assert!(!dir.join("assess.json").exists());
     drop(guard);
     // the lock dies with its holder: no stale lock
     let out = ptc()
@@ -422,4 +432,157 @@ fn sigterm_stops_a_run_in_progress() {
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert!(s["cases"].as_array().unwrap().is_empty(), "{s}");
+}
+
+/// A full disk, as the process sees it: file writes beyond `limit` bytes fail (`RLIMIT_FSIZE`,
+/// with `SIGXFSZ` ignored so that the write returns `EFBIG` instead of killing the process).
+fn with_file_size_limit(cmd: &mut Command, limit: u64) -> &mut Command {
+    use std::os::unix::process::CommandExt;
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        cmd.pre_exec(move || {
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            let rl = libc::rlimit {
+                rlim_cur: limit as libc::rlim_t,
+                rlim_max: limit as libc::rlim_t,
+            };
+            if libc::setrlimit(libc::RLIMIT_FSIZE, &rl) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        })
+    }
+}
+
+/// Every output file of every command on a disk that fills up: the command exits 2 naming the
+/// file it could not write, and leaves no torn file and no temporary file behind — each file
+/// present is complete (its JSON parses, its CSV rows all have the header's width and end
+/// with a newline, its PNG decodes).
+#[test]
+fn every_command_on_a_full_disk_names_the_file_and_leaves_nothing_torn() {
+    // limits below and above the size of the first files written, so that the failure falls on
+    // different files (a case's CSV, the summary, a figure)
+    // the limit is per file; without CSV files, the summary and the figures come first
+    let text = String::from_utf8(
+        ptc()
+            .args(["scenario", "show", "paper-fig2"])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
+    let mut doc: toml::Table = toml::from_str(&text).unwrap();
+    let output = doc
+        .entry("output")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+        .as_table_mut()
+        .unwrap();
+    output.insert("csv".into(), false.into());
+    let no_csv =
+        std::env::temp_dir().join(format!("ptc-rel-cli-{}-nocsv.toml", std::process::id()));
+    std::fs::write(&no_csv, toml::to_string(&doc).unwrap()).unwrap();
+    let mut failed = std::collections::BTreeSet::new();
+    for limit in [1_000, 60_000, 400_000, 1_500_000] {
+        let dir = tmp(&format!("disk-{limit}"));
+        let mut all = commands(&dir);
+        all.push(vec![
+            "run".into(),
+            no_csv.display().to_string(),
+            "--out".into(),
+            dir.join("nocsv").display().to_string(),
+        ]);
+        for args in all {
+            if !matches!(args[0].as_str(), "run" | "design" | "assess") {
+                continue;
+            }
+            let mut cmd = ptc();
+            cmd.args(&args).stdout(Stdio::null());
+            let out = with_file_size_limit(&mut cmd, limit).output().unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(!err.contains("panicked"), "{args:?}: {err}");
+            match out.status.code() {
+                Some(0) => {}
+                Some(2) => {
+                    assert!(
+                        err.contains(&format!("cannot write {}", dir.display()))
+                            && err.contains("File too large"),
+                        "{limit} {args:?}: {err}"
+                    );
+                    let file = err.split("cannot write ").nth(1).unwrap();
+                    let file = file.split(':').next().unwrap();
+                    failed.insert(
+                        Path::new(file)
+                            .file_name()
+                            .unwrap()
+                            .to_string_lossy()
+                            .to_string(),
+                    );
+                }
+                c => panic!("{limit} {args:?}: exit {c:?}: {err}"),
+            }
+        }
+        check_complete(&dir);
+    }
+    // the failures fell on each kind of file
+    for f in [
+        "itc-nominal.csv",
+        "predicted-ptc.csv",
+        "designed.toml",
+        "summary.json",
+        "figure.svg",
+    ] {
+        assert!(failed.contains(f), "{f} never failed: {failed:?}");
+    }
+}
+
+/// Every file under `dir` is whole: no temporary files, JSON parses, CSV rows are complete,
+/// PNG decodes.
+fn check_complete(dir: &Path) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            check_complete(&p);
+            continue;
+        }
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        assert!(
+            !name.ends_with(".tmp"),
+            "temporary file left: {}",
+            p.display()
+        );
+        let bytes = std::fs::read(&p).unwrap();
+        match p.extension().and_then(|x| x.to_str()) {
+            Some("json") => {
+                serde_json::from_slice::<serde_json::Value>(&bytes)
+                    .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            }
+            Some("csv") => {
+                let text = String::from_utf8(bytes).unwrap();
+                assert!(text.ends_with('\n'), "{}", p.display());
+                let mut lines = text.lines();
+                let width = lines.next().unwrap().split(',').count();
+                for l in lines {
+                    assert_eq!(l.split(',').count(), width, "{}: {l}", p.display());
+                }
+            }
+            Some("png") => {
+                image::load_from_memory(&bytes).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            }
+            Some("toml") => {
+                toml::from_str::<toml::Table>(std::str::from_utf8(&bytes).unwrap())
+                    .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            }
+            Some("svg") => {
+                assert!(
+                    String::from_utf8(bytes)
+                        .unwrap()
+                        .trim_end()
+                        .ends_with("</svg>"),
+                    "{}",
+                    p.display()
+                );
+            }
+            _ => {}
+        }
+    }
 }
