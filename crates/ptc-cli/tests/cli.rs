@@ -196,7 +196,7 @@ fn bad_scenarios_name_the_file_and_the_field() {
         (
             "gain",
             show_paper().replace("p = [-0.1, -0.1]", "p = [-0.1, 0.1]"),
-            "`itc.P`",
+            "`itc.p`",
         ),
         (
             "dims",

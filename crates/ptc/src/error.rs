@@ -159,6 +159,55 @@ impl Error {
         }
     }
 
+    /// The error with its field renamed: a field `from`, or one starting with `from.` or
+    /// `from[`, gets `to` in place of `from` (the first pair that matches), for a part whose
+    /// parameters an input calls by other names (`P` in the control law is `p` in a scenario).
+    #[must_use]
+    pub fn renamed(self, names: &[(&str, &str)]) -> Self {
+        let rename = |f: String| {
+            for (from, to) in names {
+                if let Some(rest) = f.strip_prefix(from) {
+                    if rest.is_empty() || rest.starts_with('.') || rest.starts_with('[') {
+                        return format!("{to}{rest}");
+                    }
+                }
+            }
+            f
+        };
+        match self {
+            Error::InvalidParameter {
+                field,
+                value,
+                allowed,
+            } => Error::InvalidParameter {
+                field: rename(field),
+                value,
+                allowed,
+            },
+            Error::DimensionMismatch {
+                field,
+                expected,
+                got,
+            } => Error::DimensionMismatch {
+                field: rename(field),
+                expected,
+                got,
+            },
+            Error::NotHurwitz {
+                field,
+                max_real_part,
+            } => Error::NotHurwitz {
+                field: rename(field),
+                max_real_part,
+            },
+            Error::In { section, error } => Error::In {
+                section,
+                error: Box::new(error.renamed(names)),
+            },
+            e => e,
+        }
+    }
+
     /// The name of the field this error is about, if it names one.
     #[must_use]
     pub fn field(&self) -> Option<&str> {

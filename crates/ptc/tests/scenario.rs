@@ -67,7 +67,7 @@ fn validation_errors_name_their_field() {
         ),
         (
             "paper-fig2",
-            "ptc.mapping.tau",
+            "ptc.tau",
             Box::new(|s| s.ptc.tau = -1.0),
         ),
         (
@@ -87,7 +87,7 @@ fn validation_errors_name_their_field() {
         ),
         (
             "paper-fig2",
-            "itc.P",
+            "itc.p",
             Box::new(|s| s.itc.p = GainSpec::Diagonal(vec![-0.1, 0.1])),
         ),
         (

@@ -5,7 +5,7 @@ use crate::control::{
     link_by_name, ComputedTorque, Itc, ItcController, JointLimit, JointLimits, LinkSegment,
     Obstacle, ObstacleAvoidance, PdGravity, PrescribedTime, Simulated, Switching,
 };
-use crate::error::{Error, Result};
+use crate::error::{check_finite, check_positive, Error, Result};
 use crate::mapping::{Scaled, TimeScale};
 use crate::plant::urdf::{Robot, RobotModel};
 use crate::plant::{
@@ -178,6 +178,7 @@ impl BuiltScenario {
             epsilon: spec.ptc.switching.epsilon,
             sigma: spec.ptc.switching.sigma,
         };
+        check_span_and_tau(&spec)?;
         let options = sim_options(&spec).within("simulation")?;
         check_cases(&spec)?;
         check_times(&spec)?;
@@ -354,7 +355,19 @@ impl BuiltScenario {
             self.ptc_t0(),
             self.switching,
         )
-        .within("ptc")
+        .map_err(|e| self.ptc_error(e))
+    }
+
+    /// An error of the PTC's construction, named in the scenario's terms: a map that is not of
+    /// class K1 is the fault of `ptc.mapping` together with `ptc.tau`.
+    fn ptc_error(&self, e: Error) -> Error {
+        match e {
+            Error::NotClassK1(_) => e.within(&format!(
+                "ptc.mapping (with ptc.tau = {})",
+                self.spec.ptc.tau
+            )),
+            e => e.within("ptc"),
+        }
     }
 
     /// The PTC of the scenario with another switching rule (e.g. a later switch, to follow the
@@ -370,7 +383,7 @@ impl BuiltScenario {
             self.ptc_t0(),
             switching,
         )
-        .within("ptc")
+        .map_err(|e| self.ptc_error(e))
     }
 
     /// The scenario's PTC in a sampled loop of period `period` with `delay` samples of delay:
@@ -554,14 +567,23 @@ fn build_itc(sc: &Scenario, model: &AnyPlant) -> Result<ScenarioItc> {
     if s.goal.len() != n {
         return Err(Error::dim("goal", n, s.goal.len()));
     }
+    // the control laws name their parameters as the paper does (`P`, `D`, `q_d`); the file's
+    // keys are `p`, `d` and `goal`
+    let file_names = |e: Error| e.renamed(&[("P", "p"), ("D", "d"), ("q_d", "goal")]);
     let base = match s.kind {
-        ItcKind::PdGravity => BaseItc::Pd(PdGravity::new(p, d, &s.goal, true)?),
-        ItcKind::Pd => BaseItc::Pd(PdGravity::new(p, d, &s.goal, false)?),
-        ItcKind::ComputedTorque => BaseItc::ComputedTorque(ComputedTorque::new(p, d, &s.goal)?),
+        ItcKind::PdGravity => BaseItc::Pd(PdGravity::new(p, d, &s.goal, true).map_err(file_names)?),
+        ItcKind::Pd => BaseItc::Pd(PdGravity::new(p, d, &s.goal, false).map_err(file_names)?),
+        ItcKind::ComputedTorque => {
+            BaseItc::ComputedTorque(ComputedTorque::new(p, d, &s.goal).map_err(file_names)?)
+        }
     };
     let mut from_urdf = match (&s.joint_limits_from_urdf, model) {
         (None, _) => Vec::new(),
-        (Some(l), AnyPlant::Robot(r)) => JointLimits::urdf_limits(r.model(), l.rho, l.eta),
+        (Some(l), AnyPlant::Robot(r)) => {
+            check_positive("joint_limits_from_urdf.rho", l.rho)?;
+            check_positive("joint_limits_from_urdf.eta", l.eta)?;
+            JointLimits::urdf_limits(r.model(), l.rho, l.eta)
+        }
         (Some(_), _) => {
             return Err(Error::param(
                 "joint_limits_from_urdf",
@@ -695,7 +717,33 @@ fn build_avoidance(sc: &Scenario, model: &AnyPlant) -> Result<Option<ObstacleAvo
         }
         obstacles.push(ob);
     }
-    let mut av = ObstacleAvoidance::new(model, obstacles, segments)?;
+    // the term calls a segment's ends `a` and `b`; the file, `from` and `to`
+    let names: Vec<(String, String)> = (0..s.link_segments.len())
+        .flat_map(|j| {
+            let end = if s.link_segments[j].to.is_some() {
+                "to"
+            } else {
+                "from"
+            };
+            [
+                (
+                    format!("segments[{j}].a"),
+                    format!("link_segments[{j}].from"),
+                ),
+                (
+                    format!("segments[{j}].b"),
+                    format!("link_segments[{j}].{end}"),
+                ),
+                (format!("segments[{j}]"), format!("link_segments[{j}]")),
+            ]
+        })
+        .collect();
+    let names: Vec<(&str, &str)> = names
+        .iter()
+        .map(|(a, b)| (a.as_str(), b.as_str()))
+        .collect();
+    let mut av =
+        ObstacleAvoidance::new(model, obstacles, segments).map_err(|e| e.renamed(&names))?;
     let mut m = model.clone();
     av.check_goal(&mut m, &s.goal)?;
     Ok(Some(av))
@@ -930,6 +978,30 @@ fn check_switching(spec: &Scenario) -> Result<()> {
                 spec.simulation.t_end
             ),
         ));
+    }
+    Ok(())
+}
+
+/// The simulated span and the PTC's `τ`, `ε`, `σ`, checked before anything is derived from them
+/// (the output instants `t0 + τ − ε`, `t0 + τ`; the map `κ`), so that an error names the field
+/// the file holds.
+fn check_span_and_tau(spec: &Scenario) -> Result<()> {
+    let s = &spec.simulation;
+    check_finite("simulation.t0", s.t0)?;
+    check_finite("simulation.t_end", s.t_end)?;
+    if s.t_end <= s.t0 {
+        return Err(Error::param(
+            "simulation.t_end",
+            s.t_end,
+            format!("> simulation.t0 = {}", s.t0),
+        ));
+    }
+    check_positive("ptc.tau", spec.ptc.tau)?;
+    if let Some(e) = spec.ptc.switching.epsilon {
+        check_finite("ptc.switching.epsilon", e)?;
+    }
+    if let Some(x) = spec.ptc.switching.sigma {
+        check_finite("ptc.switching.sigma", x)?;
     }
     Ok(())
 }
