@@ -36,6 +36,13 @@ pub fn describe(model: &RobotModel) -> String {
             j.parent,
             j.child
         );
+        if let Some(m) = &j.mimic {
+            let _ = writeln!(
+                s,
+                "     mimics `{m}` in the URDF: an independent degree of freedom here; a scenario \
+                 needs it locked ([plant] lock)"
+            );
+        }
     }
     let fixed: Vec<&str> = model
         .all_joints()

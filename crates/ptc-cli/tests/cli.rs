@@ -336,6 +336,7 @@ fn model_prints_and_checks_against_a_reference() {
         "revolute",
         "prismatic",
         "total mass",
+        "mimics `panda_finger_joint1`",
         "PASSED",
     ] {
         assert!(text.contains(needle), "missing {needle}: {text}");

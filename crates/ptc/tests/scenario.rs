@@ -65,11 +65,7 @@ fn validation_errors_name_their_field() {
             "ptc.switching.sigma",
             Box::new(|s| s.ptc.switching.sigma = Some(-1.0)),
         ),
-        (
-            "paper-fig2",
-            "ptc.tau",
-            Box::new(|s| s.ptc.tau = -1.0),
-        ),
+        ("paper-fig2", "ptc.tau", Box::new(|s| s.ptc.tau = -1.0)),
         (
             "paper-fig2",
             "initial.q",
