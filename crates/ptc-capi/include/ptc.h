@@ -18,6 +18,12 @@
 // `law` of [`ptc_controller_from_toml`]: the scenario's ITC on its own.
 #define PTC_LAW_ITC 1
 
+// `shape` of [`PtcObstacle`]: a sphere of centre `a`.
+#define PTC_OBSTACLE_SPHERE 0
+
+// `shape` of [`PtcObstacle`]: a capsule around the segment `a`–`b`.
+#define PTC_OBSTACLE_CAPSULE 1
+
 // The result of a call.
 typedef enum PtcStatusCode {
   // Success.
@@ -35,8 +41,45 @@ typedef enum PtcStatusCode {
 // A controller (opaque).
 typedef struct PtcController PtcController;
 
+// An ITC being assembled from parts (opaque): eq. 36's PD (+ g), then optionally eq. 37's
+// joint-limit potential and the obstacle potential (Theorem 1, item 5). Built by
+// [`ptc_itc_pd`], completed by the `ptc_itc_add_*` calls, turned into a controller by
+// [`ptc_controller_ptc`] or [`ptc_controller_itc`] (which copy it), freed by [`ptc_itc_free`].
+typedef struct PtcItc PtcItc;
+
 // A model's dynamics (opaque).
 typedef struct PtcModel PtcModel;
+
+// A piece of the robot the obstacles act on: the capsule of radius `radius` (m, `≥ 0`) around
+// the segment `from`–`to` (m) in the frame of the link named `link` (a NUL-terminated string).
+typedef struct PtcLinkSegment {
+  // The link's name in the model.
+  const char *link;
+  // One end, in the link's frame.
+  double from[3];
+  // The other end, in the link's frame.
+  double to[3];
+  // Radius (m), `≥ 0`.
+  double radius;
+} PtcLinkSegment;
+
+// An obstacle of Khatib's repulsive potential (world frame, m): `PTC_OBSTACLE_SPHERE` (centre
+// `a`; `b` unused) or `PTC_OBSTACLE_CAPSULE` (axis `a`–`b`), with its radius, influence
+// distance and gain (each `> 0`). It acts on every link segment.
+typedef struct PtcObstacle {
+  // `PTC_OBSTACLE_SPHERE` or `PTC_OBSTACLE_CAPSULE`.
+  int32_t shape;
+  // The sphere's centre, or the capsule's first end.
+  double a[3];
+  // The capsule's second end.
+  double b[3];
+  // Radius (m), `> 0`.
+  double radius;
+  // Influence distance (m), `> 0`: the potential acts within it of the surface.
+  double influence;
+  // Gain, `> 0`.
+  double gain;
+} PtcObstacle;
 
 // What the last torque evaluation of a controller used.
 typedef struct PtcControllerStatus {
@@ -49,6 +92,28 @@ typedef struct PtcControllerStatus {
   // The latched switching time `t_s` (s), NaN while there is none.
   double t_switch;
 } PtcControllerStatus;
+
+// The parameters of the textbook planar two-link arm (SI units).
+typedef struct PtcTwoLinkParams {
+  // Length of link 1 (m).
+  double l1;
+  // Length of link 2 (m).
+  double l2;
+  // Distance from joint 1 to the centre of mass of link 1 (m).
+  double lc1;
+  // Distance from joint 2 to the centre of mass of link 2 (m).
+  double lc2;
+  // Mass of link 1 (kg).
+  double m1;
+  // Mass of link 2 (kg).
+  double m2;
+  // Inertia of link 1 about its centre of mass (kg·m²).
+  double i1;
+  // Inertia of link 2 about its centre of mass (kg·m²).
+  double i2;
+  // Gravitational acceleration (m/s²).
+  double g0;
+} PtcTwoLinkParams;
 
 #ifdef __cplusplus
 extern "C" {
@@ -78,6 +143,82 @@ struct PtcController *ptc_controller_pd(const struct PtcModel *nominal,
                                         double t0,
                                         char *err,
                                         size_t err_len);
+
+// Starts an ITC from parts: eq. 36's PD (+ gravity compensation if `gravity_compensation` is
+// non-zero) `u = P (q − q_d) + D q̇ (+ g(q))` with the diagonal gains `p`, `d` (negative) and
+// the goal `goal`, `n` values each. Returns NULL on error, with the message in `err`.
+struct PtcItc *ptc_itc_pd(size_t n,
+                          const double *p,
+                          const double *d,
+                          const double *goal,
+                          int32_t gravity_compensation,
+                          char *err,
+                          size_t err_len);
+
+// Adds eq. 37's joint-limit potential for `count` joints: joint `joint[k]` (0-based) kept in
+// `[q_min[k], q_max[k]]` with influence distance `rho[k] > 0` and gain `eta[k] > 0`. A joint
+// may be limited once (across calls). On error the ITC is unchanged and the message (naming
+// `joint_limits[k].FIELD`) is in `err`.
+enum PtcStatusCode ptc_itc_add_joint_limits(struct PtcItc *itc,
+                                            size_t count,
+                                            const size_t *joint,
+                                            const double *q_min,
+                                            const double *q_max,
+                                            const double *rho,
+                                            const double *eta,
+                                            char *err,
+                                            size_t err_len);
+
+// Adds eq. 37's joint-limit potential with the limits of the URDF model `model` (every joint
+// with finite `lower < upper`), influence distance `rho > 0` and gain `eta > 0` for all of
+// them, as a scenario's `joint_limits_from_urdf`. On error the ITC is unchanged and the
+// message is in `err`.
+enum PtcStatusCode ptc_itc_add_urdf_joint_limits(struct PtcItc *itc,
+                                                 const struct PtcModel *model,
+                                                 double rho,
+                                                 double eta,
+                                                 char *err,
+                                                 size_t err_len);
+
+// Sets the obstacle potential (Khatib's, Theorem 1 item 5): `n_obstacles` obstacles acting on
+// `n_segments` link segments of the model `model` (a URDF model, the ITC's nominal one). The
+// goal must lie outside every obstacle's influence. On error the ITC is unchanged and the
+// message (naming `obstacles[k].FIELD` or `segments[j].FIELD`) is in `err`.
+enum PtcStatusCode ptc_itc_set_obstacles(struct PtcItc *itc,
+                                         const struct PtcModel *model,
+                                         const struct PtcLinkSegment *segments,
+                                         size_t n_segments,
+                                         const struct PtcObstacle *obstacles,
+                                         size_t n_obstacles,
+                                         char *err,
+                                         size_t err_len);
+
+// Frees an ITC (NULL is ignored).
+void ptc_itc_free(struct PtcItc *itc);
+
+// Builds the PTC of eq. 19 from parts: the ITC `itc` on a copy of the nominal model
+// `nominal`, the map of eq. 29 `κ(t) = Σ a_i t^{b_i}/(τ − t)^{c_i}` with the `n_terms` terms
+// `terms = [a_1, b_1, c_1, a_2, ...]` (class K1: e.g. one term `a = τ`, `b = c = 1`), the
+// horizon `tau` (s) from `t0` (s), and the switching of eq. 26p: at `t0 + τ − epsilon`
+// (`epsilon` in `(0, τ)`, NaN for none) and/or when `‖[q − q_d; q̇]‖ < sigma` (NaN for none).
+// Copies `itc` (free it when done). Returns NULL on error, with the message in `err`.
+struct PtcController *ptc_controller_ptc(const struct PtcModel *nominal,
+                                         const struct PtcItc *itc,
+                                         const double *terms,
+                                         size_t n_terms,
+                                         double tau,
+                                         double epsilon,
+                                         double sigma,
+                                         double t0,
+                                         char *err,
+                                         size_t err_len);
+
+// The ITC `itc` on its own on a copy of `nominal`, as a controller (the law the PTC of
+// [`ptc_controller_ptc`] is built from). Returns NULL on error, with the message in `err`.
+struct PtcController *ptc_controller_itc(const struct PtcModel *nominal,
+                                         const struct PtcItc *itc,
+                                         char *err,
+                                         size_t err_len);
 
 // The controller's degrees of freedom `n` (0 for NULL).
 size_t ptc_controller_dof(const struct PtcController *c);
@@ -109,9 +250,40 @@ void ptc_free(struct PtcController *c);
 // on error, with the message in `err`.
 struct PtcModel *ptc_model_from_toml(const char *text, size_t len, char *err, size_t err_len);
 
-// A model from URDF text (`len` bytes), with gravity `[0, 0, −9.81]`. Returns NULL on error,
-// with the message in `err`.
+// A model from URDF text (`len` bytes), with gravity `[0, 0, −9.81]`: as
+// [`ptc_model_from_urdf_locked`] with no joint locked. Returns NULL on error, with the message
+// in `err`.
 struct PtcModel *ptc_model_from_urdf(const char *text, size_t len, char *err, size_t err_len);
+
+// A model from URDF text (`len` bytes) with the `n_locks` joints named `lock_joints[k]`
+// (NUL-terminated) held at `lock_values[k]` (rad or m), as a scenario's `[plant] lock`, and
+// gravity `gravity` (3 values, m/s², world frame; NULL for `[0, 0, −9.81]`). Every joint that
+// mimics another (URDF `<mimic>`) must be locked. Returns NULL on error, with the message in
+// `err`.
+struct PtcModel *ptc_model_from_urdf_locked(const char *text,
+                                            size_t len,
+                                            const char *const *lock_joints,
+                                            const double *lock_values,
+                                            size_t n_locks,
+                                            const double *gravity,
+                                            char *err,
+                                            size_t err_len);
+
+// The text of a URDF shipped with the library (`"panda"`: Franka Emika's Panda, 7 arm joints
+// and 2 finger joints, the second mimicking the first; `"double-pendulum"`), for
+// [`ptc_model_from_urdf_locked`]; its length in `len`. Not NUL-terminated; static (do not
+// free). NULL for an unknown name.
+const char *ptc_builtin_urdf(const char *name, size_t *len);
+
+// The paper's two-link arm as printed (eqs. 33–35) with gravity `g0` (m/s², finite).
+// Returns NULL on error, with the message in `err`.
+struct PtcModel *ptc_model_two_link_paper(double g0, char *err, size_t err_len);
+
+// The textbook planar two-link arm with the parameters `params`. Returns NULL on error, with
+// the message (naming the parameter) in `err`.
+struct PtcModel *ptc_model_two_link_planar(const struct PtcTwoLinkParams *params,
+                                           char *err,
+                                           size_t err_len);
 
 // The model's degrees of freedom `n` (0 for NULL).
 size_t ptc_model_dof(const struct PtcModel *m);

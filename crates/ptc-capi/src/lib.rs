@@ -12,11 +12,15 @@
 //! `include/ptc.hpp` is a header-only C++ RAII wrapper.
 #![allow(clippy::missing_safety_doc)] // every `unsafe extern "C"` function documents its contract
 
-use ptc::control::{Controller, ItcController, PdGravity, PrescribedTime, Switching};
+use ptc::control::{
+    link_by_name, Controller, Itc, ItcController, JointLimit, JointLimits, LinkSegment, Obstacle,
+    ObstacleAvoidance, PdGravity, PrescribedTime, Switching,
+};
 use ptc::mapping::{FractionalPolynomial, TimeScale};
-use ptc::plant::{AnyPlant, EulerLagrange};
+use ptc::plant::urdf::{nalgebra::DMatrix, Robot, RobotModel};
+use ptc::plant::{AnyPlant, EulerLagrange, TwoLinkPaper, TwoLinkParams, TwoLinkPlanar};
 use ptc::scenario::{Scenario, ScenarioItc};
-use std::ffi::c_char;
+use std::ffi::{c_char, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// The result of a call.
@@ -207,6 +211,369 @@ pub unsafe extern "C" fn ptc_controller_pd(
     into_handle(r, "controller", err, err_len)
 }
 
+/// An ITC being assembled from parts (opaque): eq. 36's PD (+ g), then optionally eq. 37's
+/// joint-limit potential and the obstacle potential (Theorem 1, item 5). Built by
+/// [`ptc_itc_pd`], completed by the `ptc_itc_add_*` calls, turned into a controller by
+/// [`ptc_controller_ptc`] or [`ptc_controller_itc`] (which copy it), freed by [`ptc_itc_free`].
+pub struct PtcItc {
+    pd: PdGravity,
+    n: usize,
+    limits: Vec<JointLimit>,
+    avoidance: Option<ObstacleAvoidance>,
+}
+
+/// `shape` of [`PtcObstacle`]: a sphere of centre `a`.
+pub const PTC_OBSTACLE_SPHERE: i32 = 0;
+/// `shape` of [`PtcObstacle`]: a capsule around the segment `a`–`b`.
+pub const PTC_OBSTACLE_CAPSULE: i32 = 1;
+
+/// An obstacle of Khatib's repulsive potential (world frame, m): `PTC_OBSTACLE_SPHERE` (centre
+/// `a`; `b` unused) or `PTC_OBSTACLE_CAPSULE` (axis `a`–`b`), with its radius, influence
+/// distance and gain (each `> 0`). It acts on every link segment.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct PtcObstacle {
+    /// `PTC_OBSTACLE_SPHERE` or `PTC_OBSTACLE_CAPSULE`.
+    pub shape: i32,
+    /// The sphere's centre, or the capsule's first end.
+    pub a: [f64; 3],
+    /// The capsule's second end.
+    pub b: [f64; 3],
+    /// Radius (m), `> 0`.
+    pub radius: f64,
+    /// Influence distance (m), `> 0`: the potential acts within it of the surface.
+    pub influence: f64,
+    /// Gain, `> 0`.
+    pub gain: f64,
+}
+
+/// A piece of the robot the obstacles act on: the capsule of radius `radius` (m, `≥ 0`) around
+/// the segment `from`–`to` (m) in the frame of the link named `link` (a NUL-terminated string).
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct PtcLinkSegment {
+    /// The link's name in the model.
+    pub link: *const c_char,
+    /// One end, in the link's frame.
+    pub from: [f64; 3],
+    /// The other end, in the link's frame.
+    pub to: [f64; 3],
+    /// Radius (m), `≥ 0`.
+    pub radius: f64,
+}
+
+/// A status call's result: `Ok`, or `InvalidArgument` with the message (or the caught panic)
+/// in `err`.
+unsafe fn status_of(
+    r: std::thread::Result<Result<(), String>>,
+    err: *mut c_char,
+    err_len: usize,
+) -> PtcStatusCode {
+    match r {
+        Ok(Ok(())) => PtcStatusCode::Ok,
+        Ok(Err(e)) => {
+            copy_message(&e, err, err_len);
+            PtcStatusCode::InvalidArgument
+        }
+        Err(_) => {
+            copy_message("internal error (panic)", err, err_len);
+            PtcStatusCode::Panic
+        }
+    }
+}
+
+unsafe fn slice_of<'a>(x: *const f64, n: usize, what: &str) -> Result<&'a [f64], String> {
+    if x.is_null() && n > 0 {
+        return Err(format!("{what} is a null pointer"));
+    }
+    Ok(if n == 0 {
+        &[]
+    } else {
+        std::slice::from_raw_parts(x, n)
+    })
+}
+
+/// Starts an ITC from parts: eq. 36's PD (+ gravity compensation if `gravity_compensation` is
+/// non-zero) `u = P (q − q_d) + D q̇ (+ g(q))` with the diagonal gains `p`, `d` (negative) and
+/// the goal `goal`, `n` values each. Returns NULL on error, with the message in `err`.
+#[no_mangle]
+pub unsafe extern "C" fn ptc_itc_pd(
+    n: usize,
+    p: *const f64,
+    d: *const f64,
+    goal: *const f64,
+    gravity_compensation: i32,
+    err: *mut c_char,
+    err_len: usize,
+) -> *mut PtcItc {
+    let r = catch_unwind(AssertUnwindSafe(|| -> Result<PtcItc, String> {
+        if n == 0 {
+            return Err("invalid parameter `n` = 0: at least 1 degree of freedom".into());
+        }
+        let pd = PdGravity::diagonal(
+            slice_of(p, n, "p")?,
+            slice_of(d, n, "d")?,
+            slice_of(goal, n, "goal")?,
+            gravity_compensation != 0,
+        )
+        .map_err(|e| e.to_string())?;
+        Ok(PtcItc {
+            pd,
+            n,
+            limits: Vec::new(),
+            avoidance: None,
+        })
+    }));
+    into_handle(r, "ITC", err, err_len)
+}
+
+/// Adds eq. 37's joint-limit potential for `count` joints: joint `joint[k]` (0-based) kept in
+/// `[q_min[k], q_max[k]]` with influence distance `rho[k] > 0` and gain `eta[k] > 0`. A joint
+/// may be limited once (across calls). On error the ITC is unchanged and the message (naming
+/// `joint_limits[k].FIELD`) is in `err`.
+#[no_mangle]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn ptc_itc_add_joint_limits(
+    itc: *mut PtcItc,
+    count: usize,
+    joint: *const usize,
+    q_min: *const f64,
+    q_max: *const f64,
+    rho: *const f64,
+    eta: *const f64,
+    err: *mut c_char,
+    err_len: usize,
+) -> PtcStatusCode {
+    let r = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
+        if itc.is_null() || (count > 0 && joint.is_null()) {
+            return Err("itc and joint must not be null".into());
+        }
+        let itc = &mut *itc;
+        let (lo, hi) = (
+            slice_of(q_min, count, "q_min")?,
+            slice_of(q_max, count, "q_max")?,
+        );
+        let (rho, eta) = (slice_of(rho, count, "rho")?, slice_of(eta, count, "eta")?);
+        let mut all = itc.limits.clone();
+        for k in 0..count {
+            all.push(JointLimit {
+                joint: *joint.add(k),
+                q_min: lo[k],
+                q_max: hi[k],
+                rho: rho[k],
+                eta: eta[k],
+            });
+        }
+        JointLimits::new(itc.n, all.clone()).map_err(|e| e.to_string())?;
+        itc.limits = all;
+        Ok(())
+    }));
+    status_of(r, err, err_len)
+}
+
+/// Adds eq. 37's joint-limit potential with the limits of the URDF model `model` (every joint
+/// with finite `lower < upper`), influence distance `rho > 0` and gain `eta > 0` for all of
+/// them, as a scenario's `joint_limits_from_urdf`. On error the ITC is unchanged and the
+/// message is in `err`.
+#[no_mangle]
+pub unsafe extern "C" fn ptc_itc_add_urdf_joint_limits(
+    itc: *mut PtcItc,
+    model: *const PtcModel,
+    rho: f64,
+    eta: f64,
+    err: *mut c_char,
+    err_len: usize,
+) -> PtcStatusCode {
+    let r = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
+        if itc.is_null() || model.is_null() {
+            return Err("itc and model must not be null".into());
+        }
+        let (itc, model) = (&mut *itc, &*model);
+        let AnyPlant::Robot(robot) = &model.plant else {
+            return Err(
+                "invalid parameter `model`: a URDF model (the joint limits are its)".into(),
+            );
+        };
+        if robot.dof() != itc.n {
+            return Err(format!(
+                "invalid parameter `model`: {} degrees of freedom, the ITC has {}",
+                robot.dof(),
+                itc.n
+            ));
+        }
+        let mut all = itc.limits.clone();
+        all.extend(
+            JointLimits::from_urdf(robot.model(), rho, eta)
+                .map_err(|e| e.to_string())?
+                .limits(),
+        );
+        JointLimits::new(itc.n, all.clone()).map_err(|e| e.to_string())?;
+        itc.limits = all;
+        Ok(())
+    }));
+    status_of(r, err, err_len)
+}
+
+/// Sets the obstacle potential (Khatib's, Theorem 1 item 5): `n_obstacles` obstacles acting on
+/// `n_segments` link segments of the model `model` (a URDF model, the ITC's nominal one). The
+/// goal must lie outside every obstacle's influence. On error the ITC is unchanged and the
+/// message (naming `obstacles[k].FIELD` or `segments[j].FIELD`) is in `err`.
+#[no_mangle]
+pub unsafe extern "C" fn ptc_itc_set_obstacles(
+    itc: *mut PtcItc,
+    model: *const PtcModel,
+    segments: *const PtcLinkSegment,
+    n_segments: usize,
+    obstacles: *const PtcObstacle,
+    n_obstacles: usize,
+    err: *mut c_char,
+    err_len: usize,
+) -> PtcStatusCode {
+    let r = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
+        if itc.is_null()
+            || model.is_null()
+            || (n_segments > 0 && segments.is_null())
+            || (n_obstacles > 0 && obstacles.is_null())
+        {
+            return Err("itc, model, segments and obstacles must not be null".into());
+        }
+        let (itc, model) = (&mut *itc, &*model);
+        if model.plant.dof() != itc.n {
+            return Err(format!(
+                "invalid parameter `model`: {} degrees of freedom, the ITC has {}",
+                model.plant.dof(),
+                itc.n
+            ));
+        }
+        let mut segs = Vec::with_capacity(n_segments);
+        for j in 0..n_segments {
+            let s = &*segments.add(j);
+            let field = format!("segments[{j}].link");
+            if s.link.is_null() {
+                return Err(format!("{field} is a null pointer"));
+            }
+            let name = CStr::from_ptr(s.link)
+                .to_str()
+                .map_err(|e| format!("{field} is not UTF-8: {e}"))?;
+            let link = link_by_name(&model.plant, &field, name).map_err(|e| e.to_string())?;
+            segs.push(LinkSegment::new(link, s.from, s.to, s.radius));
+        }
+        let mut obs = Vec::with_capacity(n_obstacles);
+        for k in 0..n_obstacles {
+            let o = &*obstacles.add(k);
+            obs.push(match o.shape {
+                PTC_OBSTACLE_SPHERE => Obstacle::sphere(o.a, o.radius, o.influence, o.gain),
+                PTC_OBSTACLE_CAPSULE => Obstacle::capsule(o.a, o.b, o.radius, o.influence, o.gain),
+                other => {
+                    return Err(format!(
+                        "invalid parameter `obstacles[{k}].shape` = {other}: must be \
+                         PTC_OBSTACLE_SPHERE (0) or PTC_OBSTACLE_CAPSULE (1)"
+                    ))
+                }
+            });
+        }
+        let mut av = ObstacleAvoidance::new(&model.plant, obs, segs).map_err(|e| e.to_string())?;
+        let goal = Itc::<AnyPlant>::goal(&itc.pd).unwrap_or(&[]).to_vec();
+        av.check_goal(&mut model.plant.clone(), &goal)
+            .map_err(|e| e.to_string())?;
+        itc.avoidance = Some(av);
+        Ok(())
+    }));
+    status_of(r, err, err_len)
+}
+
+/// Frees an ITC (NULL is ignored).
+#[no_mangle]
+pub unsafe extern "C" fn ptc_itc_free(itc: *mut PtcItc) {
+    if !itc.is_null() {
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(Box::from_raw(itc))));
+    }
+}
+
+unsafe fn parts_of(
+    nominal: *const PtcModel,
+    itc: *const PtcItc,
+) -> Result<(AnyPlant, ScenarioItc), String> {
+    if nominal.is_null() || itc.is_null() {
+        return Err("nominal and itc must not be null".into());
+    }
+    let itc = &*itc;
+    let limits = if itc.limits.is_empty() {
+        None
+    } else {
+        Some(JointLimits::new(itc.n, itc.limits.clone()).map_err(|e| e.to_string())?)
+    };
+    Ok((
+        (*nominal).plant.clone(),
+        ScenarioItc::from_parts(itc.pd.clone(), limits, itc.avoidance.clone()),
+    ))
+}
+
+/// Builds the PTC of eq. 19 from parts: the ITC `itc` on a copy of the nominal model
+/// `nominal`, the map of eq. 29 `κ(t) = Σ a_i t^{b_i}/(τ − t)^{c_i}` with the `n_terms` terms
+/// `terms = [a_1, b_1, c_1, a_2, ...]` (class K1: e.g. one term `a = τ`, `b = c = 1`), the
+/// horizon `tau` (s) from `t0` (s), and the switching of eq. 26p: at `t0 + τ − epsilon`
+/// (`epsilon` in `(0, τ)`, NaN for none) and/or when `‖[q − q_d; q̇]‖ < sigma` (NaN for none).
+/// Copies `itc` (free it when done). Returns NULL on error, with the message in `err`.
+#[no_mangle]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn ptc_controller_ptc(
+    nominal: *const PtcModel,
+    itc: *const PtcItc,
+    terms: *const f64,
+    n_terms: usize,
+    tau: f64,
+    epsilon: f64,
+    sigma: f64,
+    t0: f64,
+    err: *mut c_char,
+    err_len: usize,
+) -> *mut PtcController {
+    let r = catch_unwind(AssertUnwindSafe(|| -> Result<PtcController, String> {
+        let (model, itc) = parts_of(nominal, itc)?;
+        let t = slice_of(terms, 3 * n_terms, "terms")?;
+        let terms: Vec<(f64, f64, f64)> = t.chunks_exact(3).map(|c| (c[0], c[1], c[2])).collect();
+        let kappa: Box<dyn TimeScale> =
+            Box::new(FractionalPolynomial::new(tau, &terms).map_err(|e| format!("terms: {e}"))?);
+        ptc::mapping::check_k1(&kappa).map_err(|e| format!("terms: {e}"))?;
+        let switching = Switching {
+            epsilon: (!epsilon.is_nan()).then_some(epsilon),
+            sigma: (!sigma.is_nan()).then_some(sigma),
+        };
+        let n = model.dof();
+        let ptc =
+            PrescribedTime::new(model, itc, kappa, t0, switching).map_err(|e| e.to_string())?;
+        Ok(PtcController {
+            law: Law::Ptc(ptc),
+            n,
+            last_error: Message::None,
+        })
+    }));
+    into_handle(r, "controller", err, err_len)
+}
+
+/// The ITC `itc` on its own on a copy of `nominal`, as a controller (the law the PTC of
+/// [`ptc_controller_ptc`] is built from). Returns NULL on error, with the message in `err`.
+#[no_mangle]
+pub unsafe extern "C" fn ptc_controller_itc(
+    nominal: *const PtcModel,
+    itc: *const PtcItc,
+    err: *mut c_char,
+    err_len: usize,
+) -> *mut PtcController {
+    let r = catch_unwind(AssertUnwindSafe(|| -> Result<PtcController, String> {
+        let (model, itc) = parts_of(nominal, itc)?;
+        let n = model.dof();
+        let c = ItcController::new(model, itc).map_err(|e| e.to_string())?;
+        Ok(PtcController {
+            law: Law::Itc(c),
+            n,
+            last_error: Message::None,
+        })
+    }));
+    into_handle(r, "controller", err, err_len)
+}
+
 /// The controller's degrees of freedom `n` (0 for NULL).
 #[no_mangle]
 pub unsafe extern "C" fn ptc_controller_dof(c: *const PtcController) -> usize {
@@ -348,18 +715,23 @@ pub unsafe extern "C" fn ptc_model_from_toml(
 ) -> *mut PtcModel {
     let r = catch_unwind(AssertUnwindSafe(|| -> Result<PtcModel, String> {
         let built = scenario_of(text_of(text, len)?)?;
-        let n = built.dof();
-        Ok(PtcModel {
-            plant: built.plant().clone(),
-            m: ptc::plant::urdf::nalgebra::DMatrix::zeros(n, n),
-            last_error: Message::None,
-        })
+        Ok(model_of(built.plant().clone()))
     }));
     into_handle(r, "model", err, err_len)
 }
 
-/// A model from URDF text (`len` bytes), with gravity `[0, 0, −9.81]`. Returns NULL on error,
-/// with the message in `err`.
+fn model_of(plant: AnyPlant) -> PtcModel {
+    let n = plant.dof();
+    PtcModel {
+        plant,
+        m: DMatrix::zeros(n, n),
+        last_error: Message::None,
+    }
+}
+
+/// A model from URDF text (`len` bytes), with gravity `[0, 0, −9.81]`: as
+/// [`ptc_model_from_urdf_locked`] with no joint locked. Returns NULL on error, with the message
+/// in `err`.
 #[no_mangle]
 pub unsafe extern "C" fn ptc_model_from_urdf(
     text: *const c_char,
@@ -367,18 +739,170 @@ pub unsafe extern "C" fn ptc_model_from_urdf(
     err: *mut c_char,
     err_len: usize,
 ) -> *mut PtcModel {
+    ptc_model_from_urdf_locked(
+        text,
+        len,
+        std::ptr::null(),
+        std::ptr::null(),
+        0,
+        std::ptr::null(),
+        err,
+        err_len,
+    )
+}
+
+/// A model from URDF text (`len` bytes) with the `n_locks` joints named `lock_joints[k]`
+/// (NUL-terminated) held at `lock_values[k]` (rad or m), as a scenario's `[plant] lock`, and
+/// gravity `gravity` (3 values, m/s², world frame; NULL for `[0, 0, −9.81]`). Every joint that
+/// mimics another (URDF `<mimic>`) must be locked. Returns NULL on error, with the message in
+/// `err`.
+#[no_mangle]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn ptc_model_from_urdf_locked(
+    text: *const c_char,
+    len: usize,
+    lock_joints: *const *const c_char,
+    lock_values: *const f64,
+    n_locks: usize,
+    gravity: *const f64,
+    err: *mut c_char,
+    err_len: usize,
+) -> *mut PtcModel {
     let r = catch_unwind(AssertUnwindSafe(|| -> Result<PtcModel, String> {
-        let model = ptc::plant::urdf::RobotModel::from_urdf_str(text_of(text, len)?)
-            .map_err(|e| e.to_string())?;
-        let n = model.dof();
-        if n == 0 {
+        let mut model =
+            RobotModel::from_urdf_str(text_of(text, len)?).map_err(|e| e.to_string())?;
+        if n_locks > 0 {
+            if lock_joints.is_null() {
+                return Err("lock_joints is a null pointer".into());
+            }
+            let values = slice_of(lock_values, n_locks, "lock_values")?;
+            let mut locks = Vec::with_capacity(n_locks);
+            for (k, &v) in values.iter().enumerate() {
+                let p = *lock_joints.add(k);
+                if p.is_null() {
+                    return Err(format!("lock_joints[{k}] is a null pointer"));
+                }
+                let name = CStr::from_ptr(p)
+                    .to_str()
+                    .map_err(|e| format!("lock_joints[{k}] is not UTF-8: {e}"))?;
+                locks.push((name, v));
+            }
+            model = model.lock_joints(&locks).map_err(|e| e.to_string())?;
+        }
+        if let Some(j) = model.joints().find(|j| j.mimic.is_some()) {
+            return Err(format!(
+                "invalid parameter `lock_joints`: joint `{}` mimics `{}` and is not locked: lock \
+                 every joint with a URDF <mimic>",
+                j.name,
+                j.mimic.as_deref().unwrap_or("")
+            ));
+        }
+        if !gravity.is_null() {
+            let g = std::slice::from_raw_parts(gravity, 3);
+            if g.iter().any(|x| !x.is_finite()) {
+                return Err(format!(
+                    "invalid parameter `gravity` = {g:?}: must be finite"
+                ));
+            }
+            model.set_gravity(ptc::plant::urdf::nalgebra::Vector3::new(g[0], g[1], g[2]));
+        }
+        if model.dof() == 0 {
             return Err("the URDF has no joint that moves".into());
         }
-        Ok(PtcModel {
-            plant: AnyPlant::Robot(Box::new(ptc::plant::urdf::Robot::new(model))),
-            m: ptc::plant::urdf::nalgebra::DMatrix::zeros(n, n),
-            last_error: Message::None,
+        Ok(model_of(AnyPlant::Robot(Box::new(Robot::new(model)))))
+    }));
+    into_handle(r, "model", err, err_len)
+}
+
+/// The text of a URDF shipped with the library (`"panda"`: Franka Emika's Panda, 7 arm joints
+/// and 2 finger joints, the second mimicking the first; `"double-pendulum"`), for
+/// [`ptc_model_from_urdf_locked`]; its length in `len`. Not NUL-terminated; static (do not
+/// free). NULL for an unknown name.
+#[no_mangle]
+pub unsafe extern "C" fn ptc_builtin_urdf(name: *const c_char, len: *mut usize) -> *const c_char {
+    if name.is_null() {
+        return std::ptr::null();
+    }
+    let name = CStr::from_ptr(name).to_bytes();
+    match ptc::plant::urdf::BUILTIN_URDF
+        .iter()
+        .find(|(n, _)| n.as_bytes() == name)
+    {
+        Some((_, text)) => {
+            if !len.is_null() {
+                *len = text.len();
+            }
+            text.as_ptr().cast()
+        }
+        None => std::ptr::null(),
+    }
+}
+
+/// The paper's two-link arm as printed (eqs. 33–35) with gravity `g0` (m/s², finite).
+/// Returns NULL on error, with the message in `err`.
+#[no_mangle]
+pub unsafe extern "C" fn ptc_model_two_link_paper(
+    g0: f64,
+    err: *mut c_char,
+    err_len: usize,
+) -> *mut PtcModel {
+    let r = catch_unwind(AssertUnwindSafe(|| -> Result<PtcModel, String> {
+        let m = TwoLinkPaper::new(g0).map_err(|e| e.to_string())?;
+        Ok(model_of(AnyPlant::Paper(m)))
+    }));
+    into_handle(r, "model", err, err_len)
+}
+
+/// The parameters of the textbook planar two-link arm (SI units).
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct PtcTwoLinkParams {
+    /// Length of link 1 (m).
+    pub l1: f64,
+    /// Length of link 2 (m).
+    pub l2: f64,
+    /// Distance from joint 1 to the centre of mass of link 1 (m).
+    pub lc1: f64,
+    /// Distance from joint 2 to the centre of mass of link 2 (m).
+    pub lc2: f64,
+    /// Mass of link 1 (kg).
+    pub m1: f64,
+    /// Mass of link 2 (kg).
+    pub m2: f64,
+    /// Inertia of link 1 about its centre of mass (kg·m²).
+    pub i1: f64,
+    /// Inertia of link 2 about its centre of mass (kg·m²).
+    pub i2: f64,
+    /// Gravitational acceleration (m/s²).
+    pub g0: f64,
+}
+
+/// The textbook planar two-link arm with the parameters `params`. Returns NULL on error, with
+/// the message (naming the parameter) in `err`.
+#[no_mangle]
+pub unsafe extern "C" fn ptc_model_two_link_planar(
+    params: *const PtcTwoLinkParams,
+    err: *mut c_char,
+    err_len: usize,
+) -> *mut PtcModel {
+    let r = catch_unwind(AssertUnwindSafe(|| -> Result<PtcModel, String> {
+        if params.is_null() {
+            return Err("params is a null pointer".into());
+        }
+        let p = *params;
+        let m = TwoLinkPlanar::new(TwoLinkParams {
+            l1: p.l1,
+            l2: p.l2,
+            lc1: p.lc1,
+            lc2: p.lc2,
+            m1: p.m1,
+            m2: p.m2,
+            i1: p.i1,
+            i2: p.i2,
+            g0: p.g0,
         })
+        .map_err(|e| e.to_string())?;
+        Ok(model_of(AnyPlant::Planar(m)))
     }));
     into_handle(r, "model", err, err_len)
 }

@@ -161,3 +161,100 @@ fn a_cpp_program_through_the_raii_wrapper_gets_the_same_torques() {
     check_torques(&text, "C++");
     let _ = std::fs::remove_file(&exe);
 }
+
+/// As `panda_state` in `tests/c/test_parts.c`.
+fn panda_state(k: usize) -> (f64, [f64; 7], [f64; 7]) {
+    let q0 = [-0.9, 0.3, 0.0, -1.8, 0.0, 2.1, 0.785];
+    let goal = [0.9, 0.2, 0.1, -1.9, 0.1, 2.2, 0.6];
+    let s = k as f64 / 19.0;
+    let mut q = [0.0; 7];
+    let mut dq = [0.0; 7];
+    for i in 0..7 {
+        q[i] = q0[i] + s * (goal[i] - q0[i]) + 0.01 * (((k + i) % 3) as f64 - 1.0);
+        dq[i] = 0.2 * (0.7 * k as f64 + i as f64).sin();
+    }
+    if k % 5 == 4 {
+        q[3] = -0.15 + 0.01 * (k / 5) as f64;
+    }
+    (0.13 * k as f64, q, dq)
+}
+
+/// Checks the lines `what k u_1 .. u_n` against `want(k)` to 1e-15 (relative to max(|u|, 1));
+/// returns how many were seen.
+fn check_lines(text: &str, what: &str, mut want: impl FnMut(usize) -> Vec<f64>) -> usize {
+    let mut seen = 0;
+    for line in text
+        .lines()
+        .filter(|l| l.split_whitespace().next() == Some(what))
+    {
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .skip(1)
+            .map(|x| x.parse().unwrap())
+            .collect();
+        let k = v[0] as usize;
+        let w = want(k);
+        assert_eq!(v.len() - 1, w.len(), "{line}");
+        for (i, (g, w)) in v[1..].iter().zip(&w).enumerate() {
+            assert!(
+                (g - w).abs() <= 1e-15 * w.abs().max(1.0),
+                "{what}: state {k}, u{}: {g} vs the library's {w}",
+                i + 1
+            );
+        }
+        seen += 1;
+    }
+    seen
+}
+
+#[test]
+fn controllers_from_parts_in_c_equal_the_scenarios_controllers() {
+    let exe = std::env::temp_dir().join(format!("ptc-capi-parts-{}", std::process::id()));
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    compile(
+        &cc,
+        "test_parts.c",
+        &["-std=c11", "-Wall", "-Wextra", "-Werror"],
+        &exe,
+    );
+    let text = run(&exe);
+    assert!(text.lines().any(|l| l == "ok"), "{text}");
+    let panda = Scenario::builtin("panda-obstacle")
+        .unwrap()
+        .build()
+        .unwrap();
+    // the states reach into both potentials, so that the comparison covers them
+    let limits = panda.itc().joint_limits().unwrap().limits();
+    let near_limit = (0..20)
+        .filter(|&k| {
+            let q = panda_state(k).1;
+            limits.iter().any(|l| l.gamma(q[l.joint]) != 0.0)
+        })
+        .count();
+    let mut av = panda.itc().avoidance().unwrap().clone();
+    let mut model = panda.nominal().clone();
+    let near_obstacle = (0..20)
+        .filter(|&k| av.potential(&mut model, &panda_state(k).1) > 0.0)
+        .count();
+    eprintln!("states near a joint limit: {near_limit}, near the obstacle: {near_obstacle}");
+    assert!(near_limit > 0 && near_obstacle > 0);
+    let mut ptc = panda.ptc_controller().unwrap();
+    let mut u = [0.0; 7];
+    let seen = check_lines(&text, "panda", |k| {
+        let (t, q, dq) = panda_state(k);
+        ptc.torque(t, &q, &dq, &mut u);
+        u.to_vec()
+    });
+    assert_eq!(seen, 20, "{text}");
+    let mut itc = panda.itc_controller().unwrap();
+    let seen = check_lines(&text, "panda-itc", |k| {
+        let (t, q, dq) = panda_state(k);
+        itc.torque(t, &q, &dq, &mut u);
+        u.to_vec()
+    });
+    assert_eq!(seen, 20, "{text}");
+    let want = library_torques();
+    let seen = check_lines(&text, "fig2", |k| want[k].to_vec());
+    assert_eq!(seen, STATES, "{text}");
+    let _ = std::fs::remove_file(&exe);
+}

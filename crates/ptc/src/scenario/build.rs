@@ -42,6 +42,21 @@ enum BaseItc {
 }
 
 impl ScenarioItc {
+    /// The ITC a scenario builds, from parts: eq. 36's PD (+ g), plus eq. 37 and the obstacle
+    /// potential when given (summed in that order).
+    #[must_use]
+    pub fn from_parts(
+        pd: PdGravity,
+        limits: Option<JointLimits>,
+        avoidance: Option<ObstacleAvoidance>,
+    ) -> Self {
+        let base = BaseItc::Pd(pd);
+        Self {
+            base,
+            limits,
+            avoidance,
+        }
+    }
     /// The joint-limit term (eq. 37), if any.
     #[must_use]
     pub fn joint_limits(&self) -> Option<&JointLimits> {
