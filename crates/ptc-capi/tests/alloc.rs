@@ -1,15 +1,23 @@
-//! `ptc_torque` does not allocate: counted with a global allocator across the FFI entry point.
+//! `ptc_torque` does not allocate: counted with a global allocator across the FFI entry point,
+//! on the calling thread (the test harness's own threads may allocate meanwhile).
 
 use ptc_capi::*;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // `try_with`: the slot may be gone while a thread exits
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
         System.alloc(l)
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -49,7 +57,7 @@ fn the_real_time_call_does_not_allocate() {
             t_switch: 0.0,
         };
         let bad = vec![f64::NAN; n];
-        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let before = allocations();
         for k in 0..2000 {
             let t = 0.001 * k as f64;
             let s = unsafe { ptc_torque(c, t, q.as_ptr(), dq.as_ptr(), u.as_mut_ptr()) };
@@ -60,7 +68,7 @@ fn the_real_time_call_does_not_allocate() {
         let s = unsafe { ptc_torque(c, 0.0, bad.as_ptr(), dq.as_ptr(), u.as_mut_ptr()) };
         assert_eq!(s, PtcStatusCode::InvalidArgument);
         assert_eq!(unsafe { ptc_reset(c, 5.0) }, PtcStatusCode::Ok);
-        let after = ALLOCATIONS.load(Ordering::Relaxed);
+        let after = allocations();
         assert_eq!(after, before, "{name}: {} allocations", after - before);
         unsafe { ptc_free(c) };
     }
