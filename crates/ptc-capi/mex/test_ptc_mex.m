@@ -70,6 +70,12 @@ function test_ptc_mex(scenario, t_ref, q_ref, tol)
   expect_error(@() ptc_mex('free', h), 'ptc:badHandle', 'no live');
   ptc_mex('free', m);
   check(ptc_mex('count') == 0, 'every handle freed');
+  % clearing the MEX file frees every live handle (mexAtExit); old handles stay invalid
+  h = ptc_mex('create', scenario);
+  check(ptc_mex('count') == 1, 'one live handle');
+  clear('ptc_mex');
+  check(ptc_mex('count') == 0, 'clear ptc_mex frees the handles');
+  expect_error(@() ptc_mex('status', h), 'ptc:badHandle', 'no live controller');
 
   % the closed loop by ode45, against the reference
   [~, q0, dq0] = state(-1);
