@@ -7,14 +7,16 @@
          ptc_mex('reset', h, t0)                         new manoeuvre from t0 (s)
      n = ptc_mex('dof', h)                               degrees of freedom (controller or model)
      m = ptc_mex('model', scenario)                      the scenario's plant, for its dynamics
-     m = ptc_mex('urdf', urdf)                           a model from a URDF (file or text)
+     m = ptc_mex('urdf', urdf [, lock_joints, lock_values])
+                                                         a model from a URDF (file, text, or
+                                                         'builtin:panda'), joints held fixed
      M = ptc_mex('mass', m, q)                           inertia matrix M(q) (n x n)
      b = ptc_mex('nle', m, q, dq)                        C(dq, q) dq + g(q) (n x 1)
          ptc_mex('free', h)                              frees a controller or a model
      k = ptc_mex('count')                                live handles
 
    A `scenario` or `urdf` argument that contains a newline is the text itself, otherwise it is a
-   file name. Handles are uint64 scalars looked up in a registry of live handles: a freed, bogus or
+   file name (relative file names inside a scenario resolve against the current folder). Handles are uint64 scalars looked up in a registry of live handles: a freed, bogus or
    wrong-kind handle is an error (ptc:badHandle), never a crash. Every error is raised with
    mexErrMsgIdAndTxt: ptc:badInput (arguments), ptc:badHandle, ptc:library (the library refused
    the input; its message names the field), ptc:nonFinite (the torque is not finite). All live
@@ -29,6 +31,9 @@
 #include "ptc.h"
 
 enum kind { KIND_CONTROLLER = 1, KIND_MODEL = 2 };
+
+/* The most joints 'urdf' may hold fixed. */
+#define PTC_MEX_MAX_LOCKS 64
 
 struct entry {
   uint64_t id;
@@ -240,15 +245,61 @@ void mexFunction(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[]) {
     mxFree(text);
     if (!c) mexErrMsgIdAndTxt("ptc:library", "ptc_mex('create'): %s", err);
     plhs[0] = add_entry(KIND_CONTROLLER, c);
-  } else if (!strcmp(cmd, "model") || !strcmp(cmd, "urdf")) {
-    int urdf = cmd[0] == 'u';
-    nargs(nrhs, 2, 2, cmd, urdf ? "m = ptc_mex('urdf', urdf)" : "m = ptc_mex('model', scenario)");
+  } else if (!strcmp(cmd, "model")) {
+    nargs(nrhs, 2, 2, cmd, "m = ptc_mex('model', scenario)");
     size_t len;
-    char *text = text_arg(prhs[1], cmd, urdf ? "URDF" : "scenario", &len);
-    PtcModel *m = urdf ? ptc_model_from_urdf(text, len, err, sizeof err)
-                       : ptc_model_from_toml(text, len, err, sizeof err);
+    char *text = text_arg(prhs[1], cmd, "scenario", &len);
+    PtcModel *m = ptc_model_from_toml(text, len, err, sizeof err);
     mxFree(text);
-    if (!m) mexErrMsgIdAndTxt("ptc:library", "ptc_mex('%s'): %s", cmd, err);
+    if (!m) mexErrMsgIdAndTxt("ptc:library", "ptc_mex('model'): %s", err);
+    plhs[0] = add_entry(KIND_MODEL, m);
+  } else if (!strcmp(cmd, "urdf")) {
+    const char *usage = "m = ptc_mex('urdf', urdf [, lock_joints, lock_values])";
+    if (nrhs != 2 && nrhs != 4) nargs(nrhs, 2, 2, cmd, usage);
+    /* the joints held fixed: a cell array of names and a vector of values */
+    size_t n_locks = 0;
+    const double *values = NULL;
+    char *names[PTC_MEX_MAX_LOCKS];
+    if (nrhs == 4) {
+      n_locks = mxGetNumberOfElements(prhs[2]);
+      if (!mxIsCell(prhs[2]) || n_locks > PTC_MEX_MAX_LOCKS) {
+        mexErrMsgIdAndTxt("ptc:badInput",
+                          "ptc_mex('urdf'): lock_joints must be a cell array of at most %d joint "
+                          "names",
+                          PTC_MEX_MAX_LOCKS);
+      }
+      values = vector_arg(prhs[3], n_locks, cmd, "lock_values");
+      for (size_t k = 0; k < n_locks; k++) {
+        const mxArray *c = mxGetCell(prhs[2], k);
+        if (!c || !mxIsChar(c)) {
+          mexErrMsgIdAndTxt("ptc:badInput", "ptc_mex('urdf'): lock_joints{%zu} must be a name",
+                            k + 1);
+        }
+        names[k] = mxArrayToString(c);
+      }
+    }
+    size_t len;
+    const char *text;
+    char *owned = NULL;
+    char *arg = string_arg(prhs[1], cmd, "URDF");
+    if (!strncmp(arg, "builtin:", 8)) {
+      text = ptc_builtin_urdf(arg + 8, &len);
+      if (!text) {
+        mexErrMsgIdAndTxt("ptc:badInput",
+                          "ptc_mex('urdf'): no built-in URDF '%s' (builtin:panda, "
+                          "builtin:double-pendulum)",
+                          arg);
+      }
+    } else {
+      owned = text_arg(prhs[1], cmd, "URDF", &len);
+      text = owned;
+    }
+    mxFree(arg);
+    PtcModel *m = ptc_model_from_urdf_locked(text, len, (const char *const *)names, values,
+                                             n_locks, NULL, err, sizeof err);
+    if (owned) mxFree(owned);
+    for (size_t k = 0; k < n_locks; k++) mxFree(names[k]);
+    if (!m) mexErrMsgIdAndTxt("ptc:library", "ptc_mex('urdf'): %s", err);
     plhs[0] = add_entry(KIND_MODEL, m);
   } else if (!strcmp(cmd, "torque")) {
     nargs(nrhs, 5, 5, cmd, "u = ptc_mex('torque', h, t, q, dq)");
@@ -284,9 +335,17 @@ void mexFunction(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[]) {
     PtcModel *m = lookup(prhs[1], KIND_MODEL, cmd)->ptr;
     size_t n = ptc_model_dof(m);
     const double *q = vector_arg(prhs[2], n, cmd, "q");
-    /* M is symmetric: its row-major copy is also its column-major one */
     plhs[0] = mxCreateDoubleMatrix(n, n, mxREAL);
-    model_check(m, ptc_model_mass_matrix(m, q, mxGetPr(plhs[0])), cmd);
+    double *out = mxGetPr(plhs[0]);
+    model_check(m, ptc_model_mass_matrix(m, q, out), cmd);
+    /* row-major (the C ABI) to column-major (MATLAB), in place */
+    for (size_t i = 0; i < n; i++) {
+      for (size_t j = i + 1; j < n; j++) {
+        double x = out[i * n + j];
+        out[i * n + j] = out[j * n + i];
+        out[j * n + i] = x;
+      }
+    }
   } else if (!strcmp(cmd, "nle")) {
     nargs(nrhs, 4, 4, cmd, "b = ptc_mex('nle', m, q, dq)");
     PtcModel *m = lookup(prhs[1], KIND_MODEL, cmd)->ptr;

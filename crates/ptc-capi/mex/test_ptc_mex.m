@@ -48,6 +48,18 @@ function test_ptc_mex(scenario, t_ref, q_ref, tol)
   printf_('model %.17g %.17g %.17g %.17g %.17g %.17g\n', M(1, 1), M(1, 2), M(2, 1), M(2, 2), ...
           b(1), b(2));
 
+  % the Panda from the shipped URDF, fingers held
+  pm = ptc_mex('urdf', 'builtin:panda', {'panda_finger_joint1', 'panda_finger_joint2'}, [0.02, 0.02]);
+  check(ptc_mex('dof', pm) == 7, 'the Panda has 7 joints with the fingers held');
+  Mp = ptc_mex('mass', pm, [-0.9, 0.3, 0.0, -1.8, 0.0, 2.1, 0.785]);
+  printf_('panda-mass');
+  printf_(' %.17g', Mp.');
+  printf_('\n');
+  ptc_mex('free', pm);
+  expect_error(@() ptc_mex('urdf', 'builtin:panda'), 'ptc:library', 'mimics');
+  expect_error(@() ptc_mex('urdf', 'builtin:nao'), 'ptc:badInput', 'no built-in URDF');
+  expect_error(@() ptc_mex('urdf', 'builtin:panda', {'panda_finger_joint1'}, [0.02, 0.02]), 'ptc:badInput', 'lock_values must be a real double vector of 1');
+
   % errors: identifier and message
   expect_error(@() ptc_mex('torque', h, 1, [0; 0; 0], [0; 0]), 'ptc:badInput', 'q must be a real double vector of 2');
   expect_error(@() ptc_mex('torque', h, 1, [NaN; 0], [0; 0]), 'ptc:badInput', 'finite');

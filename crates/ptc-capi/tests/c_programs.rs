@@ -158,11 +158,24 @@ fn a_cpp_program_through_the_raii_wrapper_gets_the_same_torques() {
     let text = run(&exe);
     assert!(text.lines().any(|l| l == "ok"), "{text}");
     assert!(text.contains("error "), "{text}");
+    assert!(text.contains("listed once"), "{text}");
     check_torques(&text, "C++");
+    let panda = Scenario::builtin("panda-obstacle")
+        .unwrap()
+        .build()
+        .unwrap();
+    let mut ptc = panda.ptc_controller().unwrap();
+    let mut u = [0.0; 7];
+    let seen = check_lines(&text, "panda", |k| {
+        let (t, q, dq) = panda_state(k);
+        ptc.torque(t, &q, &dq, &mut u);
+        u.to_vec()
+    });
+    assert_eq!(seen, 20, "{text}");
     let _ = std::fs::remove_file(&exe);
 }
 
-/// As `panda_state` in `tests/c/test_parts.c`.
+/// As `panda_state` in `tests/c/panda_states.h`.
 fn panda_state(k: usize) -> (f64, [f64; 7], [f64; 7]) {
     let q0 = [-0.9, 0.3, 0.0, -1.8, 0.0, 2.1, 0.785];
     let goal = [0.9, 0.2, 0.1, -1.9, 0.1, 2.2, 0.6];

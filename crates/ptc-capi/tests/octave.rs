@@ -8,6 +8,7 @@
 //! `PTC_SKIP_OCTAVE=1` says to skip it.
 
 use ptc::control::Controller;
+use ptc::plant::EulerLagrange;
 use ptc::scenario::{ControllerKind, Scenario};
 use ptc::sim::{simulate, Method};
 use std::path::{Path, PathBuf};
@@ -173,6 +174,40 @@ fn octave_runs_the_mex_gateway_and_the_paper_s_closed_loop() {
     c0.torque(0.0, &q, &dq, &mut u0);
     let reset = text.lines().find(|l| l.starts_with("reset ")).unwrap();
     assert_eq!(numbers(reset), u0.to_vec());
+
+    // the model's dynamics are the library's
+    let mut plant = built.plant().clone();
+    let (_, q, dq) = state(3);
+    let mut m = ptc::plant::urdf::nalgebra::DMatrix::zeros(2, 2);
+    let mut nle = [0.0; 2];
+    plant.mass_matrix(&q, &mut m);
+    plant.nonlinear_effects(&q, &dq, &mut nle);
+    let model = text.lines().find(|l| l.starts_with("model ")).unwrap();
+    let want_model = [m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)], nle[0], nle[1]];
+    for (g, w) in numbers(model).iter().zip(want_model) {
+        assert!((g - w).abs() <= 1e-15 * w.abs().max(1.0), "{g} vs {w}");
+    }
+
+    // the Panda's inertia matrix (printed row by row) is the library's
+    let panda = Scenario::builtin("panda-obstacle")
+        .unwrap()
+        .build()
+        .unwrap();
+    let mut robot = panda.plant().clone();
+    let mut mp = ptc::plant::urdf::nalgebra::DMatrix::zeros(7, 7);
+    robot.mass_matrix(panda.q0(), &mut mp);
+    let line = text.lines().find(|l| l.starts_with("panda-mass")).unwrap();
+    let got = numbers(line);
+    assert_eq!(got.len(), 49, "{line}");
+    for i in 0..7 {
+        for j in 0..7 {
+            let (g, w) = (got[7 * i + j], mp[(i, j)]);
+            assert!(
+                (g - w).abs() <= 1e-15 * w.abs().max(1.0),
+                "M[{i}][{j}]: {g} vs {w}"
+            );
+        }
+    }
 
     // the closed loop: the value Octave checked, reported
     let diffs: Vec<Vec<f64>> = text

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "ptc.h"
+#include "panda_states.h"
 #include "states.h"
 
 #define CHECK(cond, ...)                       \
@@ -19,23 +20,6 @@
       return 1;                                \
     }                                          \
   } while (0)
-
-static const double q0[7] = {-0.9, 0.3, 0.0, -1.8, 0.0, 2.1, 0.785};
-static const double goal[7] = {0.9, 0.2, 0.1, -1.9, 0.1, 2.2, 0.6};
-
-/* The Panda states (the Rust test uses the same): along the straight line from q0 to the goal,
-   perturbed, some with joint 4 near its limit, t from 0 to 2.47 s (before and after the switch
-   at 1.9 s and tau = 2 s). */
-#define PANDA_STATES 20
-static void panda_state(int k, double *t, double q[7], double dq[7]) {
-  *t = 0.13 * k;
-  for (int i = 0; i < 7; i++) {
-    double s = k / 19.0;
-    q[i] = q0[i] + s * (goal[i] - q0[i]) + 0.01 * ((k + i) % 3 - 1);
-    dq[i] = 0.2 * sin(0.7 * k + i);
-  }
-  if (k % 5 == 4) q[3] = -0.15 + 0.01 * (k / 5); /* near joint 4's upper limit, -0.0698 rad */
-}
 
 static void print_torque(const char *what, int k, const double *u, int n) {
   printf("%s %d", what, k);
@@ -68,7 +52,7 @@ int main(void) {
   /* the ITC: PD + g, URDF joint limits, the obstacle potential */
   const double p[7] = {-4.0, -5.0, -3.0, -2.0, -0.5, -0.5, -0.2};
   const double d[7] = {-6.0, -7.5, -4.5, -3.0, -0.25, -0.3, -0.08};
-  PtcItc *itc = ptc_itc_pd(7, p, d, goal, 1, err, sizeof err);
+  PtcItc *itc = ptc_itc_pd(7, p, d, panda_goal, 1, err, sizeof err);
   CHECK(itc, "itc: %s", err);
   CHECK(ptc_itc_add_urdf_joint_limits(itc, panda, 0.15, 1e-3, err, sizeof err) ==
             PTC_STATUS_CODE_OK,
@@ -101,8 +85,8 @@ int main(void) {
                 PTC_STATUS_CODE_INVALID_ARGUMENT &&
             strstr(err, "segments[0].link"),
         "link: %s", err);
-  /* a sphere on the goal pose's hand: the goal is no equilibrium */
-  PtcItc *probe = ptc_itc_pd(7, p, d, q0, 1, err, sizeof err);
+  /* an obstacle whose influence (5 m) covers the whole arm: the goal is no equilibrium */
+  PtcItc *probe = ptc_itc_pd(7, p, d, panda_q0, 1, err, sizeof err);
   CHECK(probe, "probe: %s", err);
   PtcObstacle on_start = sphere;
   on_start.a[0] = 0.0;
@@ -146,7 +130,7 @@ int main(void) {
   ptc_free(ci);
 
   /* bad maps and switching */
-  PtcItc *pd7 = ptc_itc_pd(7, p, d, goal, 1, err, sizeof err);
+  PtcItc *pd7 = ptc_itc_pd(7, p, d, panda_goal, 1, err, sizeof err);
   CHECK(pd7, "pd7: %s", err);
   const double b2[3] = {2.0, 2.0, 1.0};
   CHECK(!ptc_controller_ptc(panda, pd7, b2, 1, 2.0, 0.1, NAN, 0.0, err, sizeof err), "b = 2");
