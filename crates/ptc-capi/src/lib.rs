@@ -373,8 +373,9 @@ pub unsafe extern "C" fn ptc_itc_add_joint_limits(
 
 /// Adds eq. 37's joint-limit potential with the limits of the URDF model `model` (every joint
 /// with finite `lower < upper`), influence distance `rho > 0` and gain `eta > 0` for all of
-/// them, as a scenario's `joint_limits_from_urdf`. On error the ITC is unchanged and the
-/// message is in `err`.
+/// them, as a scenario's `joint_limits_from_urdf` (which, unlike this call, skips the joints
+/// given limits of their own: here a joint limited twice is an error). On error the ITC is
+/// unchanged and the message is in `err`.
 #[no_mangle]
 pub unsafe extern "C" fn ptc_itc_add_urdf_joint_limits(
     itc: *mut PtcItc,
@@ -415,8 +416,9 @@ pub unsafe extern "C" fn ptc_itc_add_urdf_joint_limits(
 }
 
 /// Sets the obstacle potential (Khatib's, Theorem 1 item 5): `n_obstacles` obstacles acting on
-/// `n_segments` link segments of the model `model` (a URDF model, the ITC's nominal one). The
-/// goal must lie outside every obstacle's influence. On error the ITC is unchanged and the
+/// `n_segments` link segments of the model `model` (the nominal model, whose links the segments
+/// name: a URDF model or the textbook arm). The goal must lie outside every obstacle's influence.
+/// A second call replaces the first. On error the ITC is unchanged and the
 /// message (naming `obstacles[k].FIELD` or `segments[j].FIELD`) is in `err`.
 #[no_mangle]
 pub unsafe extern "C" fn ptc_itc_set_obstacles(
