@@ -1,11 +1,16 @@
 //! Typed errors of the library. Every parameter error names the field and the allowed range.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use thiserror::Error;
 
+#[cfg(feature = "std")]
 use crate::sim::Failure;
 
 /// Result alias used across the crate.
-pub type Result<T, E = Error> = std::result::Result<T, E>;
+pub type Result<T, E = Error> = core::result::Result<T, E>;
 
 /// Errors raised by the library.
 #[derive(Debug, Clone, Error, PartialEq)]
@@ -53,6 +58,7 @@ pub enum Error {
     #[error("robot model: {0}")]
     Model(String),
     /// A simulation stopped early; the trajectory up to the failure is kept by the caller.
+    #[cfg(feature = "std")]
     #[error(
         "simulation stopped at t = {} s: {}{failure}",
         .failure.t(),
@@ -100,7 +106,7 @@ impl Error {
     /// Shorthand for [`Error::InvalidParameter`].
     pub fn param(
         field: impl Into<String>,
-        value: impl std::fmt::Display,
+        value: impl core::fmt::Display,
         allowed: impl Into<String>,
     ) -> Self {
         Error::InvalidParameter {
@@ -236,6 +242,7 @@ impl Error {
 /// ([`crate::sim::Status::Failed`], [`Error::Simulation`] from `Solution::into_result`).
 ///
 /// [`Stepper::step`]: crate::sim::integrate::Stepper::step
+#[cfg(feature = "std")]
 impl std::error::Error for crate::sim::integrate::StepError {}
 
 /// Checks that `x` is finite; the error names `field`.
@@ -267,6 +274,7 @@ pub fn check_all_finite(field: &str, v: &[f64]) -> Result<()> {
 }
 
 /// The largest input file [`read_input_file`] reads (64 MiB).
+#[cfg(feature = "std")]
 pub const MAX_INPUT_FILE_BYTES: u64 = 64 << 20;
 
 /// Reads an input file (a scenario, a URDF, a disturbance table, a reference) as UTF-8 text.
@@ -274,6 +282,7 @@ pub const MAX_INPUT_FILE_BYTES: u64 = 64 << 20;
 /// Only regular files are read: a FIFO, a device or a directory is refused before it is opened
 /// (reading a FIFO would block until a writer comes, `/dev/zero` never ends), and so is a file
 /// above [`MAX_INPUT_FILE_BYTES`]. Errors are [`Error::Io`] naming the path.
+#[cfg(feature = "std")]
 pub fn read_input_file(path: &std::path::Path) -> Result<String> {
     let io = |message: String| Error::Io {
         path: path.display().to_string(),

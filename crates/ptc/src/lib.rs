@@ -22,9 +22,30 @@
 //!   their metrics and summary.
 //!
 //! Everything is in SI units: angles in rad, time in s, torque in N·m.
+//!
+//! Without the default feature `std` the crate is `#![no_std]` (with `alloc`): [`mapping`],
+//! [`control`] (with the heap-free `control::fixed`) and [`plant`] (the two-link models and the
+//! evaluation of a built URDF model) remain, with `libm` for the elementary functions; [`sim`],
+//! [`design`], URDF parsing and file input need `std`.
 #![warn(missing_docs)]
+#![cfg_attr(not(feature = "std"), no_std)]
+
+extern crate alloc;
+
+/// What the standard prelude would bring, for the `no_std` build (imported by each module with
+/// `#[cfg(not(feature = "std"))] use crate::prelude::*;`).
+#[cfg(not(feature = "std"))]
+mod prelude {
+    pub(crate) use alloc::boxed::Box;
+    pub(crate) use alloc::format;
+    pub(crate) use alloc::string::{String, ToString};
+    pub(crate) use alloc::vec;
+    pub(crate) use alloc::vec::Vec;
+    pub(crate) use num_traits::Float;
+}
 
 pub mod control;
+#[cfg(feature = "std")]
 pub mod design;
 pub mod error;
 #[cfg(feature = "serde")]
@@ -33,6 +54,7 @@ pub mod mapping;
 pub mod plant;
 #[cfg(feature = "serde")]
 pub mod scenario;
+#[cfg(feature = "std")]
 pub mod sim;
 #[cfg(feature = "serde")]
 pub mod study;

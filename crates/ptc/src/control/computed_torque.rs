@@ -1,5 +1,9 @@
 //! Feedback linearisation / computed torque (Corollary 2's ITC).
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::matrix::{add_mat_vec, check_negative_definite, check_vector};
 use super::Itc;
 use crate::error::Result;

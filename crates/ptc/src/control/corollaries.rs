@@ -1,6 +1,10 @@
 //! Closed forms of the PTC: Corollary 1 (gain-scheduled PD + g, eqs. 24–26) and Corollary 2
 //! (feedback-linearising PTC, eqs. A-3, 25_A, 26_A), with the switching of eq. 26p.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::matrix::{add_mat_vec, check_negative_definite, check_vector};
 use super::prescribed::error_norm;
 use super::switching::{Phase, SwitchClock, Switching};

@@ -1,5 +1,9 @@
 //! Joint-limit avoidance by Khatib's potential (eq. 37).
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::Itc;
 use crate::error::{check_finite, check_positive, Error, Result};
 use crate::plant::EulerLagrange;

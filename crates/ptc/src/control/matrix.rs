@@ -1,5 +1,9 @@
 //! Small matrix checks shared by the controllers.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 

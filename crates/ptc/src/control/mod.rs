@@ -6,6 +6,10 @@
 //! switching of eq. 26p), the closed forms [`GainScheduledPd`] (Corollary 1) and
 //! [`FeedbackLinearizingPtc`] (Corollary 2), and [`ItcController`], which runs an ITC on its own.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use crate::plant::EulerLagrange;
 
 mod computed_torque;

@@ -16,6 +16,10 @@
 //! shape: `κ̇² f(q̇/κ̇, q)` scales it by `κ̇²`, and the PTC follows the same obstacle-free path as
 //! the ITC, faster (Theorem 1, item 5).
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::Itc;
 use crate::error::{check_finite, check_positive, Error, Result};
 use crate::plant::{EulerLagrange, Kinematics};

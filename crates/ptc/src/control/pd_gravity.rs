@@ -1,5 +1,9 @@
 //! PD control with optional gravity compensation (eq. 36 without `γ`, Corollary 1's ITC).
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::matrix::{add_mat_vec, check_negative_definite, check_vector};
 use super::Itc;
 use crate::error::Result;

@@ -1,5 +1,9 @@
 //! The prescribed-time transform (eq. 19) with the switching of eqs. 26p–26pp.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::matrix::add_mat_vec;
 use super::switching::{Phase, SwitchClock, Switching};
 use super::{Controller, ControllerStatus, Itc, Simulated};

@@ -1,5 +1,9 @@
 //! The switching rule of eqs. 26p–26pp: freeze the gains when the state leaves `S(ε, σ)`.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use crate::error::{check_finite, check_positive, Error, Result};
 
 /// Which switching rule the PTC uses (eq. 26pp):

@@ -1,5 +1,9 @@
 //! Numerical check of class `K1` membership (Definition 1.2).
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::TimeScale;
 use crate::error::{Error, Result};
 
@@ -44,7 +48,7 @@ pub fn check_k1(k: &dyn TimeScale) -> Result<()> {
     let near0 = (GEOM_FIRST..=GEOM_LAST).rev().map(|j| tau * 10f64.powi(-j));
     let uniform = (0..N_UNIFORM).map(|i| tau * i as f64 / N_UNIFORM as f64);
     let near_tau = (GEOM_FIRST..=GEOM_LAST).map(|j| tau * (1.0 - 10f64.powi(-j)));
-    let grid = std::iter::once(0.0)
+    let grid = core::iter::once(0.0)
         .chain(near0)
         .chain(uniform.skip(1))
         .chain(near_tau);

@@ -1,5 +1,9 @@
 //! The exponential class-M function of eq. A-7 (Proposition after Lemma A-1).
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::logarithmic::{log_eval, log_mu_eval};
 use super::{check_coef, check_tau, KappaEval, MuEval, TimeScale};
 use crate::error::{Error, Result};

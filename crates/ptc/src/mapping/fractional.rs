@@ -1,5 +1,9 @@
 //! The fractional-polynomial time-scale function of eq. 29.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::inverse::invert_kappa;
 use super::{
     below_tau, check_coef, check_tau, check_unit_exponent, mu_outside, pw, KappaEval, KddAcc,

@@ -13,6 +13,10 @@
 //! maintained bracket and halves the step at least as fast as bisection would, otherwise the
 //! bracket is bisected. Nothing is allocated.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 const MAX_ITER: usize = 300;
 
 /// Solves `φ(x) = 0` for a non-decreasing `φ` with `φ(lo) ≤ 0 ≤ φ(hi)` (endpoints are not

@@ -1,5 +1,9 @@
 //! The logarithmic time-scale function of eq. 30.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::{below_tau, check_coef, check_tau, mu_outside, KappaEval, MuEval, TimeScale};
 use crate::error::{Error, Result};
 

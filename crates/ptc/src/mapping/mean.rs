@@ -1,5 +1,9 @@
 //! Means of class-M functions (Lemma 1.4, Section IV-A).
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::inverse::invert_mu;
 use super::sum::common_tau;
 use super::{below_tau, mu_outside, KappaEval, MuEval, TimeScale};

@@ -13,6 +13,10 @@
 //! about `1e-13` relative wherever that is representable, i.e. up to the unavoidable
 //! `κ̇(μ(s)) · ulp(τ)` that comes from rounding `μ(s)` to a double near `τ`.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 mod check;
 mod exponential;
 mod fractional;
@@ -34,7 +38,7 @@ pub use spec::{FracTerm, MappingSpec, TanTerm};
 pub use sum::Sum;
 pub use tangent::Tangent;
 
-use std::sync::Arc;
+use alloc::sync::Arc;
 
 use crate::error::{Error, Result};
 
@@ -64,7 +68,7 @@ pub struct MuEval {
 ///
 /// Implementations must be cheap to evaluate and must not allocate: the PTC calls
 /// [`TimeScale::eval`] once per torque evaluation.
-pub trait TimeScale: Send + Sync + std::fmt::Debug {
+pub trait TimeScale: Send + Sync + core::fmt::Debug {
     /// The horizon `τ` (s): `κ(t) → ∞` as `t → τ`.
     #[must_use]
     fn tau(&self) -> f64;

@@ -1,5 +1,9 @@
 //! Normalisation of a class-K function to `κ̇(0) = 1` (Definition 1.2).
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::{KappaEval, MuEval, TimeScale};
 use crate::error::{Error, Result};
 

@@ -1,9 +1,13 @@
 //! Time-scale functions as parameters: the one description shared by scenario files and by the
 //! design tools (Algorithm 1 writes its choice in this form).
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::{Exponential, FractionalPolynomial, Logarithmic, Tangent, TimeScale};
 use crate::error::Result;
-use std::fmt;
+use core::fmt;
 
 /// A time-scale function `κ` of one of the paper's families, as parameters (so it can be read from
 /// and written to a file); [`MappingSpec::build`] makes it for a horizon `τ`.

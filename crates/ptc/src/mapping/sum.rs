@@ -1,5 +1,9 @@
 //! Sums of class-K functions (Lemma 1.4).
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::inverse::invert_kappa;
 use super::{mu_outside, KappaEval, TimeScale};
 use crate::error::{Error, Result};

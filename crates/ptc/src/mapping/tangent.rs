@@ -1,6 +1,10 @@
 //! The tangent time-scale function of eq. 30p.
 
-use std::f64::consts::FRAC_PI_2;
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
+use core::f64::consts::FRAC_PI_2;
 
 use super::inverse::invert_kappa;
 use super::{

@@ -1,5 +1,9 @@
 //! A model chosen at run time (scenario files).
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::urdf::Robot;
 use super::{EulerLagrange, TwoLinkPaper, TwoLinkPlanar};
 use nalgebra::DMatrix;

@@ -1,5 +1,9 @@
 //! Forward dynamics `q̈ = M(q)⁻¹ (u + d − C(q̇,q)q̇ − g(q))` without allocation.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::EulerLagrange;
 use nalgebra::{DMatrix, DVector};
 

@@ -4,6 +4,10 @@
 //! Planar models are embedded in the world plane `z = 0` (their `x`–`y` plane), so every model
 //! answers in 3-D and its Jacobians are `3 × n`.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::urdf::Robot;
 use super::{AnyPlant, TwoLinkPaper, TwoLinkPlanar};
 use nalgebra::{DMatrix, Isometry3, Translation3, UnitQuaternion, Vector3};

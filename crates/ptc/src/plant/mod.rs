@@ -5,6 +5,10 @@
 //! inside (the Pinocchio `Model`/`Data` split: an immutable description shared by `Arc`, and a mutable
 //! workspace owned by each evaluator), which is why evaluation takes `&mut self`.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use nalgebra::DMatrix;
 
 mod any;
@@ -113,13 +117,31 @@ pub trait EulerLagrange: Send {
 /// borrow is held while a model's own method runs: a default re-entered from inside that method
 /// finds the slot empty and works on a fresh buffer (one allocation), never on the caller's.
 mod scratch {
+    #[cfg(not(feature = "std"))]
+    use crate::prelude::*;
+    use core::cell::Cell;
     use nalgebra::DMatrix;
-    use std::cell::Cell;
 
+    #[cfg(feature = "std")]
     thread_local! {
         static MATRIX: Cell<Option<DMatrix<f64>>> = const { Cell::new(None) };
         static VECTOR: Cell<Vec<f64>> = const { Cell::new(Vec::new()) };
     }
+
+    /// Without `std` there are no thread-local slots: every take finds the slot empty (a fresh
+    /// buffer) and every give-back drops the buffer.
+    #[cfg(not(feature = "std"))]
+    struct NoSlot<T>(core::marker::PhantomData<T>);
+    #[cfg(not(feature = "std"))]
+    impl<T> NoSlot<T> {
+        fn try_with<R>(&self, _: impl FnOnce(&Cell<T>) -> R) -> Result<R, ()> {
+            Err(())
+        }
+    }
+    #[cfg(not(feature = "std"))]
+    static MATRIX: NoSlot<Option<DMatrix<f64>>> = NoSlot(core::marker::PhantomData);
+    #[cfg(not(feature = "std"))]
+    static VECTOR: NoSlot<Vec<f64>> = NoSlot(core::marker::PhantomData);
 
     /// A zeroed `n × n` matrix, reusing this thread's scratch matrix when it has that shape.
     pub(super) fn take_matrix(n: usize) -> DMatrix<f64> {
@@ -183,6 +205,7 @@ struct SharedTrig {
     v: [f64; 6],
 }
 
+#[cfg(feature = "std")]
 thread_local! {
     static LAST_TRIG: std::cell::Cell<SharedTrig> = const {
         std::cell::Cell::new(SharedTrig {
@@ -192,6 +215,24 @@ thread_local! {
         })
     };
 }
+
+/// Without `std` there is no thread-local cache to share: every lookup misses (each model keeps its
+/// own cache in its [`Trig2`]).
+#[cfg(not(feature = "std"))]
+struct NoSharedTrig;
+#[cfg(not(feature = "std"))]
+impl NoSharedTrig {
+    #[inline]
+    fn with<R>(&self, f: impl FnOnce(&core::cell::Cell<SharedTrig>) -> R) -> R {
+        f(&core::cell::Cell::new(SharedTrig {
+            valid: false,
+            q: [0, 0],
+            v: [0.0; 6],
+        }))
+    }
+}
+#[cfg(not(feature = "std"))]
+static LAST_TRIG: NoSharedTrig = NoSharedTrig;
 
 impl Trig2 {
     #[inline]

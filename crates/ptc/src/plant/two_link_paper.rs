@@ -1,5 +1,9 @@
 //! The two-link manipulator exactly as printed in the paper (eqs. 33–35).
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::EulerLagrange;
 use crate::error::{check_finite, Result};
 use nalgebra::DMatrix;

@@ -1,5 +1,9 @@
 //! The textbook planar two-link arm (Spong, Hutchinson & Vidyasagar), physically consistent.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::EulerLagrange;
 use crate::error::{check_finite, check_positive, Error, Result};
 use nalgebra::DMatrix;

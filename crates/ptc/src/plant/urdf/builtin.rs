@@ -1,6 +1,12 @@
 //! Robot models shipped with the library.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
+#[cfg(feature = "std")]
 use super::RobotModel;
+#[cfg(feature = "std")]
 use crate::error::{Error, Result};
 
 /// The built-in URDF models: name and text. `panda` is Franka Emika's Panda (7 arm joints and
@@ -14,6 +20,7 @@ pub const BUILTIN_URDF: &[(&str, &str)] = &[
     ),
 ];
 
+#[cfg(feature = "std")]
 impl RobotModel {
     /// A built-in model by name (see [`BUILTIN_URDF`]); in scenario files, `builtin:NAME`.
     pub fn builtin(name: &str) -> Result<Self> {

@@ -5,6 +5,10 @@
 //! `h̄ v = v ×* h`, so that `B_i v_i = v_i ×* Y_i v_i`; `B` and the inertias are accumulated over
 //! subtrees as in the CRBA.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use nalgebra::DMatrix;
 
 use super::data::RobotData;

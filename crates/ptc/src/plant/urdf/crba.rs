@@ -1,5 +1,9 @@
 //! Composite-rigid-body algorithm: the joint-space inertia matrix `M(q)`.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use nalgebra::DMatrix;
 
 use super::data::RobotData;

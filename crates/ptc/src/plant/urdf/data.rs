@@ -1,5 +1,9 @@
 //! [`RobotData`]: the mutable workspace of the rigid-body algorithms.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use nalgebra::{Matrix3, Matrix6, Vector3};
 
 use super::model::RobotModel;

@@ -1,6 +1,10 @@
 //! Forward kinematics (world pose of every body and link), joint motion subspaces and body
 //! inertias in the world frame, and point Jacobians.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use nalgebra::{DMatrix, Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 use super::data::RobotData;

@@ -24,6 +24,10 @@
 //! # Ok::<(), ptc::Error>(())
 //! ```
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 mod builtin;
 pub mod coriolis;
 pub mod crba;

@@ -1,8 +1,17 @@
 //! [`RobotModel`]: the immutable description of a fixed-base manipulator parsed from URDF.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
+#[cfg(not(feature = "std"))]
+use alloc::collections::BTreeMap as HashMap;
+#[cfg(feature = "std")]
 use std::collections::HashMap;
+#[cfg(feature = "std")]
 use std::path::Path;
 
+#[cfg_attr(not(feature = "std"), allow(unused_imports))]
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 use super::spatial::skew;
@@ -40,8 +49,8 @@ impl JointType {
     }
 }
 
-impl std::fmt::Display for JointType {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl core::fmt::Display for JointType {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(self.as_str())
     }
 }
@@ -150,6 +159,7 @@ pub struct RobotModel {
     gravity: Vector3<f64>,
 }
 
+#[cfg(feature = "std")]
 fn pose_to_iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
     let r = Rotation3::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]);
     Isometry3::from_parts(
@@ -159,15 +169,19 @@ fn pose_to_iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
 }
 
 /// The largest accepted link mass (kg).
+#[cfg(feature = "std")]
 const MAX_MASS: f64 = 1e9;
 /// The largest accepted entry of a link's inertia matrix (kg·m²).
+#[cfg(feature = "std")]
 const MAX_INERTIA: f64 = 1e12;
 /// The largest accepted coordinate of an origin (m) and angle (rad).
+#[cfg(feature = "std")]
 const MAX_COORDINATE: f64 = 1e4;
 /// The deepest element nesting accepted in a URDF document (a URDF needs 4 or 5).
 pub const MAX_URDF_DEPTH: usize = 64;
 
 /// An origin's `xyz` and `rpy`: finite and within [`MAX_COORDINATE`].
+#[cfg(feature = "std")]
 fn check_pose(what: &str, p: &urdf_rs::Pose) -> Result<()> {
     for (part, v) in [("xyz", &p.xyz), ("rpy", &p.rpy)] {
         if v.iter().any(|x| !x.is_finite()) {
@@ -184,6 +198,7 @@ fn check_pose(what: &str, p: &urdf_rs::Pose) -> Result<()> {
 
 /// What [`prescan`] learns from the raw document that the parsed form does not keep: the joints
 /// that have a `<limit>` element.
+#[cfg(feature = "std")]
 struct Prescan {
     joints_with_limit: std::collections::HashSet<String>,
 }
@@ -191,6 +206,7 @@ struct Prescan {
 /// Reads the document once as plain XML (no recursion): refuses nesting deeper than
 /// [`MAX_URDF_DEPTH`] (the URDF parser recurses per level) and notes which joints have a
 /// `<limit>`.
+#[cfg(feature = "std")]
 fn prescan(text: &str) -> Result<Prescan> {
     use quick_xml::events::Event;
     let mut reader = quick_xml::Reader::from_str(text);
@@ -253,6 +269,7 @@ fn err<T>(msg: String) -> Result<T> {
     Err(Error::Model(msg))
 }
 
+#[cfg(feature = "std")]
 fn check_link(link: &urdf_rs::Link) -> Result<LinkInfo> {
     let name = &link.name;
     let inr = &link.inertial;
@@ -321,6 +338,7 @@ fn check_link(link: &urdf_rs::Link) -> Result<LinkInfo> {
     })
 }
 
+#[cfg(feature = "std")]
 fn check_joint(j: &urdf_rs::Joint, has_limit: bool) -> Result<JointInfo> {
     let name = &j.name;
     let joint_type = match j.joint_type {
@@ -396,6 +414,7 @@ fn check_joint(j: &urdf_rs::Joint, has_limit: bool) -> Result<JointInfo> {
 }
 
 impl RobotModel {
+    #[cfg(feature = "std")]
     /// Parses a URDF file. Meshes and other geometry are ignored.
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
@@ -403,6 +422,7 @@ impl RobotModel {
         Self::from_urdf_str(&text)
     }
 
+    #[cfg(feature = "std")]
     /// Parses a URDF document held in a string.
     ///
     /// Errors (never panics) on any input: malformed XML, nesting deeper than
@@ -415,6 +435,7 @@ impl RobotModel {
         Self::from_parsed(&robot, |name| scan.joints_with_limit.contains(name))
     }
 
+    #[cfg(feature = "std")]
     /// Builds the model from an already parsed [`urdf_rs::Robot`]. The parsed form does not tell
     /// whether a joint had a `<limit>`: a revolute or prismatic joint is taken with the limits
     /// it holds (`[0, 0]` when there was none); [`RobotModel::from_urdf_str`] knows better.
@@ -422,6 +443,7 @@ impl RobotModel {
         Self::from_parsed(robot, |_| true)
     }
 
+    #[cfg(feature = "std")]
     fn from_parsed(robot: &urdf_rs::Robot, has_limit: impl Fn(&str) -> bool) -> Result<Self> {
         let links = robot
             .links

@@ -1,5 +1,9 @@
 //! Recursive Newton–Euler algorithm: inverse dynamics `τ = M(q)a + C(q̇,q)q̇ + g(q)` and its parts.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use super::data::RobotData;
 use super::kinematics::update_kinematics;
 use super::model::RobotModel;

@@ -1,7 +1,12 @@
 //! [`Robot`]: a shared [`RobotModel`] plus its own [`RobotData`], implementing [`EulerLagrange`].
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
+use alloc::sync::Arc;
+#[cfg(feature = "std")]
 use std::path::Path;
-use std::sync::Arc;
 
 use nalgebra::{DMatrix, Isometry3, Vector3};
 
@@ -36,11 +41,13 @@ impl Robot {
         Robot { model, data }
     }
 
+    #[cfg(feature = "std")]
     /// Parses a URDF file (see [`RobotModel::from_urdf_file`]).
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Self> {
         Ok(Self::new(RobotModel::from_urdf_file(path)?))
     }
 
+    #[cfg(feature = "std")]
     /// Parses a URDF string (see [`RobotModel::from_urdf_str`]).
     pub fn from_urdf_str(text: &str) -> Result<Self> {
         Ok(Self::new(RobotModel::from_urdf_str(text)?))

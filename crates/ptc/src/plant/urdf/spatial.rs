@@ -5,6 +5,10 @@
 //! force vectors are `(n, f)` (moment about the origin, then force). As 6-vectors both are ordered
 //! angular first.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 /// Skew-symmetric matrix `[a]` with `[a] b = a × b`.
