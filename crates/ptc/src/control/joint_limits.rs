@@ -48,6 +48,37 @@ impl JointLimit {
         }
         out
     }
+
+    /// Checks the limit for an `n`-joint system: `joint < n`, `q_min < q_max`, `ρ > 0`, `η > 0`,
+    /// all finite. Errors name `field("joint")`, `field("q_min")`, ...; `field` is only called
+    /// for an error, so a valid limit is checked without allocating.
+    pub(crate) fn check(&self, n: usize, field: impl Fn(&str) -> String) -> Result<()> {
+        if self.joint >= n {
+            return Err(Error::param(
+                field("joint"),
+                self.joint,
+                format!("a joint index in 0..{n}"),
+            ));
+        }
+        for (name, x) in [("q_min", self.q_min), ("q_max", self.q_max)] {
+            if !x.is_finite() {
+                return check_finite(&field(name), x).map(|_| ());
+            }
+        }
+        if self.q_min >= self.q_max {
+            return Err(Error::param(
+                field("q_max"),
+                self.q_max,
+                format!("> q_min = {}", self.q_min),
+            ));
+        }
+        for (name, x) in [("rho", self.rho), ("eta", self.eta)] {
+            if !(x.is_finite() && x > 0.0) {
+                return check_positive(&field(name), x).map(|_| ());
+            }
+        }
+        Ok(())
+    }
 }
 
 /// `γ(q)` of eq. 37 for any subset of joints (joints not listed get `0`).
@@ -63,27 +94,10 @@ impl JointLimits {
     pub fn new(n: usize, limits: Vec<JointLimit>) -> Result<Self> {
         for (k, l) in limits.iter().enumerate() {
             let f = |s: &str| format!("joint_limits[{k}].{s}");
-            if l.joint >= n {
-                return Err(Error::param(
-                    f("joint"),
-                    l.joint,
-                    format!("a joint index in 0..{n}"),
-                ));
-            }
-            if limits[..k].iter().any(|o| o.joint == l.joint) {
+            if limits[..k].iter().any(|o| o.joint == l.joint) && l.joint < n {
                 return Err(Error::param(f("joint"), l.joint, "listed once"));
             }
-            check_finite(&f("q_min"), l.q_min)?;
-            check_finite(&f("q_max"), l.q_max)?;
-            if l.q_min >= l.q_max {
-                return Err(Error::param(
-                    f("q_max"),
-                    l.q_max,
-                    format!("> q_min = {}", l.q_min),
-                ));
-            }
-            check_positive(&f("rho"), l.rho)?;
-            check_positive(&f("eta"), l.eta)?;
+            l.check(n, f)?;
         }
         Ok(Self { n, limits })
     }

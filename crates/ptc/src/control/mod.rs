@@ -14,6 +14,7 @@ use crate::plant::EulerLagrange;
 
 mod computed_torque;
 mod corollaries;
+pub mod fixed;
 mod joint_limits;
 mod matrix;
 mod obstacles;

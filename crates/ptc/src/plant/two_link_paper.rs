@@ -6,6 +6,7 @@ use crate::prelude::*;
 
 use super::EulerLagrange;
 use crate::error::{check_finite, Result};
+use core::ops::IndexMut;
 use nalgebra::DMatrix;
 
 /// The paper's two-link arm, eqs. 33–35 *as printed*.
@@ -46,6 +47,21 @@ impl TwoLinkPaper {
     pub fn g0(&self) -> f64 {
         self.g0
     }
+
+    /// `M(q)` of eq. 33 into any `2 × 2` matrix (a `DMatrix` or a stack `Matrix2`).
+    #[inline]
+    pub(crate) fn mass_matrix_into<M: IndexMut<(usize, usize), Output = f64>>(
+        &mut self,
+        q: &[f64],
+        m: &mut M,
+    ) {
+        let t = self.trig.at(q);
+        let m12 = 0.5 * t.s12 * t.s1 + 0.25 * t.s12 * t.s12 + 0.33;
+        m[(0, 0)] = t.c2 + 2.16;
+        m[(0, 1)] = m12;
+        m[(1, 0)] = m12;
+        m[(1, 1)] = 0.25 * t.s12 * t.s12 + 0.33;
+    }
 }
 
 impl EulerLagrange for TwoLinkPaper {
@@ -55,12 +71,7 @@ impl EulerLagrange for TwoLinkPaper {
 
     /// Eq. 33.
     fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
-        let t = self.trig.at(q);
-        let m12 = 0.5 * t.s12 * t.s1 + 0.25 * t.s12 * t.s12 + 0.33;
-        m[(0, 0)] = t.c2 + 2.16;
-        m[(0, 1)] = m12;
-        m[(1, 0)] = m12;
-        m[(1, 1)] = 0.25 * t.s12 * t.s12 + 0.33;
+        self.mass_matrix_into(q, m);
     }
 
     /// Eq. 34.

@@ -6,6 +6,7 @@ use crate::prelude::*;
 
 use super::EulerLagrange;
 use crate::error::{check_finite, check_positive, Error, Result};
+use core::ops::IndexMut;
 use nalgebra::DMatrix;
 
 /// Parameters of the planar two-link arm. Angles are measured from the horizontal (gravity acts
@@ -157,17 +158,29 @@ impl TwoLinkPlanar {
     }
 }
 
+impl TwoLinkPlanar {
+    /// `M(q)` into any `2 × 2` matrix (a `DMatrix` or a stack `Matrix2`).
+    #[inline]
+    pub(crate) fn mass_matrix_into<M: IndexMut<(usize, usize), Output = f64>>(
+        &mut self,
+        q: &[f64],
+        m: &mut M,
+    ) {
+        let c2 = self.trig.at(q).c2;
+        m[(0, 0)] = self.a + 2.0 * self.b * c2;
+        m[(0, 1)] = self.d + self.b * c2;
+        m[(1, 0)] = self.d + self.b * c2;
+        m[(1, 1)] = self.d;
+    }
+}
+
 impl EulerLagrange for TwoLinkPlanar {
     fn dof(&self) -> usize {
         2
     }
 
     fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
-        let c2 = self.trig.at(q).c2;
-        m[(0, 0)] = self.a + 2.0 * self.b * c2;
-        m[(0, 1)] = self.d + self.b * c2;
-        m[(1, 0)] = self.d + self.b * c2;
-        m[(1, 1)] = self.d;
+        self.mass_matrix_into(q, m);
     }
 
     fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
