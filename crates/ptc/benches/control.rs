@@ -46,6 +46,43 @@ fn bench(c: &mut Criterion) {
             black_box(u);
         })
     });
+
+    // the same law on stack storage (`control::fixed`)
+    let itc = fixed::FixedPd::new([-0.1, -0.1], [-1.0, -1.0], [90.0 * DEG, 0.0], true)
+        .and_then(|f| {
+            f.with_joint_limit(JointLimit {
+                joint: 1,
+                q_min: -3.0 * DEG,
+                q_max: 3.0 * DEG,
+                rho: 0.5 * DEG,
+                eta: 1e-9,
+            })
+        })
+        .unwrap();
+    let mut fixed = fixed::FixedPrescribedTime::new(
+        TwoLinkPaper::default(),
+        itc,
+        FractionalPolynomial::paper_example(),
+        0.0,
+        Switching::time(1.0),
+    )
+    .unwrap();
+    let mut t = 0.0;
+    c.bench_function("fixed_ptc_torque_paper_example", |b| {
+        b.iter(|| {
+            t += 1e-4;
+            if t > 18.0 {
+                t = 0.0;
+            }
+            fixed.torque(
+                black_box(t),
+                black_box(&[0.7, 2.7 * DEG]),
+                black_box(&[0.3, -0.01]),
+                &mut u,
+            );
+            black_box(u);
+        })
+    });
 }
 
 criterion_group!(benches, bench);
