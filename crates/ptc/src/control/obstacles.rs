@@ -19,7 +19,7 @@
 use super::Itc;
 use crate::error::{check_finite, check_positive, Error, Result};
 use crate::plant::{EulerLagrange, Kinematics};
-use nalgebra::{DMatrix, Point3, Vector3};
+use nalgebra::{DMatrix, Vector3};
 
 /// The geometry of an obstacle, in world coordinates (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -251,8 +251,13 @@ pub struct ObstacleAvoidance {
     segments: Vec<LinkSegment>,
     /// (obstacle, segment) pairs that interact.
     pairs: Vec<(usize, usize)>,
-    /// World ends of each segment at the last evaluated configuration.
-    world: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// Ends of each segment in its link's frame, `a` then `b`, segment after segment.
+    local: Vec<Vector3<f64>>,
+    /// World ends of each segment at the last evaluated configuration (as `local`).
+    world: Vec<Vector3<f64>>,
+    /// Runs of consecutive segments on the same link: `(link, first, end)` (segment indices), so
+    /// each run takes one link pose.
+    runs: Vec<(usize, usize, usize)>,
     jac: DMatrix<f64>,
 }
 
@@ -334,9 +339,18 @@ impl ObstacleAvoidance {
                 "at least one segment on the robot for the obstacles to act on",
             ));
         }
+        let mut runs: Vec<(usize, usize, usize)> = Vec::new();
+        for (j, s) in segments.iter().enumerate() {
+            match runs.last_mut() {
+                Some(r) if r.0 == s.link => r.2 = j + 1,
+                _ => runs.push((s.link, j, j + 1)),
+            }
+        }
         Ok(Self {
             n,
-            world: vec![(Vector3::zeros(), Vector3::zeros()); segments.len()],
+            local: segments.iter().flat_map(|s| [s.a, s.b]).collect(),
+            world: vec![Vector3::zeros(); 2 * segments.len()],
+            runs,
             obstacles,
             segments,
             pairs,
@@ -409,18 +423,13 @@ impl ObstacleAvoidance {
     }
 
     fn update_world<K: Kinematics + ?Sized>(&mut self, model: &mut K, q: &[f64]) {
-        let mut last: Option<(usize, nalgebra::Isometry3<f64>)> = None;
-        for (s, w) in self.segments.iter().zip(self.world.iter_mut()) {
-            let pose = match last {
-                Some((l, p)) if l == s.link => p,
-                _ => {
-                    let p = model.link_pose(q, s.link);
-                    last = Some((s.link, p));
-                    p
-                }
-            };
-            w.0 = (pose * Point3::from(s.a)).coords;
-            w.1 = (pose * Point3::from(s.b)).coords;
+        for &(link, first, end) in &self.runs {
+            model.link_points(
+                q,
+                link,
+                &self.local[2 * first..2 * end],
+                &mut self.world[2 * first..2 * end],
+            );
         }
     }
 
@@ -428,7 +437,7 @@ impl ObstacleAvoidance {
     fn pair_geometry(&self, k: usize, j: usize) -> PairGeometry {
         let (c0, c1, ro) = self.obstacles[k].shape.core();
         let seg = &self.segments[j];
-        let (p0, p1) = &self.world[j];
+        let (p0, p1) = (&self.world[2 * j], &self.world[2 * j + 1]);
         let (s, t) = closest_points_segments(p0, p1, &c0, &c1);
         let p = p0 + (p1 - p0) * s;
         let c = c0 + (c1 - c0) * t;
@@ -504,10 +513,7 @@ impl ObstacleAvoidance {
             }
             let f = g.n * o.force(g.rho);
             let link = self.segments[j].link;
-            model.point_jacobian(q, link, &g.local, &mut self.jac);
-            for (i, o) in out.iter_mut().enumerate().take(self.n) {
-                *o += self.jac[(0, i)] * f.x + self.jac[(1, i)] * f.y + self.jac[(2, i)] * f.z;
-            }
+            model.add_point_force(q, link, &g.local, &f, &mut self.jac, &mut out[..self.n]);
         }
     }
 }

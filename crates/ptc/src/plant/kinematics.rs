@@ -6,7 +6,7 @@
 
 use super::urdf::Robot;
 use super::{AnyPlant, TwoLinkPaper, TwoLinkPlanar};
-use nalgebra::{DMatrix, Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 /// Forward kinematics of points fixed on the links of a model.
 ///
@@ -39,6 +39,43 @@ pub trait Kinematics {
         point: &Vector3<f64>,
         jac: &mut DMatrix<f64>,
     ) -> Vector3<f64>;
+    /// Writes the world positions of `local` (points in the frame of `link`) at `q` into `world`
+    /// (same length): one pose evaluation for all of them.
+    fn link_points(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        assert!(
+            local.len() == world.len(),
+            "`local` has {} points, `world` {}",
+            local.len(),
+            world.len()
+        );
+        let pose = self.link_pose(q, link);
+        for (w, l) in world.iter_mut().zip(local) {
+            *w = (pose * Point3::from(*l)).coords;
+        }
+    }
+    /// Adds `Jᵀ f` to `out`: the joint torques of the world-frame force `f` acting at `point` (in
+    /// the frame of `link`), `J` the Jacobian of [`Kinematics::point_jacobian`]. `jac` (`3 × dof`)
+    /// is scratch space for models that form `J`; `out` has one entry per degree of freedom.
+    fn add_point_force(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        f: &Vector3<f64>,
+        jac: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) {
+        self.point_jacobian(q, link, point, jac);
+        for (i, o) in out.iter_mut().enumerate().take(jac.ncols()) {
+            *o += jac[(0, i)] * f.x + jac[(1, i)] * f.y + jac[(2, i)] * f.z;
+        }
+    }
     /// A natural end-effector point: its link and its position in that link's frame (the tip of
     /// the last link of a planar arm; the origin of the last link of a URDF, or of its `*_tcp`
     /// link when it has one). `None` for a model without links.
@@ -171,6 +208,26 @@ impl Kinematics for Robot {
     ) -> Vector3<f64> {
         Robot::point_jacobian(self, q, link, point, jac)
     }
+    fn link_points(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        Robot::link_points(self, q, link, local, world);
+    }
+    fn add_point_force(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        f: &Vector3<f64>,
+        _jac: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) {
+        Robot::add_point_force(self, q, link, point, f, out);
+    }
     fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
         let links = self.model().links();
         let k = links
@@ -223,6 +280,34 @@ impl Kinematics for AnyPlant {
             AnyPlant::Robot(p) => Robot::point_jacobian(p, q, link, point, jac),
         }
     }
+    fn link_points(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        match self {
+            AnyPlant::Paper(p) => p.link_points(q, link, local, world),
+            AnyPlant::Planar(p) => p.link_points(q, link, local, world),
+            AnyPlant::Robot(p) => Robot::link_points(p, q, link, local, world),
+        }
+    }
+    fn add_point_force(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        f: &Vector3<f64>,
+        jac: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) {
+        match self {
+            AnyPlant::Paper(p) => p.add_point_force(q, link, point, f, jac, out),
+            AnyPlant::Planar(p) => p.add_point_force(q, link, point, f, jac, out),
+            AnyPlant::Robot(p) => Robot::add_point_force(p, q, link, point, f, out),
+        }
+    }
     fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
         match self {
             AnyPlant::Paper(p) => p.end_effector_point(),
@@ -253,6 +338,26 @@ impl<T: Kinematics + ?Sized> Kinematics for Box<T> {
         jac: &mut DMatrix<f64>,
     ) -> Vector3<f64> {
         (**self).point_jacobian(q, link, point, jac)
+    }
+    fn link_points(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        (**self).link_points(q, link, local, world);
+    }
+    fn add_point_force(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        f: &Vector3<f64>,
+        jac: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) {
+        (**self).add_point_force(q, link, point, f, jac, out);
     }
     fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
         (**self).end_effector_point()

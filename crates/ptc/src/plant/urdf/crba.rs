@@ -19,18 +19,23 @@ pub fn crba(model: &RobotModel, data: &mut RobotData, q: &[f64], m: &mut DMatrix
         m.ncols()
     );
     update_kinematics(model, data, q);
-    m.as_mut_slice().fill(0.0);
+    // Column-major storage: entry (i, k) at i + k n.
+    let ms = m.as_mut_slice();
+    ms.fill(0.0);
     data.ycrb.copy_from_slice(&data.y);
     for i in (0..n).rev() {
-        let f = data.ycrb[i].apply(&data.s[i]);
-        let mut j = Some(i);
+        let si = data.s[i];
+        let f = data.ycrb[i].apply(&si);
+        ms[i * (n + 1)] = si.dot(&f);
+        let parent = model.bodies[i].parent;
+        let mut j = parent;
         while let Some(k) = j {
             let mij = data.s[k].dot(&f);
-            m[(i, k)] = mij;
-            m[(k, i)] = mij;
+            ms[i + k * n] = mij;
+            ms[k + i * n] = mij;
             j = model.bodies[k].parent;
         }
-        if let Some(p) = model.bodies[i].parent {
+        if let Some(p) = parent {
             let yi = data.ycrb[i];
             data.ycrb[p].add_assign(&yi);
         }

@@ -32,6 +32,9 @@ pub struct RobotData {
     /// Configuration at which `rot`, `pos`, `s`, `y` were computed.
     pub(crate) kin_q: Vec<f64>,
     pub(crate) kin_valid: bool,
+    /// Gravity torque `g(q)` at `kin_q`, valid while `g_valid` (reset when the kinematics change).
+    pub(crate) g: Vec<f64>,
+    pub(crate) g_valid: bool,
 }
 
 impl RobotData {
@@ -53,6 +56,8 @@ impl RobotData {
             dfdv: vec![Force::ZERO; n],
             kin_q: vec![0.0; n],
             kin_valid: false,
+            g: vec![0.0; n],
+            g_valid: false,
         }
     }
 

@@ -1,7 +1,9 @@
 //! Forward kinematics (world pose of every body and link), joint motion subspaces and body
 //! inertias in the world frame, and point Jacobians.
 
-use nalgebra::{DMatrix, Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    DMatrix, Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3,
+};
 
 use super::data::RobotData;
 use super::model::{Motion1, RobotModel};
@@ -15,6 +17,7 @@ fn check_len(what: &str, got: usize, n: usize) {
 /// Updates the world poses, motion subspaces and world inertias of all bodies at `q`.
 ///
 /// Cached: nothing is recomputed when `q` is bit-for-bit the configuration of the previous call.
+/// Recomputing invalidates the cached gravity torque.
 pub(crate) fn update_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f64]) {
     let n = model.dof();
     check_len("q", q.len(), n);
@@ -27,14 +30,15 @@ pub(crate) fn update_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f
     {
         return;
     }
-    for (i, body) in model.bodies.iter().enumerate() {
+    data.g_valid = false;
+    for (i, (body, &qi)) in model.bodies.iter().zip(q).enumerate() {
         let (rp, pp) = match body.parent {
             Some(p) => (data.rot[p], data.pos[p]),
             None => (Matrix3::identity(), Vector3::zeros()),
         };
         let (rot, pos, s) = match body.kind {
             Motion1::Revolute => {
-                let (sn, cs) = q[i].sin_cos();
+                let (sn, cs) = qi.sin_cos();
                 let local = body.rot_pl + body.rk * sn + body.rk2 * (1.0 - cs);
                 let pos = pp + rp * body.trans_pl;
                 let w = rp * body.axis_parent;
@@ -48,7 +52,7 @@ pub(crate) fn update_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f
                 )
             }
             Motion1::Prismatic => {
-                let pos = pp + rp * (body.trans_pl + body.axis_parent * q[i]);
+                let pos = pp + rp * (body.trans_pl + body.axis_parent * qi);
                 let w = Vector3::zeros();
                 (
                     rp * body.rot_pl,
@@ -161,4 +165,63 @@ pub fn point_jacobian(
         b = model.bodies[k].parent;
     }
     x
+}
+
+/// Writes the world positions of `local` (points in the frame of link `link`) at `q` into `world`.
+///
+/// # Panics
+/// If `q.len() != dof`, `link` is out of range or the two slices differ in length.
+pub fn link_points(
+    model: &RobotModel,
+    data: &mut RobotData,
+    q: &[f64],
+    link: usize,
+    local: &[Vector3<f64>],
+    world: &mut [Vector3<f64>],
+) {
+    assert!(
+        local.len() == world.len(),
+        "`local` has {} points, `world` {}",
+        local.len(),
+        world.len()
+    );
+    update_kinematics(model, data, q);
+    let (r, p) = link_rt(model, data, link);
+    let pose = to_iso(&r, &p);
+    for (w, l) in world.iter_mut().zip(local) {
+        *w = (pose * Point3::from(*l)).coords;
+    }
+}
+
+/// Adds `Jᵀ f` to `out`: the joint torques of the world-frame force `f` at `point` (in the frame of
+/// link `link`), `J` the Jacobian of [`point_jacobian`], without forming `J`: only the joints on
+/// the link's path to the root contribute, `τ_k = (s_v,k + s_ω,k × x) · f`.
+///
+/// # Panics
+/// If `q.len()` or `out.len()` differs from the dof or `link` is out of range.
+pub fn add_point_force(
+    model: &RobotModel,
+    data: &mut RobotData,
+    q: &[f64],
+    link: usize,
+    point: &Vector3<f64>,
+    f: &Vector3<f64>,
+    out: &mut [f64],
+) {
+    let n = model.dof();
+    assert!(
+        out.len() == n,
+        "`out` has length {}, the model has {n} dof",
+        out.len()
+    );
+    update_kinematics(model, data, q);
+    let (r, p) = link_rt(model, data, link);
+    let x = p + r * point;
+    let mut b = model.link_frames[link].body;
+    while let Some(k) = b {
+        let s = &data.s[k];
+        let col = s.v + s.w.cross(&x);
+        out[k] += col.x * f.x + col.y * f.y + col.z * f.z;
+        b = model.bodies[k].parent;
+    }
 }

@@ -4,6 +4,7 @@ use super::data::RobotData;
 use super::kinematics::update_kinematics;
 use super::model::RobotModel;
 use super::spatial::{Force, Motion};
+use nalgebra::Vector3;
 
 /// The general RNEA: `v = None` means zero velocity, `a = None` zero acceleration; gravity is
 /// included when `with_gravity`.
@@ -38,39 +39,86 @@ pub(crate) fn rnea_impl(
     }
     update_kinematics(model, data, q);
     let a0 = Motion {
-        w: nalgebra::Vector3::zeros(),
+        w: Vector3::zeros(),
         v: if with_gravity {
             -model.gravity()
         } else {
-            nalgebra::Vector3::zeros()
+            Vector3::zeros()
         },
     };
+    // One monomorphised forward pass per case, so that the per-body loop has no branches on
+    // what is zero.
+    match (v, a) {
+        (Some(v), Some(a)) => forward::<true, true>(model, data, v, a, &a0),
+        (Some(v), None) => forward::<true, false>(model, data, v, &[], &a0),
+        (None, Some(a)) => forward::<false, true>(model, data, &[], a, &a0),
+        (None, None) => forward_static(model, data, &a0),
+    }
+    backward(model, data, tau);
+}
+
+/// Forward pass: body velocities `v_i = v_λ + S_i q̇_i`, accelerations
+/// `a_i = a_λ + v_i × S_i q̇_i + S_i q̈_i` (from `a0` at the base) and forces
+/// `f_i = Y_i a_i + v_i ×* Y_i v_i`. `VEL`/`ACC` false: `qd`/`qdd` are zero (and not read).
+#[inline]
+fn forward<const VEL: bool, const ACC: bool>(
+    model: &RobotModel,
+    data: &mut RobotData,
+    qd: &[f64],
+    qdd: &[f64],
+    a0: &Motion,
+) {
     for (i, body) in model.bodies.iter().enumerate() {
         let (vp, ap) = match body.parent {
             Some(p) => (data.v[p], data.a[p]),
-            None => (Motion::ZERO, a0),
+            None => (Motion::ZERO, *a0),
         };
         let s = data.s[i];
-        let (vi, mut ai) = match v {
-            Some(v) => {
-                let sq = s.scale(v[i]);
-                let vi = vp.add(&sq);
-                (vi, ap.add(&vi.cross_motion(&sq)))
-            }
-            None => (Motion::ZERO, ap),
+        let (vi, mut ai) = if VEL {
+            let sq = s.scale(qd[i]);
+            let vi = vp.add(&sq);
+            (vi, ap.add(&vi.cross_motion(&sq)))
+        } else {
+            (Motion::ZERO, ap)
         };
-        if let Some(a) = a {
-            ai = ai.add(&s.scale(a[i]));
+        if ACC {
+            ai = ai.add(&s.scale(qdd[i]));
         }
         let y = &data.y[i];
         let mut f = y.apply(&ai);
-        if v.is_some() {
+        if VEL {
             f = f.add(&vi.cross_force(&y.apply(&vi)));
         }
         data.v[i] = vi;
         data.a[i] = ai;
         data.f[i] = f;
     }
+}
+
+/// Forward pass at rest (`q̇ = q̈ = 0`): every body has the base acceleration `a0 = (0, a_v)`,
+/// so `f_i = Y_i a0 = (h_i × a_v, m_i a_v)`.
+#[inline]
+fn forward_static(model: &RobotModel, data: &mut RobotData, a0: &Motion) {
+    let n = model.dof();
+    let av = a0.v;
+    for ((y, f), (v, a)) in data.y[..n]
+        .iter()
+        .zip(&mut data.f[..n])
+        .zip(data.v[..n].iter_mut().zip(&mut data.a[..n]))
+    {
+        *f = Force {
+            n: y.h.cross(&av),
+            f: av * y.m,
+        };
+        *v = Motion::ZERO;
+        *a = *a0;
+    }
+}
+
+/// Backward pass: `τ_i = S_iᵀ f_i`, `f_λ += f_i`.
+#[inline]
+fn backward(model: &RobotModel, data: &mut RobotData, tau: &mut [f64]) {
+    let n = model.dof();
     for i in (0..n).rev() {
         let fi: Force = data.f[i];
         tau[i] = data.s[i].dot(&fi);
@@ -127,6 +175,21 @@ pub fn coriolis_times_velocity(
 ///
 /// # Panics
 /// If a slice length differs from the model's dof.
+///
+/// Cached: a second call at the same configuration (bit for bit) copies the previous result.
 pub fn gravity(model: &RobotModel, data: &mut RobotData, q: &[f64], out: &mut [f64]) {
-    rnea_impl(model, data, q, None, None, true, out);
+    let n = model.dof();
+    assert!(
+        out.len() == n,
+        "`out` has length {}, the model has {n} dof",
+        out.len()
+    );
+    update_kinematics(model, data, q);
+    if !data.g_valid {
+        let mut g = std::mem::take(&mut data.g);
+        rnea_impl(model, data, q, None, None, true, &mut g);
+        data.g = g;
+        data.g_valid = true;
+    }
+    out.copy_from_slice(&data.g);
 }

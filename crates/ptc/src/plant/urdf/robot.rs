@@ -80,6 +80,31 @@ impl Robot {
         kinematics::point_jacobian(&self.model, &mut self.data, q, link, point, jac)
     }
 
+    /// Writes the world positions of `local` (points in the frame of link number `link`) into
+    /// `world` (same length).
+    pub fn link_points(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        kinematics::link_points(&self.model, &mut self.data, q, link, local, world);
+    }
+
+    /// Adds `Jᵀ f` to `out`: the joint torques of the world-frame force `f` at `point` (in the frame
+    /// of link number `link`), `J` the point Jacobian of [`Robot::point_jacobian`].
+    pub fn add_point_force(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        f: &Vector3<f64>,
+        out: &mut [f64],
+    ) {
+        kinematics::add_point_force(&self.model, &mut self.data, q, link, point, f, out);
+    }
+
     /// Index of a link by name, as an error naming it if it does not exist.
     pub fn link(&self, name: &str) -> Result<usize> {
         self.model
