@@ -363,3 +363,65 @@ impl<T: Kinematics + ?Sized> Kinematics for Box<T> {
         (**self).end_effector_point()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::urdf::RobotModel;
+
+    fn configurations(n: usize) -> Vec<Vec<f64>> {
+        let mut x = 0.29_f64;
+        (0..20)
+            .map(|_| {
+                (0..n)
+                    .map(|_| {
+                        x = (x * 3.3 + 0.17).fract();
+                        (x - 0.5) * 4.0
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// `add_point_force` (which walks the link's path without forming `J`) and `link_points` equal
+    /// `Jᵀ f` from `point_jacobian` and the pose of `link_pose` bit for bit, on the URDF model
+    /// (overridden) and on a planar arm (the trait's defaults).
+    fn check<K: Kinematics + crate::plant::EulerLagrange>(model: &mut K) {
+        let n = model.dof();
+        let mut jac = DMatrix::zeros(3, n);
+        let local = [
+            Vector3::new(0.01, -0.03, 0.05),
+            Vector3::new(-0.2, 0.1, 0.07),
+        ];
+        let f = Vector3::new(1.5, -0.25, 3.0);
+        for q in configurations(n) {
+            for link in 0..model.link_count() {
+                let mut world = [Vector3::zeros(); 2];
+                model.link_points(&q, link, &local, &mut world);
+                let pose = model.link_pose(&q, link);
+                for (w, l) in world.iter().zip(&local) {
+                    assert_eq!(*w, (pose * Point3::from(*l)).coords);
+                }
+                let mut direct = vec![0.25; n];
+                model.add_point_force(&q, link, &local[1], &f, &mut jac, &mut direct);
+                let mut j = DMatrix::zeros(3, n);
+                model.point_jacobian(&q, link, &local[1], &mut j);
+                let expected: Vec<f64> = (0..n)
+                    .map(|i| 0.25 + (j[(0, i)] * f.x + j[(1, i)] * f.y + j[(2, i)] * f.z))
+                    .collect();
+                assert_eq!(direct, expected, "link {link} at {q:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn point_forces_and_link_points_equal_the_jacobian_and_pose() {
+        check(&mut Robot::new(
+            RobotModel::builtin("panda").expect("panda"),
+        ));
+        check(&mut TwoLinkPlanar::paper());
+        check(&mut AnyPlant::Robot(Box::new(Robot::new(
+            RobotModel::builtin("panda").expect("panda"),
+        ))));
+    }
+}

@@ -35,6 +35,13 @@ pub struct RobotData {
     /// Gravity torque `g(q)` at `kin_q`, valid while `g_valid` (reset when the kinematics change).
     pub(crate) g: Vec<f64>,
     pub(crate) g_valid: bool,
+    /// Number of kinematics updates so far; a link frame in `link_rt` is current when its entry
+    /// in `link_epoch` equals it.
+    pub(crate) epoch: u64,
+    /// World rotation and position of each link (order of `RobotModel::links`), computed on
+    /// demand.
+    pub(crate) link_rt: Vec<(Matrix3<f64>, Vector3<f64>)>,
+    pub(crate) link_epoch: Vec<u64>,
 }
 
 impl RobotData {
@@ -58,6 +65,9 @@ impl RobotData {
             kin_valid: false,
             g: vec![0.0; n],
             g_valid: false,
+            epoch: 0,
+            link_rt: vec![(Matrix3::identity(), Vector3::zeros()); model.link_frames.len()],
+            link_epoch: vec![u64::MAX; model.link_frames.len()],
         }
     }
 

@@ -31,6 +31,7 @@ pub(crate) fn update_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f
         return;
     }
     data.g_valid = false;
+    data.epoch += 1;
     for (i, (body, &qi)) in model.bodies.iter().zip(q).enumerate() {
         let (rp, pp) = match body.parent {
             Some(p) => (data.rot[p], data.pos[p]),
@@ -83,13 +84,20 @@ fn to_iso(rot: &Matrix3<f64>, pos: &Vector3<f64>) -> Isometry3<f64> {
 }
 
 /// World rotation and position of link `link` (index into [`RobotModel::links`]); kinematics must
-/// be up to date.
-fn link_rt(model: &RobotModel, data: &RobotData, link: usize) -> (Matrix3<f64>, Vector3<f64>) {
+/// be up to date. Computed once per kinematics update and then read from `data`.
+#[inline]
+fn link_rt(model: &RobotModel, data: &mut RobotData, link: usize) -> (Matrix3<f64>, Vector3<f64>) {
+    if data.link_epoch[link] == data.epoch {
+        return data.link_rt[link];
+    }
     let lf = &model.link_frames[link];
-    match lf.body {
+    let rt = match lf.body {
         Some(b) => (data.rot[b] * lf.rot, data.pos[b] + data.rot[b] * lf.trans),
         None => (lf.rot, lf.trans),
-    }
+    };
+    data.link_rt[link] = rt;
+    data.link_epoch[link] = data.epoch;
+    rt
 }
 
 /// Writes the world pose of every link (in the order of [`RobotModel::links`]) at `q` into `out`.

@@ -193,3 +193,42 @@ pub fn gravity(model: &RobotModel, data: &mut RobotData, q: &[f64], out: &mut [f
     }
     out.copy_from_slice(&data.g);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cached gravity torque is the one a fresh workspace computes, bit for bit, whatever the
+    /// order of configurations and of the other algorithms in between; and it equals the RNEA
+    /// at rest.
+    #[test]
+    fn cached_gravity_equals_a_fresh_evaluation() {
+        let model = RobotModel::builtin("panda").expect("panda");
+        let n = model.dof();
+        let mut data = RobotData::new(&model);
+        let qs: Vec<Vec<f64>> = (0..4)
+            .map(|k| (0..n).map(|i| 0.3 * k as f64 - 0.1 * i as f64).collect())
+            .collect();
+        let v = vec![0.4; n];
+        let (mut g, mut fresh, mut nle, mut rest) =
+            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for &k in &[0, 0, 1, 0, 2, 2, 3, 1, 1] {
+            let q = &qs[k];
+            nonlinear_effects(&model, &mut data, q, &v, &mut nle);
+            gravity(&model, &mut data, q, &mut g);
+            gravity(&model, &mut RobotData::new(&model), q, &mut fresh);
+            rnea(
+                &model,
+                &mut RobotData::new(&model),
+                q,
+                &vec![0.0; n],
+                &vec![0.0; n],
+                &mut rest,
+            );
+            assert_eq!(g, fresh);
+            assert_eq!(g, rest);
+            gravity(&model, &mut data, q, &mut g);
+            assert_eq!(g, fresh);
+        }
+    }
+}
