@@ -8,7 +8,7 @@
 use nalgebra::DMatrix;
 
 use super::data::RobotData;
-use super::kinematics::update_kinematics;
+use super::kinematics::update_dynamics;
 use super::model::RobotModel;
 use super::spatial::{Force, Motion};
 
@@ -35,7 +35,7 @@ pub fn coriolis_matrix(
         c.nrows(),
         c.ncols()
     );
-    update_kinematics(model, data, q);
+    update_dynamics(model, data, q);
     c.as_mut_slice().fill(0.0);
     for (i, body) in model.bodies.iter().enumerate() {
         let vp = match body.parent {

@@ -3,7 +3,7 @@
 use nalgebra::DMatrix;
 
 use super::data::RobotData;
-use super::kinematics::update_kinematics;
+use super::kinematics::update_dynamics;
 use super::model::RobotModel;
 
 /// Writes `M(q)` (full symmetric `n × n`) into `m` by the composite-rigid-body algorithm.
@@ -18,7 +18,7 @@ pub fn crba(model: &RobotModel, data: &mut RobotData, q: &[f64], m: &mut DMatrix
         m.nrows(),
         m.ncols()
     );
-    update_kinematics(model, data, q);
+    update_dynamics(model, data, q);
     // Column-major storage: entry (i, k) at i + k n.
     let ms = m.as_mut_slice();
     ms.fill(0.0);

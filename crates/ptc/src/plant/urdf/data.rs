@@ -29,9 +29,11 @@ pub struct RobotData {
     pub(crate) dj: Vec<Motion>,
     pub(crate) b: Vec<Matrix6<f64>>,
     pub(crate) dfdv: Vec<Force>,
-    /// Configuration at which `rot`, `pos`, `s`, `y` were computed.
+    /// Configuration at which `rot`, `pos`, `s` (and `y` when `y_valid`) were computed.
     pub(crate) kin_q: Vec<f64>,
     pub(crate) kin_valid: bool,
+    /// `y` is current for `kin_q`.
+    pub(crate) y_valid: bool,
     /// Gravity torque `g(q)` at `kin_q`, valid while `g_valid` (reset when the kinematics change).
     pub(crate) g: Vec<f64>,
     pub(crate) g_valid: bool,
@@ -63,6 +65,7 @@ impl RobotData {
             dfdv: vec![Force::ZERO; n],
             kin_q: vec![0.0; n],
             kin_valid: false,
+            y_valid: false,
             g: vec![0.0; n],
             g_valid: false,
             epoch: 0,

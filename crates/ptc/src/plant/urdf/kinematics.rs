@@ -14,7 +14,8 @@ fn check_len(what: &str, got: usize, n: usize) {
     assert!(got == n, "`{what}` has length {got}, the model has {n} dof");
 }
 
-/// Updates the world poses, motion subspaces and world inertias of all bodies at `q`.
+/// Updates the world poses and motion subspaces of all bodies at `q` (the inertias are left to
+/// [`update_dynamics`]).
 ///
 /// Cached: nothing is recomputed when `q` is bit-for-bit the configuration of the previous call.
 /// Recomputing invalidates the cached gravity torque.
@@ -65,15 +66,29 @@ pub(crate) fn update_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f
                 )
             }
         };
-        let c = pos + rot * body.com;
-        let ic = rot * body.inertia_com * rot.transpose();
-        data.y[i] = SpatialInertia::from_com(body.mass, &c, &ic);
         data.rot[i] = rot;
         data.pos[i] = pos;
         data.s[i] = s;
     }
     data.kin_q.copy_from_slice(q);
     data.kin_valid = true;
+    data.y_valid = false;
+}
+
+/// [`update_kinematics`] and the world inertias of all bodies (needed by the dynamics, not by
+/// the kinematics alone), each computed once per configuration.
+pub(crate) fn update_dynamics(model: &RobotModel, data: &mut RobotData, q: &[f64]) {
+    update_kinematics(model, data, q);
+    if data.y_valid {
+        return;
+    }
+    for (i, body) in model.bodies.iter().enumerate() {
+        let (rot, pos) = (&data.rot[i], &data.pos[i]);
+        let c = pos + rot * body.com;
+        let ic = rot * body.inertia_com * rot.transpose();
+        data.y[i] = SpatialInertia::from_com(body.mass, &c, &ic);
+    }
+    data.y_valid = true;
 }
 
 fn to_iso(rot: &Matrix3<f64>, pos: &Vector3<f64>) -> Isometry3<f64> {

@@ -1,7 +1,7 @@
 //! Recursive Newton–Euler algorithm: inverse dynamics `τ = M(q)a + C(q̇,q)q̇ + g(q)` and its parts.
 
 use super::data::RobotData;
-use super::kinematics::update_kinematics;
+use super::kinematics::update_dynamics;
 use super::model::RobotModel;
 use super::spatial::{Force, Motion};
 use nalgebra::Vector3;
@@ -37,7 +37,7 @@ pub(crate) fn rnea_impl(
             a.len()
         );
     }
-    update_kinematics(model, data, q);
+    update_dynamics(model, data, q);
     let a0 = Motion {
         w: Vector3::zeros(),
         v: if with_gravity {
@@ -184,7 +184,7 @@ pub fn gravity(model: &RobotModel, data: &mut RobotData, q: &[f64], out: &mut [f
         "`out` has length {}, the model has {n} dof",
         out.len()
     );
-    update_kinematics(model, data, q);
+    update_dynamics(model, data, q);
     if !data.g_valid {
         let mut g = std::mem::take(&mut data.g);
         rnea_impl(model, data, q, None, None, true, &mut g);
