@@ -251,13 +251,9 @@ pub struct ObstacleAvoidance {
     segments: Vec<LinkSegment>,
     /// (obstacle, segment) pairs that interact.
     pairs: Vec<(usize, usize)>,
-    /// Ends of each segment in its link's frame, `a` then `b`, segment after segment.
-    local: Vec<Vector3<f64>>,
-    /// World ends of each segment at the last evaluated configuration (as `local`).
-    world: Vec<Vector3<f64>>,
-    /// Runs of consecutive segments on the same link: `(link, first, end)` (segment indices), so
-    /// each run takes one link pose.
-    runs: Vec<(usize, usize, usize)>,
+    /// The ends of each segment, `a` then `b`, segment after segment: first in the frames of their
+    /// links, then (from index `2 × segments`) in the world at the last evaluated configuration.
+    points: Vec<Vector3<f64>>,
     jac: DMatrix<f64>,
 }
 
@@ -339,18 +335,11 @@ impl ObstacleAvoidance {
                 "at least one segment on the robot for the obstacles to act on",
             ));
         }
-        let mut runs: Vec<(usize, usize, usize)> = Vec::new();
-        for (j, s) in segments.iter().enumerate() {
-            match runs.last_mut() {
-                Some(r) if r.0 == s.link => r.2 = j + 1,
-                _ => runs.push((s.link, j, j + 1)),
-            }
-        }
+        let mut points: Vec<Vector3<f64>> = segments.iter().flat_map(|s| [s.a, s.b]).collect();
+        points.resize(4 * segments.len(), Vector3::zeros());
         Ok(Self {
             n,
-            local: segments.iter().flat_map(|s| [s.a, s.b]).collect(),
-            world: vec![Vector3::zeros(); 2 * segments.len()],
-            runs,
+            points,
             obstacles,
             segments,
             pairs,
@@ -423,13 +412,23 @@ impl ObstacleAvoidance {
     }
 
     fn update_world<K: Kinematics + ?Sized>(&mut self, model: &mut K, q: &[f64]) {
-        for &(link, first, end) in &self.runs {
+        // One link pose per run of consecutive segments on the same link.
+        let m = self.segments.len();
+        let (local, world) = self.points.split_at_mut(2 * m);
+        let mut first = 0;
+        while first < m {
+            let link = self.segments[first].link;
+            let mut end = first + 1;
+            while end < m && self.segments[end].link == link {
+                end += 1;
+            }
             model.link_points(
                 q,
                 link,
-                &self.local[2 * first..2 * end],
-                &mut self.world[2 * first..2 * end],
+                &local[2 * first..2 * end],
+                &mut world[2 * first..2 * end],
             );
+            first = end;
         }
     }
 
@@ -437,7 +436,8 @@ impl ObstacleAvoidance {
     fn pair_geometry(&self, k: usize, j: usize) -> PairGeometry {
         let (c0, c1, ro) = self.obstacles[k].shape.core();
         let seg = &self.segments[j];
-        let (p0, p1) = (&self.world[2 * j], &self.world[2 * j + 1]);
+        let w = 2 * (self.segments.len() + j);
+        let (p0, p1) = (&self.points[w], &self.points[w + 1]);
         let (s, t) = closest_points_segments(p0, p1, &c0, &c1);
         let p = p0 + (p1 - p0) * s;
         let c = c0 + (c1 - c0) * t;
