@@ -23,7 +23,7 @@ use crate::prelude::*;
 use super::Itc;
 use crate::error::{check_finite, check_positive, Error, Result};
 use crate::plant::{EulerLagrange, Kinematics};
-use nalgebra::{DMatrix, Point3, Vector3};
+use nalgebra::{DMatrix, Vector3};
 
 /// The geometry of an obstacle, in world coordinates (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -255,8 +255,9 @@ pub struct ObstacleAvoidance {
     segments: Vec<LinkSegment>,
     /// (obstacle, segment) pairs that interact.
     pairs: Vec<(usize, usize)>,
-    /// World ends of each segment at the last evaluated configuration.
-    world: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// The ends of each segment, `a` then `b`, segment after segment: first in the frames of their
+    /// links, then (from index `2 × segments`) in the world at the last evaluated configuration.
+    points: Vec<Vector3<f64>>,
     jac: DMatrix<f64>,
 }
 
@@ -338,9 +339,11 @@ impl ObstacleAvoidance {
                 "at least one segment on the robot for the obstacles to act on",
             ));
         }
+        let mut points: Vec<Vector3<f64>> = segments.iter().flat_map(|s| [s.a, s.b]).collect();
+        points.resize(4 * segments.len(), Vector3::zeros());
         Ok(Self {
             n,
-            world: vec![(Vector3::zeros(), Vector3::zeros()); segments.len()],
+            points,
             obstacles,
             segments,
             pairs,
@@ -413,18 +416,23 @@ impl ObstacleAvoidance {
     }
 
     fn update_world<K: Kinematics + ?Sized>(&mut self, model: &mut K, q: &[f64]) {
-        let mut last: Option<(usize, nalgebra::Isometry3<f64>)> = None;
-        for (s, w) in self.segments.iter().zip(self.world.iter_mut()) {
-            let pose = match last {
-                Some((l, p)) if l == s.link => p,
-                _ => {
-                    let p = model.link_pose(q, s.link);
-                    last = Some((s.link, p));
-                    p
-                }
-            };
-            w.0 = (pose * Point3::from(s.a)).coords;
-            w.1 = (pose * Point3::from(s.b)).coords;
+        // One link pose per run of consecutive segments on the same link.
+        let m = self.segments.len();
+        let (local, world) = self.points.split_at_mut(2 * m);
+        let mut first = 0;
+        while first < m {
+            let link = self.segments[first].link;
+            let mut end = first + 1;
+            while end < m && self.segments[end].link == link {
+                end += 1;
+            }
+            model.link_points(
+                q,
+                link,
+                &local[2 * first..2 * end],
+                &mut world[2 * first..2 * end],
+            );
+            first = end;
         }
     }
 
@@ -432,7 +440,8 @@ impl ObstacleAvoidance {
     fn pair_geometry(&self, k: usize, j: usize) -> PairGeometry {
         let (c0, c1, ro) = self.obstacles[k].shape.core();
         let seg = &self.segments[j];
-        let (p0, p1) = &self.world[j];
+        let w = 2 * (self.segments.len() + j);
+        let (p0, p1) = (&self.points[w], &self.points[w + 1]);
         let (s, t) = closest_points_segments(p0, p1, &c0, &c1);
         let p = p0 + (p1 - p0) * s;
         let c = c0 + (c1 - c0) * t;
@@ -508,10 +517,7 @@ impl ObstacleAvoidance {
             }
             let f = g.n * o.force(g.rho);
             let link = self.segments[j].link;
-            model.point_jacobian(q, link, &g.local, &mut self.jac);
-            for (i, o) in out.iter_mut().enumerate().take(self.n) {
-                *o += self.jac[(0, i)] * f.x + self.jac[(1, i)] * f.y + self.jac[(2, i)] * f.z;
-            }
+            model.add_point_force(q, link, &g.local, &f, &mut self.jac, &mut out[..self.n]);
         }
     }
 }

@@ -10,7 +10,7 @@ use crate::prelude::*;
 
 use super::urdf::Robot;
 use super::{AnyPlant, TwoLinkPaper, TwoLinkPlanar};
-use nalgebra::{DMatrix, Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 /// Forward kinematics of points fixed on the links of a model.
 ///
@@ -43,6 +43,43 @@ pub trait Kinematics {
         point: &Vector3<f64>,
         jac: &mut DMatrix<f64>,
     ) -> Vector3<f64>;
+    /// Writes the world positions of `local` (points in the frame of `link`) at `q` into `world`
+    /// (same length): one pose evaluation for all of them.
+    fn link_points(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        assert!(
+            local.len() == world.len(),
+            "`local` has {} points, `world` {}",
+            local.len(),
+            world.len()
+        );
+        let pose = self.link_pose(q, link);
+        for (w, l) in world.iter_mut().zip(local) {
+            *w = (pose * Point3::from(*l)).coords;
+        }
+    }
+    /// Adds `Jᵀ f` to `out`: the joint torques of the world-frame force `f` acting at `point` (in
+    /// the frame of `link`), `J` the Jacobian of [`Kinematics::point_jacobian`]. `jac` (`3 × dof`)
+    /// is scratch space for models that form `J`; `out` has one entry per degree of freedom.
+    fn add_point_force(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        f: &Vector3<f64>,
+        jac: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) {
+        self.point_jacobian(q, link, point, jac);
+        for (i, o) in out.iter_mut().enumerate().take(jac.ncols()) {
+            *o += jac[(0, i)] * f.x + jac[(1, i)] * f.y + jac[(2, i)] * f.z;
+        }
+    }
     /// A natural end-effector point: its link and its position in that link's frame (the tip of
     /// the last link of a planar arm; the origin of the last link of a URDF, or of its `*_tcp`
     /// link when it has one). `None` for a model without links.
@@ -175,6 +212,26 @@ impl Kinematics for Robot {
     ) -> Vector3<f64> {
         Robot::point_jacobian(self, q, link, point, jac)
     }
+    fn link_points(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        Robot::link_points(self, q, link, local, world);
+    }
+    fn add_point_force(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        f: &Vector3<f64>,
+        _jac: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) {
+        Robot::add_point_force(self, q, link, point, f, out);
+    }
     fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
         let links = self.model().links();
         let k = links
@@ -227,6 +284,34 @@ impl Kinematics for AnyPlant {
             AnyPlant::Robot(p) => Robot::point_jacobian(p, q, link, point, jac),
         }
     }
+    fn link_points(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        match self {
+            AnyPlant::Paper(p) => p.link_points(q, link, local, world),
+            AnyPlant::Planar(p) => p.link_points(q, link, local, world),
+            AnyPlant::Robot(p) => Robot::link_points(p, q, link, local, world),
+        }
+    }
+    fn add_point_force(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        f: &Vector3<f64>,
+        jac: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) {
+        match self {
+            AnyPlant::Paper(p) => p.add_point_force(q, link, point, f, jac, out),
+            AnyPlant::Planar(p) => p.add_point_force(q, link, point, f, jac, out),
+            AnyPlant::Robot(p) => Robot::add_point_force(p, q, link, point, f, out),
+        }
+    }
     fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
         match self {
             AnyPlant::Paper(p) => p.end_effector_point(),
@@ -258,7 +343,89 @@ impl<T: Kinematics + ?Sized> Kinematics for Box<T> {
     ) -> Vector3<f64> {
         (**self).point_jacobian(q, link, point, jac)
     }
+    fn link_points(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        (**self).link_points(q, link, local, world);
+    }
+    fn add_point_force(
+        &mut self,
+        q: &[f64],
+        link: usize,
+        point: &Vector3<f64>,
+        f: &Vector3<f64>,
+        jac: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) {
+        (**self).add_point_force(q, link, point, f, jac, out);
+    }
     fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
         (**self).end_effector_point()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::urdf::RobotModel;
+
+    fn configurations(n: usize) -> Vec<Vec<f64>> {
+        let mut x = 0.29_f64;
+        (0..20)
+            .map(|_| {
+                (0..n)
+                    .map(|_| {
+                        x = (x * 3.3 + 0.17).fract();
+                        (x - 0.5) * 4.0
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// `add_point_force` (which walks the link's path without forming `J`) and `link_points` equal
+    /// `Jᵀ f` from `point_jacobian` and the pose of `link_pose` bit for bit, on the URDF model
+    /// (overridden) and on a planar arm (the trait's defaults).
+    fn check<K: Kinematics + crate::plant::EulerLagrange>(model: &mut K) {
+        let n = model.dof();
+        let mut jac = DMatrix::zeros(3, n);
+        let local = [
+            Vector3::new(0.01, -0.03, 0.05),
+            Vector3::new(-0.2, 0.1, 0.07),
+        ];
+        let f = Vector3::new(1.5, -0.25, 3.0);
+        for q in configurations(n) {
+            for link in 0..model.link_count() {
+                let mut world = [Vector3::zeros(); 2];
+                model.link_points(&q, link, &local, &mut world);
+                let pose = model.link_pose(&q, link);
+                for (w, l) in world.iter().zip(&local) {
+                    assert_eq!(*w, (pose * Point3::from(*l)).coords);
+                }
+                let mut direct = vec![0.25; n];
+                model.add_point_force(&q, link, &local[1], &f, &mut jac, &mut direct);
+                let mut j = DMatrix::zeros(3, n);
+                model.point_jacobian(&q, link, &local[1], &mut j);
+                let expected: Vec<f64> = (0..n)
+                    .map(|i| 0.25 + (j[(0, i)] * f.x + j[(1, i)] * f.y + j[(2, i)] * f.z))
+                    .collect();
+                assert_eq!(direct, expected, "link {link} at {q:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn point_forces_and_link_points_equal_the_jacobian_and_pose() {
+        check(&mut Robot::new(
+            RobotModel::builtin("panda").expect("panda"),
+        ));
+        check(&mut TwoLinkPlanar::paper());
+        check(&mut AnyPlant::Robot(Box::new(Robot::new(
+            RobotModel::builtin("panda").expect("panda"),
+        ))));
     }
 }

@@ -12,7 +12,7 @@ use crate::prelude::*;
 use nalgebra::DMatrix;
 
 use super::data::RobotData;
-use super::kinematics::update_kinematics;
+use super::kinematics::update_dynamics;
 use super::model::RobotModel;
 use super::spatial::{Force, Motion};
 
@@ -39,7 +39,7 @@ pub fn coriolis_matrix(
         c.nrows(),
         c.ncols()
     );
-    update_kinematics(model, data, q);
+    update_dynamics(model, data, q);
     c.as_mut_slice().fill(0.0);
     for (i, body) in model.bodies.iter().enumerate() {
         let vp = match body.parent {

@@ -7,7 +7,7 @@ use crate::prelude::*;
 use nalgebra::DMatrix;
 
 use super::data::RobotData;
-use super::kinematics::update_kinematics;
+use super::kinematics::update_dynamics;
 use super::model::RobotModel;
 
 /// Writes `M(q)` (full symmetric `n × n`) into `m` by the composite-rigid-body algorithm.
@@ -22,19 +22,24 @@ pub fn crba(model: &RobotModel, data: &mut RobotData, q: &[f64], m: &mut DMatrix
         m.nrows(),
         m.ncols()
     );
-    update_kinematics(model, data, q);
-    m.as_mut_slice().fill(0.0);
+    update_dynamics(model, data, q);
+    // Column-major storage: entry (i, k) at i + k n.
+    let ms = m.as_mut_slice();
+    ms.fill(0.0);
     data.ycrb.copy_from_slice(&data.y);
     for i in (0..n).rev() {
-        let f = data.ycrb[i].apply(&data.s[i]);
-        let mut j = Some(i);
+        let si = data.s[i];
+        let f = data.ycrb[i].apply(&si);
+        ms[i * (n + 1)] = si.dot(&f);
+        let parent = model.bodies[i].parent;
+        let mut j = parent;
         while let Some(k) = j {
             let mij = data.s[k].dot(&f);
-            m[(i, k)] = mij;
-            m[(k, i)] = mij;
+            ms[i + k * n] = mij;
+            ms[k + i * n] = mij;
             j = model.bodies[k].parent;
         }
-        if let Some(p) = model.bodies[i].parent {
+        if let Some(p) = parent {
             let yi = data.ycrb[i];
             data.ycrb[p].add_assign(&yi);
         }
