@@ -190,7 +190,7 @@ pub fn gravity(model: &RobotModel, data: &mut RobotData, q: &[f64], out: &mut [f
     );
     update_dynamics(model, data, q);
     if !data.g_valid {
-        let mut g = std::mem::take(&mut data.g);
+        let mut g = core::mem::take(&mut data.g);
         rnea_impl(model, data, q, None, None, true, &mut g);
         data.g = g;
         data.g_valid = true;
