@@ -1,0 +1,76 @@
+//! One disturbed PTC run of the paper's example (`paper-fig2`, seed 1, 50 s, rtol 1e-8, atol
+//! 1e-10), as the simulation bench runs it: its work (steps and right-hand-side evaluations
+//! before and after switching), the state at `τ − ε`, `τ` and the end, and the accepted steps per
+//! 10 ms disturbance sample, by second. For profiling (`valgrind --tool=callgrind`):
+//! `cargo run --release -p ptc --example fig2_run -- [repeats]`.
+
+use ptc::control::*;
+use ptc::mapping::FractionalPolynomial;
+use ptc::plant::TwoLinkPaper;
+use ptc::sim::disturbance::*;
+use ptc::sim::*;
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+fn run(keep_steps: bool) -> Solution {
+    let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &[90.0 * DEG, 0.0], true).unwrap();
+    let jl = JointLimits::new(
+        2,
+        vec![JointLimit {
+            joint: 1,
+            q_min: -3.0 * DEG,
+            q_max: 3.0 * DEG,
+            rho: 0.5 * DEG,
+            eta: 1e-9,
+        }],
+    )
+    .unwrap();
+    let d = integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 50.0, 1).unwrap();
+    let mut plant = TwoLinkPaper::default();
+    let opts = SimOptions {
+        t_end: 50.0,
+        extra_outputs: vec![19.0, 20.0],
+        keep_steps,
+        ..SimOptions::default()
+    };
+    let mut c = PrescribedTime::new(
+        TwoLinkPaper::default(),
+        pd.plus(jl),
+        FractionalPolynomial::paper_example(),
+        0.0,
+        Switching::time(1.0),
+    )
+    .unwrap();
+    simulate(&mut plant, &mut c, &d, &[0.0, 0.0], &[0.0, 0.0], &opts).unwrap()
+}
+
+fn main() {
+    let repeats: usize = std::env::args()
+        .nth(1)
+        .map_or(1, |s| s.parse().expect("repeats: a whole number"));
+    let mut sol = run(false);
+    for _ in 1..repeats {
+        sol = run(false);
+    }
+    println!("stats: {:?}", sol.stats);
+    println!("integrators: {:?}", sol.integrators);
+    let tr = &sol.trajectory;
+    for target in [19.0, 20.0, 50.0] {
+        let k =
+            tr.t.iter()
+                .position(|&t| t == target)
+                .expect("output instant");
+        println!("t = {target}: q = {:?}, dq = {:?}", tr.q_at(k), tr.qd_at(k));
+    }
+    let h = run(true).steps.expect("steps kept");
+    let times = h.times();
+    let mut per_second = vec![0usize; 50];
+    for w in times.windows(2) {
+        per_second[(w[0] as usize).min(49)] += 1;
+    }
+    println!("accepted steps per 10 ms sample, by second:");
+    for (s, k) in per_second.iter().enumerate() {
+        print!("{s}:{:.2} ", *k as f64 / 100.0);
+    }
+    println!();
+}
