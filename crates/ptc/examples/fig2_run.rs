@@ -2,7 +2,8 @@
 //! 1e-10), as the simulation bench runs it: its work (steps and right-hand-side evaluations
 //! before and after switching), the state at `τ − ε`, `τ` and the end, and the accepted steps per
 //! 10 ms disturbance sample, by second. For profiling (`valgrind --tool=callgrind`):
-//! `cargo run --release -p ptc --example fig2_run -- [repeats]`.
+//! `cargo run --release -p ptc --example fig2_run -- [repeats] [steps]` (`steps`: also the
+//! accepted steps per sample, from a second run that keeps its steps).
 
 use ptc::control::*;
 use ptc::mapping::FractionalPolynomial;
@@ -48,9 +49,15 @@ fn main() {
     let repeats: usize = std::env::args()
         .nth(1)
         .map_or(1, |s| s.parse().expect("repeats: a whole number"));
+    let mut best = f64::INFINITY;
     let mut sol = run(false);
     for _ in 1..repeats {
+        let start = std::time::Instant::now();
         sol = run(false);
+        best = best.min(start.elapsed().as_secs_f64());
+    }
+    if repeats > 1 {
+        println!("min seconds per run: {best:e}");
     }
     println!("stats: {:?}", sol.stats);
     println!("integrators: {:?}", sol.integrators);
@@ -61,6 +68,9 @@ fn main() {
                 .position(|&t| t == target)
                 .expect("output instant");
         println!("t = {target}: q = {:?}, dq = {:?}", tr.q_at(k), tr.qd_at(k));
+    }
+    if std::env::args().nth(2).as_deref() != Some("steps") {
+        return;
     }
     let h = run(true).steps.expect("steps kept");
     let times = h.times();

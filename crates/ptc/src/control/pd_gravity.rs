@@ -86,6 +86,61 @@ impl<P: EulerLagrange + ?Sized> Itc<P> for PdGravity {
         Some(&self.q_d)
     }
     fn add_torque(&mut self, model: &mut P, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        match out.len() {
+            1 => self.add_torque_fixed::<1, P>(model, q, qd, out),
+            2 => self.add_torque_fixed::<2, P>(model, q, qd, out),
+            3 => self.add_torque_fixed::<3, P>(model, q, qd, out),
+            _ => self.add_torque_dyn(model, q, qd, out),
+        }
+    }
+}
+
+impl PdGravity {
+    /// [`Itc::add_torque`] for `N` degrees of freedom known at compile time: the same
+    /// operations in the same order as [`Self::add_torque_dyn`] on stack arrays.
+    #[inline]
+    fn add_torque_fixed<const N: usize, P: EulerLagrange + ?Sized>(
+        &mut self,
+        model: &mut P,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) {
+        let lengths_ok = q.len() == N && qd.len() == N && self.q_d.len() == N;
+        if !lengths_ok || self.diag.is_none() {
+            return self.add_torque_dyn(model, q, qd, out);
+        }
+        let (Ok(qa), Ok(qda), Ok(o), Ok(q_d), Some((Ok(p), Ok(d)))) = (
+            <&[f64; N]>::try_from(q),
+            <&[f64; N]>::try_from(qd),
+            <&mut [f64; N]>::try_from(out),
+            <&[f64; N]>::try_from(&self.q_d[..]),
+            self.diag
+                .as_ref()
+                .map(|(p, d)| (<&[f64; N]>::try_from(&p[..]), <&[f64; N]>::try_from(&d[..]))),
+        ) else {
+            return;
+        };
+        for i in 0..N {
+            o[i] += p[i] * (qa[i] - q_d[i]) + d[i] * qda[i];
+        }
+        if self.gravity_compensation {
+            let mut g = [0.0; N];
+            model.gravity(q, &mut g);
+            for i in 0..N {
+                o[i] += g[i];
+            }
+        }
+    }
+
+    /// [`Itc::add_torque`] for any `n`.
+    fn add_torque_dyn<P: EulerLagrange + ?Sized>(
+        &mut self,
+        model: &mut P,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) {
         if let Some((p, d)) = &self.diag {
             for i in 0..out.len() {
                 out[i] += p[i] * (q[i] - self.q_d[i]) + d[i] * qd[i];

@@ -126,6 +126,71 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
         self.clock.restart(t0)
     }
 
+    /// Eq. 19's scaled branch, `κ̇² f(q̇/κ̇, q) + (κ̈/κ̇) M(q) q̇ + (1 − κ̇²) g(q)`, for any `n`.
+    #[inline]
+    fn scaled(&mut self, kd: f64, ratio: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        let kd2 = kd * kd;
+        let inv = 1.0 / kd;
+        for (s, v) in self.qd_scaled.iter_mut().zip(qd) {
+            *s = v * inv;
+        }
+        self.itc.torque(&mut self.model, q, &self.qd_scaled, out);
+        for o in out.iter_mut() {
+            *o *= kd2;
+        }
+        self.model.mass_matrix(q, &mut self.m);
+        add_mat_vec(out, &self.m, qd, ratio);
+        self.model.gravity(q, self.g.as_mut_slice());
+        let gk = 1.0 - kd2;
+        for (o, g) in out.iter_mut().zip(self.g.iter()) {
+            *o += gk * g;
+        }
+    }
+
+    /// [`Self::scaled`] for `N` degrees of freedom known at compile time: the same operations
+    /// in the same order (bit-identical results) on stack arrays, unrolled, without bounds checks.
+    #[inline]
+    fn scaled_fixed<const N: usize>(
+        &mut self,
+        kd: f64,
+        ratio: f64,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) {
+        if qd.len() != N || out.len() != N {
+            return self.scaled(kd, ratio, q, qd, out);
+        }
+        let (Ok(qd), Ok(out)) = (<&[f64; N]>::try_from(qd), <&mut [f64; N]>::try_from(out)) else {
+            return;
+        };
+        let kd2 = kd * kd;
+        let inv = 1.0 / kd;
+        let qs: [f64; N] = std::array::from_fn(|i| qd[i] * inv);
+        self.itc.torque(&mut self.model, q, &qs, out);
+        for o in out.iter_mut() {
+            *o *= kd2;
+        }
+        self.model.mass_matrix(q, &mut self.m);
+        let m = self.m.as_slice();
+        if m.len() == N * N {
+            for j in 0..N {
+                let xj = qd[j] * ratio;
+                for i in 0..N {
+                    out[i] += m[j * N + i] * xj;
+                }
+            }
+        } else {
+            add_mat_vec(out, &self.m, qd, ratio);
+        }
+        let mut g = [0.0; N];
+        self.model.gravity(q, &mut g);
+        let gk = 1.0 - kd2;
+        for i in 0..N {
+            out[i] += gk * g[i];
+        }
+    }
+
     /// Eq. 19 / 26p evaluated in the given branch.
     #[inline]
     fn eval_phase(&mut self, phase: Phase, q: &[f64], qd: &[f64], out: &mut [f64]) {
@@ -140,21 +205,11 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
                 let e = self.kappa.eval(dt);
                 let kd = e.kd;
                 let ratio = e.kdd / e.kd;
-                let kd2 = kd * kd;
-                let inv = 1.0 / kd;
-                for (s, v) in self.qd_scaled.iter_mut().zip(qd) {
-                    *s = v * inv;
-                }
-                self.itc.torque(&mut self.model, q, &self.qd_scaled, out);
-                for o in out.iter_mut() {
-                    *o *= kd2;
-                }
-                self.model.mass_matrix(q, &mut self.m);
-                add_mat_vec(out, &self.m, qd, ratio);
-                self.model.gravity(q, self.g.as_mut_slice());
-                let gk = 1.0 - kd2;
-                for (o, g) in out.iter_mut().zip(self.g.iter()) {
-                    *o += gk * g;
+                match self.goal.len() {
+                    1 => self.scaled_fixed::<1>(kd, ratio, q, qd, out),
+                    2 => self.scaled_fixed::<2>(kd, ratio, q, qd, out),
+                    3 => self.scaled_fixed::<3>(kd, ratio, q, qd, out),
+                    _ => self.scaled(kd, ratio, q, qd, out),
                 }
                 self.status.kappa_dot = kd;
                 self.status.kddot_over_kdot = ratio;

@@ -49,6 +49,35 @@ impl ForwardDynamics {
         true
     }
 
+    /// [`Self::acceleration`] for `N` degrees of freedom known at compile time (the same
+    /// operations in the same order, so bit-identical results) on stack arrays. Falls back to
+    /// [`Self::acceleration`] if a length is not `N`.
+    #[must_use = "`false` means M(q) is not positive definite and `qdd` was not written"]
+    #[inline]
+    pub fn acceleration_fixed<const N: usize, P: EulerLagrange + ?Sized>(
+        &mut self,
+        plant: &mut P,
+        q: &[f64],
+        qd: &[f64],
+        tau_applied: &[f64; N],
+        qdd: &mut [f64],
+    ) -> bool {
+        if self.rhs.len() != N || qdd.len() != N || self.m.len() != N * N {
+            return self.acceleration(plant, q, qd, tau_applied, qdd);
+        }
+        plant.mass_matrix(q, &mut self.m);
+        let mut r = [0.0; N];
+        plant.nonlinear_effects(q, qd, &mut r);
+        for i in 0..N {
+            r[i] = tau_applied[i] - r[i];
+        }
+        if !cholesky_solve_in_place(N, self.m.as_mut_slice(), &mut r) {
+            return false;
+        }
+        qdd.copy_from_slice(&r);
+        true
+    }
+
     /// Solves `M(q)·x = b` into `x` (Cholesky, in place). Returns `false` if `M(q)` is not positive
     /// definite. Does not allocate.
     #[must_use = "`false` means M(q) is not positive definite and `x` is not the solution"]

@@ -194,10 +194,19 @@ thread_local! {
 }
 
 impl Trig2 {
-    #[inline]
+    #[inline(always)]
     pub fn at(&mut self, q: &[f64]) -> &Self {
         let key = [q[0].to_bits(), q[1].to_bits()];
         if !self.valid || key != self.q {
+            self.update(q, key);
+        }
+        self
+    }
+
+    /// Recomputes (or copies from the thread's last) the values for a new `q`.
+    #[inline(never)]
+    fn update(&mut self, q: &[f64], key: [u64; 2]) {
+        {
             let shared = LAST_TRIG.with(|c| c.get());
             if shared.valid && shared.q == key {
                 [self.s1, self.c1, self.s2, self.c2, self.s12, self.c12] = shared.v;
@@ -220,7 +229,6 @@ impl Trig2 {
             self.q = key;
             self.valid = true;
         }
-        self
     }
 }
 

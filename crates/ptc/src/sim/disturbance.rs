@@ -135,7 +135,7 @@ pub struct PiecewiseLinear {
     t: Vec<f64>,
     /// Row-major, `n` values per sample.
     d: Vec<f64>,
-    /// Uniform spacing, if the samples are uniform (fast lookup).
+    /// `(t_0, 1/h)` for uniform spacing `h`, if the samples are uniform (fast lookup).
     uniform: Option<(f64, f64)>,
 }
 
@@ -167,7 +167,7 @@ impl PiecewiseLinear {
                 .iter()
                 .enumerate()
                 .all(|(k, &tk)| (tk - (t[0] + k as f64 * h)).abs() <= 1e-9 * h);
-            ok.then_some((t[0], h))
+            ok.then_some((t[0], 1.0 / h))
         } else {
             None
         };
@@ -240,9 +240,10 @@ impl PiecewiseLinear {
     #[inline]
     fn segment(&self, t: f64) -> usize {
         let last = self.t.len() - 1;
-        if let Some((t0, h)) = self.uniform {
-            // `as usize` truncates (= floor for x ≥ 0) and saturates; no libm call
-            let x = (t - t0) / h;
+        if let Some((t0, inv_h)) = self.uniform {
+            // `as usize` truncates (= floor for x ≥ 0) and saturates; no libm call. The guards
+            // below make `k` exact whatever the rounding of the estimate.
+            let x = (t - t0) * inv_h;
             let mut k = if x > 0.0 { (x as usize).min(last) } else { 0 };
             // guard against round-off at the boundaries
             while k > 0 && self.t[k] > t {
@@ -275,10 +276,13 @@ impl Disturbance for PiecewiseLinear {
         }
         let k = self.segment(t);
         let w = (t - self.t[k]) / (self.t[k + 1] - self.t[k]);
-        let (a, b) = (
-            &self.d[k * n..(k + 1) * n],
-            &self.d[(k + 1) * n..(k + 2) * n],
-        );
+        let ab = &self.d[k * n..(k + 2) * n];
+        if let (2, [a0, a1, b0, b1], [o0, o1]) = (n, ab, &mut *out) {
+            *o0 = a0 + w * (b0 - a0);
+            *o1 = a1 + w * (b1 - a1);
+            return;
+        }
+        let (a, b) = ab.split_at(n);
         for i in 0..n {
             out[i] = a[i] + w * (b[i] - a[i]);
         }

@@ -74,19 +74,8 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         (&self.u, &self.d)
     }
 
-    /// Forgets the last evaluation (the controller's state changed, e.g. a latched switch).
-    pub(super) fn invalidate(&mut self) {
-        self.last_t = f64::NAN;
-    }
-}
-
-impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized> OdeSystem
-    for ClosedLoop<'_, Pl, C, D>
-{
-    fn dim(&self) -> usize {
-        2 * self.n()
-    }
-    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+    /// `F(t, y)` for any `n`.
+    fn rhs_dyn(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         let n = self.n();
         let (q, qd) = y.split_at(n);
         self.controller.torque_frozen(t, q, qd, &mut self.u);
@@ -103,6 +92,60 @@ impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
         {
             self.singular = true;
             dy[n..].fill(f64::NAN);
+        }
+    }
+    /// [`Self::rhs_dyn`] for `N` degrees of freedom known at compile time: the same operations
+    /// in the same order (bit-identical results) on stack arrays.
+    #[inline]
+    fn rhs_fixed<const N: usize>(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        if y.len() != 2 * N || dy.len() != 2 * N || self.last_y.len() != 2 * N {
+            return self.rhs_dyn(t, y, dy);
+        }
+        let (q, qd) = y.split_at(N);
+        self.controller.torque_frozen(t, q, qd, &mut self.u);
+        self.disturbance.eval(t, &mut self.d);
+        self.last_t = t;
+        for (l, v) in self.last_y.iter_mut().zip(y) {
+            *l = *v;
+        }
+        let (Ok(u), Ok(d)) = (
+            <&[f64; N]>::try_from(&self.u[..]),
+            <&[f64; N]>::try_from(&self.d[..]),
+        ) else {
+            return self.rhs_dyn(t, y, dy);
+        };
+        let tau: [f64; N] = std::array::from_fn(|i| u[i] + d[i]);
+        let (dq, dqd) = dy.split_at_mut(N);
+        for (o, v) in dq.iter_mut().zip(qd) {
+            *o = *v;
+        }
+        if !self
+            .fd
+            .acceleration_fixed::<N, _>(self.plant, q, qd, &tau, dqd)
+        {
+            self.singular = true;
+            dqd.fill(f64::NAN);
+        }
+    }
+
+    /// Forgets the last evaluation (the controller's state changed, e.g. a latched switch).
+    pub(super) fn invalidate(&mut self) {
+        self.last_t = f64::NAN;
+    }
+}
+
+impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized> OdeSystem
+    for ClosedLoop<'_, Pl, C, D>
+{
+    fn dim(&self) -> usize {
+        2 * self.n()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        match self.n() {
+            1 => self.rhs_fixed::<1>(t, y, dy),
+            2 => self.rhs_fixed::<2>(t, y, dy),
+            3 => self.rhs_fixed::<3>(t, y, dy),
+            _ => self.rhs_dyn(t, y, dy),
         }
     }
     /// `∂F/∂t = [0; M(q)⁻¹·ḋ(t)]` where the controller is time-invariant

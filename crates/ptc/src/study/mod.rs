@@ -17,6 +17,7 @@ pub use metrics::{
     Percentiles, Summary,
 };
 
+use crate::control::Simulated;
 use crate::error::Result;
 use crate::scenario::{BuiltScenario, ControllerKind};
 use crate::sim::{run_seed, simulate, simulate_sampled, Solution, Status};
@@ -182,8 +183,22 @@ pub fn cases(built: &BuiltScenario) -> Vec<Case> {
 /// Simulates one case. With `full_output = false` only `t0`, the switching time, `t0 + τ` and
 /// the end are recorded.
 pub fn run_case(built: &BuiltScenario, case: &Case, full_output: bool) -> Result<CaseRun> {
+    // The controller as its concrete type, so that the simulation of each kind is monomorphised
+    // (no trait object in the right-hand side).
+    match case.controller {
+        ControllerKind::Itc => run_case_with(built, case, full_output, built.itc_controller()?),
+        ControllerKind::Ptc => run_case_with(built, case, full_output, built.ptc_controller()?),
+    }
+}
+
+/// [`run_case`] with its controller built.
+fn run_case_with<C: Simulated>(
+    built: &BuiltScenario,
+    case: &Case,
+    full_output: bool,
+    mut ctrl: C,
+) -> Result<CaseRun> {
     let mut plant = built.plant().clone();
-    let mut ctrl = built.controller(case.controller)?;
     let mut opts = built.sim_options().clone();
     if !full_output {
         opts.output_dt = opts.t_end - opts.t0;
