@@ -99,7 +99,7 @@ impl PdGravity {
     /// [`Itc::add_torque`] for `N` degrees of freedom known at compile time: the same
     /// operations in the same order as [`Self::add_torque_dyn`] on stack arrays.
     #[inline]
-    fn add_torque_fixed<const N: usize, P: EulerLagrange + ?Sized>(
+    pub(crate) fn add_torque_fixed<const N: usize, P: EulerLagrange + ?Sized>(
         &mut self,
         model: &mut P,
         q: &[f64],
@@ -134,7 +134,7 @@ impl PdGravity {
     }
 
     /// [`Itc::add_torque`] for any `n`.
-    fn add_torque_dyn<P: EulerLagrange + ?Sized>(
+    pub(crate) fn add_torque_dyn<P: EulerLagrange + ?Sized>(
         &mut self,
         model: &mut P,
         q: &[f64],

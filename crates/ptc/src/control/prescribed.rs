@@ -318,3 +318,59 @@ impl<P: EulerLagrange, F: Itc<P>> Simulated for ItcController<P, F> {
         true
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::control::{
+        Compose, Itc, JointLimit, JointLimits, PdGravity, PrescribedTime, Switching,
+    };
+    use crate::mapping::{FractionalPolynomial, TimeScale};
+    use crate::plant::TwoLinkPaper;
+
+    /// Eq. 19's branch on stack arrays is bit-identical to the dynamic-size one, and so is the
+    /// PD + g term under it.
+    #[test]
+    fn fixed_size_branch_equals_the_dynamic_one() {
+        let jl = JointLimits::new(
+            2,
+            vec![JointLimit {
+                joint: 1,
+                q_min: -0.05,
+                q_max: 0.05,
+                rho: 0.01,
+                eta: 1e-9,
+            }],
+        )
+        .unwrap();
+        let pd = PdGravity::diagonal(&[-0.1, -0.2], &[-1.0, -0.7], &[1.5, 0.0], true).unwrap();
+        let kappa = FractionalPolynomial::paper_example();
+        let mut c = PrescribedTime::new(
+            TwoLinkPaper::default(),
+            pd.clone().plus(jl),
+            kappa.clone(),
+            0.0,
+            Switching::time(1.0),
+        )
+        .unwrap();
+        let mut model = TwoLinkPaper::default();
+        let mut pd = pd;
+        for k in 0..300 {
+            let t = 0.0631 * k as f64;
+            let x = k as f64 * 0.41;
+            let q = [1.2 * x.sin(), 0.045 * (1.3 * x).cos()];
+            let qd = [0.3 * x.cos(), -0.2 * x.sin()];
+            let e = kappa.eval(t);
+            let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
+            c.scaled_fixed::<2>(e.kd, e.kdd / e.kd, &q, &qd, &mut a);
+            c.scaled(e.kd, e.kdd / e.kd, &q, &qd, &mut b);
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "t = {t}");
+            assert!(a.iter().all(|v| v.is_finite()));
+            let (mut a, mut b) = ([0.5; 2], [0.5; 2]);
+            pd.add_torque_fixed::<2, _>(&mut model, &q, &qd, &mut a);
+            pd.add_torque_dyn(&mut model, &q, &qd, &mut b);
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "t = {t}");
+            Itc::<TwoLinkPaper>::add_torque(&mut pd, &mut model, &q, &qd, &mut b);
+            assert_ne!(a, b, "the PD + g term was added");
+        }
+    }
+}

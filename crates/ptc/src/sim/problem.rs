@@ -166,3 +166,72 @@ impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
         true
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::ClosedLoop;
+    use crate::control::{Compose, JointLimit, JointLimits, PdGravity, PrescribedTime, Switching};
+    use crate::mapping::FractionalPolynomial;
+    use crate::plant::{TwoLinkPaper, TwoLinkPlanar};
+    use crate::sim::disturbance::{integrated_noise, NoiseModel};
+
+    /// The fixed-size right-hand side (eq. 19 branch, PD + g, forward dynamics on stack arrays)
+    /// is bit-identical to the dynamic-size one along the gain schedule, before and after the
+    /// switch, on both two-link models and with the joint-limit potential active.
+    #[test]
+    fn fixed_size_path_equals_the_dynamic_one() {
+        let d =
+            integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 30.0, 7).unwrap();
+        let limits = || {
+            JointLimits::new(
+                2,
+                vec![JointLimit {
+                    joint: 1,
+                    q_min: -0.05,
+                    q_max: 0.05,
+                    rho: 0.01,
+                    eta: 1e-9,
+                }],
+            )
+            .unwrap()
+        };
+        let pd = || PdGravity::diagonal(&[-0.1, -0.2], &[-1.0, -0.7], &[1.5, 0.0], true).unwrap();
+        macro_rules! check {
+            ($plant:expr) => {{
+                let mut plant = $plant;
+                let mut c = PrescribedTime::new(
+                    $plant,
+                    pd().plus(limits()),
+                    FractionalPolynomial::paper_example(),
+                    0.0,
+                    Switching::time(1.0),
+                )
+                .unwrap();
+                let mut sys = ClosedLoop::new(&mut plant, &mut c, &d).unwrap();
+                let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+                let mut checked = 0;
+                for k in 0..400 {
+                    let t = 0.0713 * k as f64;
+                    let x = k as f64 * 0.37;
+                    let y = [
+                        1.2 * x.sin(),
+                        0.045 * (1.3 * x).cos(),
+                        0.3 * x.cos(),
+                        -0.2 * x.sin(),
+                    ];
+                    sys.rhs_fixed::<2>(t, &y, &mut a);
+                    sys.rhs_dyn(t, &y, &mut b);
+                    assert_eq!(
+                        a.map(f64::to_bits),
+                        b.map(f64::to_bits),
+                        "t = {t}, y = {y:?}"
+                    );
+                    checked += usize::from(a.iter().all(|v| v.is_finite()));
+                }
+                assert_eq!(checked, 400);
+            }};
+        }
+        check!(TwoLinkPaper::default());
+        check!(TwoLinkPlanar::paper());
+    }
+}
