@@ -53,10 +53,16 @@ impl EulerLagrange for TwoLinkPaper {
     fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
         let t = self.trig.at(q);
         let m12 = 0.5 * t.s12 * t.s1 + 0.25 * t.s12 * t.s12 + 0.33;
-        m[(0, 0)] = t.c2 + 2.16;
-        m[(0, 1)] = m12;
-        m[(1, 0)] = m12;
-        m[(1, 1)] = 0.25 * t.s12 * t.s12 + 0.33;
+        let (m11, m22) = (t.c2 + 2.16, 0.25 * t.s12 * t.s12 + 0.33);
+        // column-major 2 × 2 storage, written at once
+        if let [a11, a21, a12, a22] = m.as_mut_slice() {
+            (*a11, *a21, *a12, *a22) = (m11, m12, m12, m22);
+        } else {
+            m[(0, 0)] = m11;
+            m[(0, 1)] = m12;
+            m[(1, 0)] = m12;
+            m[(1, 1)] = m22;
+        }
     }
 
     /// Eq. 34.

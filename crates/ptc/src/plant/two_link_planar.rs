@@ -160,10 +160,16 @@ impl EulerLagrange for TwoLinkPlanar {
 
     fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
         let c2 = self.trig.at(q).c2;
-        m[(0, 0)] = self.a + 2.0 * self.b * c2;
-        m[(0, 1)] = self.d + self.b * c2;
-        m[(1, 0)] = self.d + self.b * c2;
-        m[(1, 1)] = self.d;
+        let (m11, m12) = (self.a + 2.0 * self.b * c2, self.d + self.b * c2);
+        // column-major 2 × 2 storage, written at once
+        if let [a11, a21, a12, a22] = m.as_mut_slice() {
+            (*a11, *a21, *a12, *a22) = (m11, m12, m12, self.d);
+        } else {
+            m[(0, 0)] = m11;
+            m[(0, 1)] = m12;
+            m[(1, 0)] = m12;
+            m[(1, 1)] = self.d;
+        }
     }
 
     fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {

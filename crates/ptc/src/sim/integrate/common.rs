@@ -305,6 +305,7 @@ pub(crate) fn err_norm(
     y1: &[f64],
     e: impl Fn(usize) -> f64,
 ) -> f64 {
+    let (y0, y1) = (&y0[..n], &y1[..n]);
     let mut s = 0.0;
     for i in 0..n {
         let sk = tol.atol + tol.rtol * y0[i].abs().max(y1[i].abs());

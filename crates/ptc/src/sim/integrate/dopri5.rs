@@ -129,10 +129,15 @@ impl Dopri5 {
     /// returns the error norm (non-finite if a stage was).
     fn stages(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
         let (t, n) = (self.ctl.t, self.n);
+        // The buffers re-sliced to `n` so that the loops over `0..n` need no bounds checks.
         macro_rules! stage {
             ($dst:expr, $c:expr, $($a:expr => $j:expr),+) => {{
-                for i in 0..n {
-                    self.ytmp[i] = self.y[i] + h * (0.0 $(+ $a * self.k[$j][i])+);
+                {
+                    let k: [&[f64]; 7] = std::array::from_fn(|j| &self.k[j][..n]);
+                    let (y, ytmp) = (&self.y[..n], &mut self.ytmp[..n]);
+                    for i in 0..n {
+                        ytmp[i] = y[i] + h * (0.0 $(+ $a * k[$j][i])+);
+                    }
                 }
                 if !self.eval(sys, t + $c * h, $dst, false) {
                     return f64::NAN;
@@ -144,29 +149,37 @@ impl Dopri5 {
         stage!(3, C4, A41 => 0, A42 => 1, A43 => 2);
         stage!(4, C5, A51 => 0, A52 => 1, A53 => 2, A54 => 3);
         // Stage 6 is evaluated at t + h; written as `t_new` so that it is exactly `t_limit`.
-        for i in 0..n {
-            self.ytmp[i] = self.y[i]
-                + h * (A61 * self.k[0][i]
-                    + A62 * self.k[1][i]
-                    + A63 * self.k[2][i]
-                    + A64 * self.k[3][i]
-                    + A65 * self.k[4][i]);
+        {
+            let k: [&[f64]; 7] = std::array::from_fn(|j| &self.k[j][..n]);
+            let (y, ytmp) = (&self.y[..n], &mut self.ytmp[..n]);
+            for i in 0..n {
+                ytmp[i] = y[i]
+                    + h * (A61 * k[0][i]
+                        + A62 * k[1][i]
+                        + A63 * k[2][i]
+                        + A64 * k[3][i]
+                        + A65 * k[4][i]);
+            }
         }
         if !self.eval(sys, t_new, 5, false) {
             return f64::NAN;
         }
-        for i in 0..n {
-            self.ynew[i] = self.y[i]
-                + h * (A71 * self.k[0][i]
-                    + A73 * self.k[2][i]
-                    + A74 * self.k[3][i]
-                    + A75 * self.k[4][i]
-                    + A76 * self.k[5][i]);
+        {
+            let k: [&[f64]; 7] = std::array::from_fn(|j| &self.k[j][..n]);
+            let (y, ynew) = (&self.y[..n], &mut self.ynew[..n]);
+            for i in 0..n {
+                ynew[i] = y[i]
+                    + h * (A71 * k[0][i]
+                        + A73 * k[2][i]
+                        + A74 * k[3][i]
+                        + A75 * k[4][i]
+                        + A76 * k[5][i]);
+            }
         }
         if !self.eval(sys, t_new, 6, true) {
             return f64::NAN;
         }
-        let k = &self.k;
+        let k: [&[f64]; 7] = std::array::from_fn(|j| &self.k[j][..n]);
         err_norm(n, &self.ctl.tol, &self.y, &self.ynew, |i| {
             h * (E1 * k[0][i]
                 + E3 * k[2][i]
@@ -230,11 +243,20 @@ impl AdaptiveMethod for Dopri5 {
 
     fn commit(&mut self, h: f64, h_next: f64) -> f64 {
         // Dense output of the step (DOPRI5's CONTD5 coefficients).
-        let k = &self.k;
+        let n = self.n;
+        let k: [&[f64]; 7] = std::array::from_fn(|j| &self.k[j][..n]);
+        let (y, ynew) = (&self.y[..n], &self.ynew[..n]);
         let [r1, r2, r3, r4, r5] = &mut self.rcont;
-        for i in 0..self.n {
-            let y0 = self.y[i];
-            let ydiff = self.ynew[i] - y0;
+        let (r1, r2, r3, r4, r5) = (
+            &mut r1[..n],
+            &mut r2[..n],
+            &mut r3[..n],
+            &mut r4[..n],
+            &mut r5[..n],
+        );
+        for i in 0..n {
+            let y0 = y[i];
+            let ydiff = ynew[i] - y0;
             let bspl = h * k[0][i] - ydiff;
             r1[i] = y0;
             r2[i] = ydiff;

@@ -154,16 +154,27 @@ impl Exprb32 {
         let [_, phi1, phi2, phi3] = &self.phi.phi[..] else {
             unreachable!("PhiFunctions::new(dim, 3) stores four matrices")
         };
+        // Column-major `n × n` slices and `n`-long vectors: the loops need no bounds checks.
+        let nn = n * n;
+        let (phi1, phi2, phi3) = (
+            &phi1.as_slice()[..nn],
+            &phi2.as_slice()[..nn],
+            &phi3.as_slice()[..nn],
+        );
         // w = h·φ₁·F + h²·φ₂·v
-        for i in 0..n {
-            let mut s1 = 0.0;
-            let mut s2 = 0.0;
-            for j in 0..n {
-                s1 += phi1[(i, j)] * self.f[j];
-                s2 += phi2[(i, j)] * self.v[j];
+        {
+            let (f, v, y) = (&self.f[..n], &self.v[..n], &self.y[..n]);
+            let (w, u) = (&mut self.w[..n], &mut self.u[..n]);
+            for i in 0..n {
+                let mut s1 = 0.0;
+                let mut s2 = 0.0;
+                for j in 0..n {
+                    s1 += phi1[j * n + i] * f[j];
+                    s2 += phi2[j * n + i] * v[j];
+                }
+                w[i] = h * (s1 + h * s2);
+                u[i] = y[i] + w[i];
             }
-            self.w[i] = h * (s1 + h * s2);
-            self.u[i] = self.y[i] + self.w[i];
         }
         sys.rhs(t_new, &self.u, &mut self.fu);
         self.ctl.stats.rhs_evaluations += 1;
@@ -171,20 +182,29 @@ impl Exprb32 {
             return f64::NAN;
         }
         // D = F(t+h, U) − F − J·w − h·v
-        for i in 0..n {
-            let mut jw = 0.0;
-            for j in 0..n {
-                jw += self.jac[(i, j)] * self.w[j];
+        {
+            let jac = &self.jac.as_slice()[..nn];
+            let (fu, f, v, w) = (&self.fu[..n], &self.f[..n], &self.v[..n], &self.w[..n]);
+            let d = &mut self.d[..n];
+            for i in 0..n {
+                let mut jw = 0.0;
+                for j in 0..n {
+                    jw += jac[j * n + i] * w[j];
+                }
+                d[i] = fu[i] - f[i] - jw - h * v[i];
             }
-            self.d[i] = self.fu[i] - self.f[i] - jw - h * self.v[i];
         }
-        for i in 0..n {
-            let mut s = 0.0;
-            for j in 0..n {
-                s += phi3[(i, j)] * self.d[j];
+        {
+            let (d, u) = (&self.d[..n], &self.u[..n]);
+            let (e, ynew) = (&mut self.e[..n], &mut self.ynew[..n]);
+            for i in 0..n {
+                let mut s = 0.0;
+                for j in 0..n {
+                    s += phi3[j * n + i] * d[j];
+                }
+                e[i] = 2.0 * h * s;
+                ynew[i] = u[i] + e[i];
             }
-            self.e[i] = 2.0 * h * s;
-            self.ynew[i] = self.u[i] + self.e[i];
         }
         if !all_finite(&self.ynew) {
             return f64::NAN;
