@@ -2,8 +2,9 @@
 //! 1e-10), as the simulation bench runs it: its work (steps and right-hand-side evaluations
 //! before and after switching), the state at `τ − ε`, `τ` and the end, and the accepted steps per
 //! 10 ms disturbance sample, by second. For profiling (`valgrind --tool=callgrind`):
-//! `cargo run --release -p ptc --example fig2_run -- [repeats] [steps]` (`steps`: also the
-//! accepted steps per sample, from a second run that keeps its steps).
+//! `cargo run --release -p ptc --example fig2_run -- [repeats] [steps|scenario]` (`steps`: also
+//! the accepted steps per sample, from a second run that keeps its steps; `scenario`: the case
+//! built from the scenario file as `ptc run` builds it, timed only).
 
 use ptc::control::*;
 use ptc::mapping::FractionalPolynomial;
@@ -45,10 +46,37 @@ fn run(keep_steps: bool) -> Solution {
     simulate(&mut plant, &mut c, &d, &[0.0, 0.0], &[0.0, 0.0], &opts).unwrap()
 }
 
+/// The same case built from the scenario file, as `ptc run` runs it.
+fn run_scenario() -> Solution {
+    let built = ptc::scenario::Scenario::builtin("paper-fig2")
+        .and_then(|s| s.build())
+        .expect("built-in scenario");
+    let case = ptc::study::Case {
+        controller: ptc::scenario::ControllerKind::Ptc,
+        disturbed: true,
+        index: Some(0),
+        seed: Some(1),
+    };
+    ptc::study::run_case(&built, &case, false)
+        .expect("run")
+        .solution
+}
+
 fn main() {
     let repeats: usize = std::env::args()
         .nth(1)
         .map_or(1, |s| s.parse().expect("repeats: a whole number"));
+    if std::env::args().nth(2).as_deref() == Some("scenario") {
+        let mut best = f64::INFINITY;
+        for _ in 0..repeats {
+            let start = std::time::Instant::now();
+            let sol = run_scenario();
+            best = best.min(start.elapsed().as_secs_f64());
+            assert!(sol.status.failure().is_none());
+        }
+        println!("scenario path, min seconds per run: {best:e}");
+        return;
+    }
     let mut best = f64::INFINITY;
     let mut sol = run(false);
     for _ in 1..repeats {
