@@ -130,6 +130,71 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
         self.clock.restart(t0)
     }
 
+    /// Eq. 19's scaled branch, `κ̇² f(q̇/κ̇, q) + (κ̈/κ̇) M(q) q̇ + (1 − κ̇²) g(q)`, for any `n`.
+    #[inline]
+    fn scaled(&mut self, kd: f64, ratio: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        let kd2 = kd * kd;
+        let inv = 1.0 / kd;
+        for (s, v) in self.qd_scaled.iter_mut().zip(qd) {
+            *s = v * inv;
+        }
+        self.itc.torque(&mut self.model, q, &self.qd_scaled, out);
+        for o in out.iter_mut() {
+            *o *= kd2;
+        }
+        self.model.mass_matrix(q, &mut self.m);
+        add_mat_vec(out, &self.m, qd, ratio);
+        self.model.gravity(q, self.g.as_mut_slice());
+        let gk = 1.0 - kd2;
+        for (o, g) in out.iter_mut().zip(self.g.iter()) {
+            *o += gk * g;
+        }
+    }
+
+    /// [`Self::scaled`] for `N` degrees of freedom known at compile time: the same operations
+    /// in the same order (bit-identical results) on stack arrays, unrolled, without bounds checks.
+    #[inline]
+    fn scaled_fixed<const N: usize>(
+        &mut self,
+        kd: f64,
+        ratio: f64,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) {
+        if qd.len() != N || out.len() != N {
+            return self.scaled(kd, ratio, q, qd, out);
+        }
+        let (Ok(qd), Ok(out)) = (<&[f64; N]>::try_from(qd), <&mut [f64; N]>::try_from(out)) else {
+            return;
+        };
+        let kd2 = kd * kd;
+        let inv = 1.0 / kd;
+        let qs: [f64; N] = core::array::from_fn(|i| qd[i] * inv);
+        self.itc.torque(&mut self.model, q, &qs, out);
+        for o in out.iter_mut() {
+            *o *= kd2;
+        }
+        self.model.mass_matrix(q, &mut self.m);
+        let m = self.m.as_slice();
+        if m.len() == N * N {
+            for j in 0..N {
+                let xj = qd[j] * ratio;
+                for i in 0..N {
+                    out[i] += m[j * N + i] * xj;
+                }
+            }
+        } else {
+            add_mat_vec(out, &self.m, qd, ratio);
+        }
+        let mut g = [0.0; N];
+        self.model.gravity(q, &mut g);
+        let gk = 1.0 - kd2;
+        for i in 0..N {
+            out[i] += gk * g[i];
+        }
+    }
+
     /// Eq. 19 / 26p evaluated in the given branch.
     #[inline]
     fn eval_phase(&mut self, phase: Phase, q: &[f64], qd: &[f64], out: &mut [f64]) {
@@ -144,21 +209,11 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
                 let e = self.kappa.eval(dt);
                 let kd = e.kd;
                 let ratio = e.kdd / e.kd;
-                let kd2 = kd * kd;
-                let inv = 1.0 / kd;
-                for (s, v) in self.qd_scaled.iter_mut().zip(qd) {
-                    *s = v * inv;
-                }
-                self.itc.torque(&mut self.model, q, &self.qd_scaled, out);
-                for o in out.iter_mut() {
-                    *o *= kd2;
-                }
-                self.model.mass_matrix(q, &mut self.m);
-                add_mat_vec(out, &self.m, qd, ratio);
-                self.model.gravity(q, self.g.as_mut_slice());
-                let gk = 1.0 - kd2;
-                for (o, g) in out.iter_mut().zip(self.g.iter()) {
-                    *o += gk * g;
+                match self.goal.len() {
+                    1 => self.scaled_fixed::<1>(kd, ratio, q, qd, out),
+                    2 => self.scaled_fixed::<2>(kd, ratio, q, qd, out),
+                    3 => self.scaled_fixed::<3>(kd, ratio, q, qd, out),
+                    _ => self.scaled(kd, ratio, q, qd, out),
                 }
                 self.status.kappa_dot = kd;
                 self.status.kddot_over_kdot = ratio;
@@ -265,5 +320,61 @@ impl<P: EulerLagrange, F: Itc<P>> Simulated for ItcController<P, F> {
     }
     fn time_invariant_at(&self, _t: f64) -> bool {
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::control::{
+        Compose, Itc, JointLimit, JointLimits, PdGravity, PrescribedTime, Switching,
+    };
+    use crate::mapping::{FractionalPolynomial, TimeScale};
+    use crate::plant::TwoLinkPaper;
+
+    /// Eq. 19's branch on stack arrays is bit-identical to the dynamic-size one, and so is the
+    /// PD + g term under it.
+    #[test]
+    fn fixed_size_branch_equals_the_dynamic_one() {
+        let jl = JointLimits::new(
+            2,
+            vec![JointLimit {
+                joint: 1,
+                q_min: -0.05,
+                q_max: 0.05,
+                rho: 0.01,
+                eta: 1e-9,
+            }],
+        )
+        .unwrap();
+        let pd = PdGravity::diagonal(&[-0.1, -0.2], &[-1.0, -0.7], &[1.5, 0.0], true).unwrap();
+        let kappa = FractionalPolynomial::paper_example();
+        let mut c = PrescribedTime::new(
+            TwoLinkPaper::default(),
+            pd.clone().plus(jl),
+            kappa.clone(),
+            0.0,
+            Switching::time(1.0),
+        )
+        .unwrap();
+        let mut model = TwoLinkPaper::default();
+        let mut pd = pd;
+        for k in 0..300 {
+            let t = 0.0631 * k as f64;
+            let x = k as f64 * 0.41;
+            let q = [1.2 * x.sin(), 0.045 * (1.3 * x).cos()];
+            let qd = [0.3 * x.cos(), -0.2 * x.sin()];
+            let e = kappa.eval(t);
+            let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
+            c.scaled_fixed::<2>(e.kd, e.kdd / e.kd, &q, &qd, &mut a);
+            c.scaled(e.kd, e.kdd / e.kd, &q, &qd, &mut b);
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "t = {t}");
+            assert!(a.iter().all(|v| v.is_finite()));
+            let (mut a, mut b) = ([0.5; 2], [0.5; 2]);
+            pd.add_torque_fixed::<2, _>(&mut model, &q, &qd, &mut a);
+            pd.add_torque_dyn(&mut model, &q, &qd, &mut b);
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "t = {t}");
+            Itc::<TwoLinkPaper>::add_torque(&mut pd, &mut model, &q, &qd, &mut b);
+            assert_ne!(a, b, "the PD + g term was added");
+        }
     }
 }

@@ -74,19 +74,8 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         (&self.u, &self.d)
     }
 
-    /// Forgets the last evaluation (the controller's state changed, e.g. a latched switch).
-    pub(super) fn invalidate(&mut self) {
-        self.last_t = f64::NAN;
-    }
-}
-
-impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized> OdeSystem
-    for ClosedLoop<'_, Pl, C, D>
-{
-    fn dim(&self) -> usize {
-        2 * self.n()
-    }
-    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+    /// `F(t, y)` for any `n`.
+    fn rhs_dyn(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         let n = self.n();
         let (q, qd) = y.split_at(n);
         self.controller.torque_frozen(t, q, qd, &mut self.u);
@@ -105,6 +94,60 @@ impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
             dy[n..].fill(f64::NAN);
         }
     }
+    /// [`Self::rhs_dyn`] for `N` degrees of freedom known at compile time: the same operations
+    /// in the same order (bit-identical results) on stack arrays.
+    #[inline]
+    fn rhs_fixed<const N: usize>(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        if y.len() != 2 * N || dy.len() != 2 * N || self.last_y.len() != 2 * N {
+            return self.rhs_dyn(t, y, dy);
+        }
+        let (q, qd) = y.split_at(N);
+        self.controller.torque_frozen(t, q, qd, &mut self.u);
+        self.disturbance.eval(t, &mut self.d);
+        self.last_t = t;
+        for (l, v) in self.last_y.iter_mut().zip(y) {
+            *l = *v;
+        }
+        let (Ok(u), Ok(d)) = (
+            <&[f64; N]>::try_from(&self.u[..]),
+            <&[f64; N]>::try_from(&self.d[..]),
+        ) else {
+            return self.rhs_dyn(t, y, dy);
+        };
+        let tau: [f64; N] = std::array::from_fn(|i| u[i] + d[i]);
+        let (dq, dqd) = dy.split_at_mut(N);
+        for (o, v) in dq.iter_mut().zip(qd) {
+            *o = *v;
+        }
+        if !self
+            .fd
+            .acceleration_fixed::<N, _>(self.plant, q, qd, &tau, dqd)
+        {
+            self.singular = true;
+            dqd.fill(f64::NAN);
+        }
+    }
+
+    /// Forgets the last evaluation (the controller's state changed, e.g. a latched switch).
+    pub(super) fn invalidate(&mut self) {
+        self.last_t = f64::NAN;
+    }
+}
+
+impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized> OdeSystem
+    for ClosedLoop<'_, Pl, C, D>
+{
+    fn dim(&self) -> usize {
+        2 * self.n()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        match self.n() {
+            1 => self.rhs_fixed::<1>(t, y, dy),
+            2 => self.rhs_fixed::<2>(t, y, dy),
+            3 => self.rhs_fixed::<3>(t, y, dy),
+            _ => self.rhs_dyn(t, y, dy),
+        }
+    }
     /// `∂F/∂t = [0; M(q)⁻¹·ḋ(t)]` where the controller is time-invariant
     /// ([`Simulated::time_invariant_at`]) and the disturbance gives its rate; else `false`.
     fn time_derivative(&mut self, t: f64, y: &[f64], dfdt: &mut [f64]) -> bool {
@@ -121,5 +164,74 @@ impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
             dfdt[n..].fill(f64::NAN);
         }
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ClosedLoop;
+    use crate::control::{Compose, JointLimit, JointLimits, PdGravity, PrescribedTime, Switching};
+    use crate::mapping::FractionalPolynomial;
+    use crate::plant::{TwoLinkPaper, TwoLinkPlanar};
+    use crate::sim::disturbance::{integrated_noise, NoiseModel};
+
+    /// The fixed-size right-hand side (eq. 19 branch, PD + g, forward dynamics on stack arrays)
+    /// is bit-identical to the dynamic-size one along the gain schedule, before and after the
+    /// switch, on both two-link models and with the joint-limit potential active.
+    #[test]
+    fn fixed_size_path_equals_the_dynamic_one() {
+        let d =
+            integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 30.0, 7).unwrap();
+        let limits = || {
+            JointLimits::new(
+                2,
+                vec![JointLimit {
+                    joint: 1,
+                    q_min: -0.05,
+                    q_max: 0.05,
+                    rho: 0.01,
+                    eta: 1e-9,
+                }],
+            )
+            .unwrap()
+        };
+        let pd = || PdGravity::diagonal(&[-0.1, -0.2], &[-1.0, -0.7], &[1.5, 0.0], true).unwrap();
+        macro_rules! check {
+            ($plant:expr) => {{
+                let mut plant = $plant;
+                let mut c = PrescribedTime::new(
+                    $plant,
+                    pd().plus(limits()),
+                    FractionalPolynomial::paper_example(),
+                    0.0,
+                    Switching::time(1.0),
+                )
+                .unwrap();
+                let mut sys = ClosedLoop::new(&mut plant, &mut c, &d).unwrap();
+                let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+                let mut checked = 0;
+                for k in 0..400 {
+                    let t = 0.0713 * k as f64;
+                    let x = k as f64 * 0.37;
+                    let y = [
+                        1.2 * x.sin(),
+                        0.045 * (1.3 * x).cos(),
+                        0.3 * x.cos(),
+                        -0.2 * x.sin(),
+                    ];
+                    sys.rhs_fixed::<2>(t, &y, &mut a);
+                    sys.rhs_dyn(t, &y, &mut b);
+                    assert_eq!(
+                        a.map(f64::to_bits),
+                        b.map(f64::to_bits),
+                        "t = {t}, y = {y:?}"
+                    );
+                    checked += usize::from(a.iter().all(|v| v.is_finite()));
+                }
+                assert_eq!(checked, 400);
+            }};
+        }
+        check!(TwoLinkPaper::default());
+        check!(TwoLinkPlanar::paper());
     }
 }

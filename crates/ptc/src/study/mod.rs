@@ -17,6 +17,7 @@ pub use metrics::{
     Percentiles, Summary,
 };
 
+use crate::control::Simulated;
 use crate::error::Result;
 use crate::scenario::{BuiltScenario, ControllerKind};
 use crate::sim::{run_seed, simulate, simulate_sampled, CancelFlag, Failure, Solution, Status};
@@ -192,8 +193,27 @@ pub fn run_case_cancellable(
     full_output: bool,
     cancel: Option<&CancelFlag>,
 ) -> Result<CaseRun> {
+    // The controller as its concrete type, so that the simulation of each kind is monomorphised
+    // (no trait object in the right-hand side).
+    match case.controller {
+        ControllerKind::Itc => {
+            run_case_with(built, case, full_output, cancel, built.itc_controller()?)
+        }
+        ControllerKind::Ptc => {
+            run_case_with(built, case, full_output, cancel, built.ptc_controller()?)
+        }
+    }
+}
+
+/// [`run_case_cancellable`] with its controller built.
+fn run_case_with<C: Simulated>(
+    built: &BuiltScenario,
+    case: &Case,
+    full_output: bool,
+    cancel: Option<&CancelFlag>,
+    mut ctrl: C,
+) -> Result<CaseRun> {
     let mut plant = built.plant().clone();
-    let mut ctrl = built.controller(case.controller)?;
     let mut opts = built.sim_options().clone();
     opts.cancel = cancel.cloned();
     if !full_output {
