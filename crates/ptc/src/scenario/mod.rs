@@ -20,9 +20,11 @@
 
 mod build;
 pub mod schema;
+pub mod sweep;
 
 pub use build::{load_urdf, BuiltScenario, ScenarioItc, MAX_RUNS, MAX_STUDY_OUTPUT_VALUES};
 pub use schema::*;
+pub use sweep::{SweepPoint, SweepSpec};
 
 use crate::error::{Error, Result};
 use std::path::Path;

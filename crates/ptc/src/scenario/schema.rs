@@ -46,6 +46,10 @@ pub struct Scenario {
     /// The controller in a sampled loop (zero-order hold); absent: continuous in time.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sampling: Option<SamplingSpec>,
+    /// A parameter sweep: the study is run at every point (see [`super::sweep`]); absent: one
+    /// point, the scenario itself.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<super::sweep::SweepSpec>,
     /// Directory that relative file paths in the scenario are resolved against (not a field).
     #[serde(skip)]
     pub base_dir: PathBuf,

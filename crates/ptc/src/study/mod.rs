@@ -10,15 +10,19 @@
 pub mod assess;
 pub mod metrics;
 pub mod obstacles;
+pub mod shard;
+pub mod table;
 
 pub use assess::{assess_scenario, ScenarioAssessment};
 pub use metrics::{
     error_at, peak_torque_split, percentiles, CaseSummary, IntegratorUse, MonteCarloSummary,
     Percentiles, Summary,
 };
+pub use shard::{merge, Sweep};
+pub use table::{RunRow, RunTable, Shard};
 
 use crate::error::Result;
-use crate::scenario::{BuiltScenario, ControllerKind};
+use crate::scenario::{BuiltScenario, ControllerKind, Scenario};
 use crate::sim::{run_seed, simulate, simulate_sampled, Solution, Status};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -144,8 +148,13 @@ impl StudyResult {
 /// The cases of a scenario, in the order they are reported.
 #[must_use]
 pub fn cases(built: &BuiltScenario) -> Vec<Case> {
-    let sc = built.spec();
-    let random = built.disturbance_is_random();
+    cases_of(built.spec())
+}
+
+/// The cases of a scenario (as [`cases`], from the scenario before it is built).
+#[must_use]
+pub fn cases_of(sc: &Scenario) -> Vec<Case> {
+    let random = sc.disturbance_is_random();
     let runs = if sc.cases.disturbed {
         if random {
             sc.monte_carlo.runs
