@@ -10,6 +10,7 @@ mod model_cmd;
 mod obstacle_outputs;
 mod out;
 mod run;
+mod sweep_cmd;
 
 use out::{say, sayln};
 
@@ -55,6 +56,25 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
         /// No progress bar and no report on standard output.
+        #[arg(long, short)]
+        quiet: bool,
+        /// Run only shard K of N (0 ≤ K < N; e.g. `--shard $SLURM_ARRAY_TASK_ID/16`): a
+        /// deterministic slice of the runs, balanced by expected cost; writes its run table
+        /// (runs.parquet, runs.csv) for `ptc merge`. A scenario with [sweep] always writes the
+        /// run table, points.json and sweep.png/svg.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+    },
+    /// Merge the run tables of shards 0..N of one study (`ptc run --shard K/N`) into the
+    /// outputs of the whole study: runs.parquet, runs.csv, points.json, sweep.png/svg, exactly
+    /// as an unsharded run writes them. Refuses missing, duplicated or mismatched shards.
+    Merge {
+        /// The shard output directories.
+        dirs: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// No report on standard output.
         #[arg(long, short)]
         quiet: bool,
     },
@@ -232,7 +252,11 @@ fn real_main() -> Result<std::process::ExitCode> {
             seed,
             threads,
             quiet,
+            shard,
         } => {
+            let shard: Option<ptc::study::Shard> = shard
+                .map(|s| s.parse().with_context(|| format!("--shard {s}")))
+                .transpose()?;
             let (mut sc, origin) = load_scenario(scenario.as_deref())?;
             if let Some(r) = runs {
                 if r == 0 && sc.cases.disturbed {
@@ -255,6 +279,18 @@ fn real_main() -> Result<std::process::ExitCode> {
                 pool = pool.num_threads(t);
             }
             let pool = pool.build().context("cannot start the worker threads")?;
+            if shard.is_some() || sc.sweep.is_some() {
+                catch_interrupts();
+                let r =
+                    pool.install(|| sweep_cmd::run(&sc, &origin, shard, &out, quiet, &INTERRUPTED));
+                return match r {
+                    Err(e) if INTERRUPTED.load(Ordering::SeqCst) => {
+                        eprintln!("error: {e:#}");
+                        Ok(std::process::ExitCode::from(EXIT_INTERRUPTED))
+                    }
+                    r => r.map(|_| std::process::ExitCode::SUCCESS),
+                };
+            }
             let built = build(&sc, &origin)?;
             catch_interrupts();
             let res = pool.install(|| {
@@ -278,6 +314,10 @@ fn real_main() -> Result<std::process::ExitCode> {
                 }
                 Ok(std::process::ExitCode::from(1))
             }
+        }
+        Command::Merge { dirs, out, quiet } => {
+            sweep_cmd::merge(&dirs, &out, quiet)?;
+            Ok(std::process::ExitCode::SUCCESS)
         }
         Command::Scenarios => {
             for name in scenario::builtin_names() {

@@ -7,3 +7,5 @@ mod study;
 pub use assess::assess;
 pub use obstacles::obstacles;
 pub use study::study_fig2;
+mod sweep;
+pub use sweep::sweep;

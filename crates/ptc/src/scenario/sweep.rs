@@ -276,7 +276,8 @@ impl SweepParameter {
             if r.num == 0 {
                 return Err(Error::param(field(path), "range.num = 0", "at least 1"));
             }
-            if r.scale == Scale::Log && !(r.start * r.stop > 0.0) {
+            // both finite (checked above)
+            if r.scale == Scale::Log && r.start * r.stop <= 0.0 {
                 return Err(Error::param(
                     field(path),
                     format!("range from {} to {}, scale = \"log\"", r.start, r.stop),
@@ -363,7 +364,8 @@ fn random_values(path: &str, r: &RandomSpec, index: usize, seed: u64) -> Result<
         Distribution::Uniform | Distribution::LogUniform => {
             let (lo, hi) = (need("low", r.low)?, need("high", r.high)?);
             let log = r.distribution == Distribution::LogUniform;
-            if !(lo < hi) || (log && !(lo > 0.0)) {
+            // both finite (checked by `need`)
+            if lo >= hi || (log && lo <= 0.0) {
                 return Err(Error::param(
                     field(path),
                     format!("random.low = {lo}, random.high = {hi}"),
