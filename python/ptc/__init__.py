@@ -9,6 +9,8 @@ A thin typed facade over the Rust library ``ptc`` (the extension module ``ptc._p
 - :class:`Controller`: real-time controllers (:meth:`Scenario.controller`, :func:`PrescribedTime`).
 - :class:`Robot` (URDF or built-in models) and :class:`Model` (a model from Python functions).
 - :func:`design` (Algorithm 1) and :func:`assess` (Theorem 3).
+- :func:`run_shard` → :class:`RunTable` (an Arrow table: one row per run of a ``[sweep]``, or of
+  shard ``k`` of ``n``), :func:`merge_tables`, and :mod:`ptc.distributed` (the shards as Ray tasks).
 
 Every invalid input raises :class:`PtcError` (a ``ValueError``) whose message names the field.
 """
@@ -27,13 +29,16 @@ from ._ptc import (
     Model,
     PtcError,
     Robot,
+    RunTable,
     Scenario,
     StudyResult,
     __version__,
     assess,
     builtin_names,
     design,
+    merge_tables,
     prescribed_time,
+    run_shard,
 )
 
 __all__ = [
@@ -48,12 +53,15 @@ __all__ = [
     "PrescribedTime",
     "PtcError",
     "Robot",
+    "RunTable",
     "Scenario",
     "StudyResult",
     "__version__",
     "assess",
     "builtin_names",
     "design",
+    "merge_tables",
+    "run_shard",
 ]
 
 

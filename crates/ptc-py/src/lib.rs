@@ -18,6 +18,7 @@ mod model;
 mod realtime;
 mod scenario;
 mod study;
+mod table;
 
 create_exception!(
     ptc,
@@ -72,6 +73,9 @@ fn _ptc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::Model>()?;
     m.add_class::<design::Design>()?;
     m.add_class::<design::Assessment>()?;
+    m.add_class::<table::RunTable>()?;
+    m.add_function(wrap_pyfunction!(table::run_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(table::merge_tables, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::builtin_names, m)?)?;
     m.add_function(wrap_pyfunction!(realtime::prescribed_time, m)?)?;
     m.add_function(wrap_pyfunction!(design::design, m)?)?;
