@@ -40,7 +40,7 @@ use crate::prelude::*;
 
 use nalgebra::SMatrix;
 
-use super::prescribed::error_norm;
+use super::prescribed::{eq19_fixed, error_norm, scaled_velocity};
 use super::switching::{Phase, SwitchClock, Switching};
 use super::{ControllerStatus, JointLimit};
 use crate::error::{Error, Result};
@@ -293,27 +293,13 @@ impl<const N: usize, P: FixedModel<N>, F: FixedItc<N, P>, K: TimeScale>
                 let e = self.kappa.eval(dt);
                 let kd = e.kd;
                 let ratio = e.kdd / e.kd;
-                let kd2 = kd * kd;
-                let inv = 1.0 / kd;
-                let qs: [f64; N] = core::array::from_fn(|i| qd[i] * inv);
+                let qs = scaled_velocity(kd, qd);
                 self.itc.torque(&mut self.model, q, &qs, out);
-                for o in out.iter_mut() {
-                    *o *= kd2;
-                }
                 let mut m = SMatrix::<f64, N, N>::zeros();
                 self.model.mass_matrix_fixed(q, &mut m);
-                for j in 0..N {
-                    let xj = qd[j] * ratio;
-                    for i in 0..N {
-                        out[i] += m[(i, j)] * xj;
-                    }
-                }
                 let mut g = [0.0; N];
                 self.model.gravity_fixed(q, &mut g);
-                let gk = 1.0 - kd2;
-                for i in 0..N {
-                    out[i] += gk * g[i];
-                }
+                eq19_fixed(kd, ratio, qd, m.as_slice(), &g, out);
                 self.status.kappa_dot = kd;
                 self.status.kddot_over_kdot = ratio;
                 self.status.switched = frozen;

@@ -168,31 +168,15 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
         let (Ok(qd), Ok(out)) = (<&[f64; N]>::try_from(qd), <&mut [f64; N]>::try_from(out)) else {
             return;
         };
-        let kd2 = kd * kd;
-        let inv = 1.0 / kd;
-        let qs: [f64; N] = core::array::from_fn(|i| qd[i] * inv);
+        if self.m.len() != N * N {
+            return self.scaled(kd, ratio, q, qd, out);
+        }
+        let qs = scaled_velocity(kd, qd);
         self.itc.torque(&mut self.model, q, &qs, out);
-        for o in out.iter_mut() {
-            *o *= kd2;
-        }
         self.model.mass_matrix(q, &mut self.m);
-        let m = self.m.as_slice();
-        if m.len() == N * N {
-            for j in 0..N {
-                let xj = qd[j] * ratio;
-                for i in 0..N {
-                    out[i] += m[j * N + i] * xj;
-                }
-            }
-        } else {
-            add_mat_vec(out, &self.m, qd, ratio);
-        }
         let mut g = [0.0; N];
         self.model.gravity(q, &mut g);
-        let gk = 1.0 - kd2;
-        for i in 0..N {
-            out[i] += gk * g[i];
-        }
+        eq19_fixed(kd, ratio, qd, self.m.as_slice(), &g, out);
     }
 
     /// Eq. 19 / 26p evaluated in the given branch.
@@ -320,6 +304,43 @@ impl<P: EulerLagrange, F: Itc<P>> Simulated for ItcController<P, F> {
     }
     fn time_invariant_at(&self, _t: f64) -> bool {
         true
+    }
+}
+
+/// The ITC's argument in eq. 19, `q̇/κ̇`, on fixed-size storage.
+#[inline]
+pub(crate) fn scaled_velocity<const N: usize>(kd: f64, qd: &[f64; N]) -> [f64; N] {
+    let inv = 1.0 / kd;
+    core::array::from_fn(|i| qd[i] * inv)
+}
+
+/// The rest of eq. 19 on fixed-size storage, with `out` holding the ITC's `f(q̇/κ̇, q)` on entry:
+/// `out ← κ̇² out + (κ̈/κ̇) M(q) q̇ + (1 − κ̇²) g(q)`; `m` is `M(q)` column-major (`N × N`
+/// values), `ratio` is `κ̈/κ̇`. The one evaluation of these terms for every fixed-size path
+/// ([`PrescribedTime`] for 1–3 degrees of freedom, [`super::fixed::FixedPrescribedTime`]).
+#[inline]
+pub(crate) fn eq19_fixed<const N: usize>(
+    kd: f64,
+    ratio: f64,
+    qd: &[f64; N],
+    m: &[f64],
+    g: &[f64; N],
+    out: &mut [f64; N],
+) {
+    let kd2 = kd * kd;
+    for o in out.iter_mut() {
+        *o *= kd2;
+    }
+    for j in 0..N {
+        let xj = qd[j] * ratio;
+        let col = &m[j * N..(j + 1) * N];
+        for i in 0..N {
+            out[i] += col[i] * xj;
+        }
+    }
+    let gk = 1.0 - kd2;
+    for i in 0..N {
+        out[i] += gk * g[i];
     }
 }
 
