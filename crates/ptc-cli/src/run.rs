@@ -83,16 +83,11 @@ pub fn run(built: &BuiltScenario, opts: &RunOptions) -> Result<StudyResult> {
         return Err(e);
     }
     let mut result = result?;
-    for c in result.summary.cases.iter_mut() {
-        let file = format!("{}.csv", c.name);
-        if written.contains(&file) {
-            c.csv = Some(file);
-        }
-    }
     result.summary.wall_seconds = start.elapsed().as_secs_f64();
-    files::write_json(&out.join("summary.json"), &result.summary)?;
-    manifest.add("summary.json");
     if result.interrupted {
+        set_csv_names(&mut result, &written);
+        files::write_json(&out.join("summary.json"), &result.summary)?;
+        manifest.add("summary.json");
         manifest.save()?;
         eprintln!(
             "interrupted: {} of {} runs finished; kept in {}: {}",
@@ -103,19 +98,50 @@ pub fn run(built: &BuiltScenario, opts: &RunOptions) -> Result<StudyResult> {
         );
         return Ok(result);
     }
-    if sc.output.figure {
-        crate::figures::write_fig2(built, &result, out)?;
+    let sweep = ptc::study::Sweep::new(sc)?;
+    let table = sweep.table_of_study(built, &result)?;
+    crate::sweep_cmd::write_table(&table, out, false, &mut manifest)?;
+    write_study(built, &mut result, &written, out, &mut manifest, opts.quiet)?;
+    manifest.save()?;
+    Ok(result)
+}
+
+/// Sets the `csv` of the summary's cases whose file is among `written`.
+fn set_csv_names(result: &mut StudyResult, written: &[String]) {
+    for c in result.summary.cases.iter_mut() {
+        let file = format!("{}.csv", c.name);
+        if written.contains(&file) {
+            c.csv = Some(file);
+        }
+    }
+}
+
+/// The files of a finished study besides its run table: `summary.json` (naming the case CSVs
+/// in `written`), Fig. 2, the obstacle outputs, and the report on standard output unless
+/// `quiet`. Shared by `ptc run` and by `ptc merge` of a study without `[sweep]`.
+pub fn write_study(
+    built: &BuiltScenario,
+    result: &mut StudyResult,
+    written: &[String],
+    out: &Path,
+    manifest: &mut files::Manifest,
+    quiet: bool,
+) -> Result<()> {
+    set_csv_names(result, written);
+    files::write_json(&out.join("summary.json"), &result.summary)?;
+    manifest.add("summary.json");
+    if built.spec().output.figure {
+        crate::figures::write_fig2(built, result, out)?;
         manifest.add("figure.png");
         manifest.add("figure.svg");
     }
-    if !opts.quiet {
+    if !quiet {
         print_report(built, &result.summary, out)?;
     }
-    for f in crate::obstacle_outputs::write(built, &result, out, opts.quiet)? {
+    for f in crate::obstacle_outputs::write(built, result, out, quiet)? {
         manifest.add(&f);
     }
-    manifest.save()?;
-    Ok(result)
+    Ok(())
 }
 
 /// Locks a mutex, also one a panicking thread left poisoned (its data is a list of names).

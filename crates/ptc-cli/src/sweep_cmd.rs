@@ -57,9 +57,16 @@ pub fn run(
     let table = sweep.run(shard, Some(&tick), Some(cancel));
     bar.finish_and_clear();
     let table = table?;
-    write(&table, out, sc.output.figure, &mut manifest)?;
+    write_table(&table, out, sc.output.figure, &mut manifest)?;
     manifest.save()?;
     let failed = table.rows.iter().filter(|r| r.failure.is_some()).count();
+    if failed > 0 {
+        // the table is complete (failed runs are rows): the exit status stays 0
+        eprintln!(
+            "warning: {failed} of {} runs failed (rows with a failure in {TABLE_CSV})",
+            table.rows.len()
+        );
+    }
     if !quiet {
         sayln!(
             "scenario {}: shard {shard}: {} runs of {} ({} points) in {:.2} s, {failed} failed",
@@ -75,7 +82,12 @@ pub fn run(
 }
 
 /// Writes a table's files into `out` (see [`run`]).
-fn write(table: &RunTable, out: &Path, figure: bool, manifest: &mut files::Manifest) -> Result<()> {
+pub fn write_table(
+    table: &RunTable,
+    out: &Path,
+    figure: bool,
+    manifest: &mut files::Manifest,
+) -> Result<()> {
     let parquet = table.to_parquet()?;
     files::write_atomic(&out.join(TABLE_PARQUET), |w| {
         std::io::Write::write_all(w, &parquet)
@@ -119,13 +131,37 @@ pub fn merge(dirs: &[PathBuf], out: &Path, quiet: bool) -> Result<()> {
         names.push(d.display().to_string());
     }
     let merged = ptc::study::merge(tables, &names)?;
-    let figure = Scenario::from_toml_str(&merged.meta.scenario)
-        .map(|s| s.output.figure)
-        .unwrap_or(true);
+    let sc = Scenario::from_toml_str(&merged.meta.scenario)
+        .context("merge: the shards' scenario does not read with this ptc")?;
     let _lock = files::lock_dir(out)?;
     let mut manifest = files::Manifest::take_over(out)?;
-    write(&merged, out, figure, &mut manifest)?;
+    write_table(&merged, out, sc.output.figure, &mut manifest)?;
+    if sc.sweep.is_none() {
+        // a study without [sweep]: also its summary, case CSVs and figures, as `ptc run` writes
+        // them; the runs they draw are simulated again (deterministic, so the same runs)
+        let built = sc
+            .build()
+            .context("merge: the shards' scenario does not build with this ptc")?;
+        let mut result = ptc::study::from_table(&built, &merged)?;
+        let mut written = Vec::new();
+        if sc.output.csv {
+            for c in result.written() {
+                let file = format!("{}.csv", c.case.name());
+                files::write_trajectory(&out.join(&file), &c.solution.trajectory)?;
+                manifest.add(&file);
+                written.push(file);
+            }
+        }
+        crate::run::write_study(&built, &mut result, &written, out, &mut manifest, quiet)?;
+    }
     manifest.save()?;
+    let failed = merged.rows.iter().filter(|r| r.failure.is_some()).count();
+    if failed > 0 {
+        eprintln!(
+            "warning: {failed} of {} runs failed (rows with a failure in {TABLE_CSV})",
+            merged.rows.len()
+        );
+    }
     if !quiet {
         sayln!(
             "merged {} shards: {} runs; outputs in {}",

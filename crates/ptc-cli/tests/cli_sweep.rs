@@ -162,27 +162,45 @@ fn a_plain_scenario_shards_too_and_bad_shards_are_refused() {
         .arg(dir.join("m"))
         .output()
         .unwrap());
+    // the unsharded run: the merge writes every one of its files, the same bytes (summary.json:
+    // the same apart from the wall-clock times)
     ok(ptc()
-        .args([
-            "run",
-            "paper-fig2",
-            "--runs",
-            "2",
-            "--quiet",
-            "--shard",
-            "0/1",
-            "--out",
-        ])
+        .args(["run", "paper-fig2", "--runs", "2", "--quiet", "--out"])
         .arg(dir.join("w"))
         .output()
         .unwrap());
-    for f in ["runs.parquet", "runs.csv", "points.json"] {
+    let (w, m) = (dir.join("w"), dir.join("m"));
+    assert_eq!(files(&m), files(&w));
+    for f in [
+        "runs.parquet",
+        "runs.csv",
+        "points.json",
+        "figure.png",
+        "figure.svg",
+        "ptc-nominal.csv",
+        "itc-disturbed.csv",
+    ] {
+        assert!(files(&w).contains(&f.to_string()), "{f} missing");
+    }
+    for f in files(&w) {
+        if f == "summary.json" {
+            continue;
+        }
         assert!(
-            std::fs::read(dir.join("w").join(f)).unwrap()
-                == std::fs::read(dir.join("m").join(f)).unwrap(),
+            std::fs::read(w.join(&f)).unwrap() == std::fs::read(m.join(&f)).unwrap(),
             "{f} differs"
         );
     }
+    let summary = |d: &Path| {
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(d.join("summary.json")).unwrap()).unwrap();
+        strip_wall_seconds(&mut v);
+        v
+    };
+    let (sw, sm) = (summary(&w), summary(&m));
+    assert_eq!(sw, sm);
+    assert_eq!(sw["monte_carlo"]["runs"], 2);
+    assert!(sw["cases"].as_array().unwrap().len() == 4, "{sw}");
     for bad in ["2/2", "1/0", "x"] {
         let out = ptc()
             .args(["run", "paper-fig2", "--quiet", "--shard", bad, "--out"])
@@ -193,4 +211,16 @@ fn a_plain_scenario_shards_too_and_bad_shards_are_refused() {
         assert!(String::from_utf8_lossy(&out.stderr).contains("shard"));
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Removes every `wall_seconds` field (the one thing two runs of a study do not share).
+fn strip_wall_seconds(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Object(m) => {
+            m.remove("wall_seconds");
+            m.values_mut().for_each(strip_wall_seconds);
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(strip_wall_seconds),
+        _ => {}
+    }
 }

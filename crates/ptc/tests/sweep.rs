@@ -258,3 +258,60 @@ fn a_plain_study_is_one_point_and_parquet_reads_back() {
         .to_string()
         .contains("k/N"));
 }
+
+#[test]
+fn a_merged_plain_study_gives_the_study_s_table_summary_and_drawn_runs() {
+    let sc = swept("");
+    let built = sc.build().unwrap();
+    let study = ptc::study::run(&built, &ptc::study::StudyOptions::default()).unwrap();
+    let s = Sweep::new(&sc).unwrap();
+    let table = s.table_of_study(&built, &study).unwrap();
+    // the study's own table is the sweep's, and the shards' merged
+    assert_eq!(table, s.run(Shard::WHOLE, None, None).unwrap());
+    let parts: Vec<RunTable> = (0..3)
+        .map(|k| s.run(Shard::new(k, 3).unwrap(), None, None).unwrap())
+        .collect();
+    let merged = merge(parts.clone(), &["a".into(), "b".into(), "c".into()]).unwrap();
+    assert_eq!(merged, table);
+    let again = ptc::study::from_table(&built, &merged).unwrap();
+    // the drawn runs are simulated again, bit for bit
+    let drawn: Vec<_> = study
+        .cases
+        .iter()
+        .filter(|c| {
+            c.case
+                .index
+                .is_none_or(|i| i < sc.monte_carlo.figure_runs.max(1))
+        })
+        .collect();
+    assert_eq!(again.cases.len(), drawn.len());
+    for (a, b) in again.cases.iter().zip(&drawn) {
+        assert_eq!(a.case, b.case);
+        assert_eq!(a.solution.trajectory, b.solution.trajectory);
+    }
+    let mut want = study.summary.clone();
+    let mut got = again.summary.clone();
+    for s in [&mut want, &mut got] {
+        s.wall_seconds = 0.0;
+        s.cases.iter_mut().for_each(|c| c.wall_seconds = 0.0);
+        if let Some(mc) = s.monte_carlo.as_mut() {
+            mc.wall_seconds = 0.0;
+        }
+    }
+    assert_eq!(
+        serde_json::to_string(&got).unwrap(),
+        serde_json::to_string(&want).unwrap()
+    );
+    assert!(want.monte_carlo.as_ref().unwrap().ptc.is_some());
+    // a shard's table, or another scenario's, is refused
+    let e = ptc::study::from_table(&built, &parts[0])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("shard"), "{e}");
+    let mut other = swept("");
+    other.monte_carlo.runs = 2;
+    let e = ptc::study::from_table(&other.build().unwrap(), &merged)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not of this scenario"), "{e}");
+}

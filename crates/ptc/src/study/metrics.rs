@@ -1,7 +1,7 @@
 //! The metrics of a study: the error to the goal at the switching time, at `t0 + τ` and at the
 //! end, peak torques, Monte Carlo percentiles, and the summary that collects them.
 
-use super::CaseRun;
+use super::{CaseRun, RunTable};
 use crate::scenario::{BuiltScenario, ControllerKind};
 use crate::sim::{Status, Trajectory};
 use serde::{Serialize, Serializer};
@@ -193,6 +193,14 @@ pub struct Summary {
     pub wall_seconds: f64,
 }
 
+/// One Monte Carlo run as the summary counts it.
+struct McRun {
+    controller: ControllerKind,
+    index: usize,
+    error_at_tau: Option<f64>,
+    failed: bool,
+}
+
 impl Summary {
     /// The metrics of `cases` (as [`super::run`] returns them).
     #[must_use]
@@ -245,28 +253,66 @@ impl Summary {
                 }
             })
             .collect();
-        let runs = cases
+        let mc: Vec<McRun> = cases
             .iter()
-            .filter_map(|c| c.case.index)
-            .max()
-            .map_or(0, |i| i + 1);
+            .filter_map(|c| {
+                Some(McRun {
+                    controller: c.case.controller,
+                    index: c.case.index?,
+                    error_at_tau: error_at(&c.solution.trajectory, goal, t_tau),
+                    failed: c.solution.status != Status::Completed,
+                })
+            })
+            .collect();
+        Self::assemble(built, t_switch, summaries, &mc, wall_seconds)
+    }
+
+    /// The summary of a study from its run table (a merge of shard tables): the written cases'
+    /// metrics from `drawn` (the study's runs that its files draw, simulated again: see
+    /// [`super::from_table`]) and the Monte Carlo percentiles from the table's rows, which are the
+    /// same numbers [`Summary::new`] takes from the runs.
+    #[must_use]
+    pub fn from_table(
+        built: &BuiltScenario,
+        drawn: &[CaseRun],
+        table: &RunTable,
+        wall_seconds: f64,
+    ) -> Self {
+        let mut s = Self::new(built, drawn, wall_seconds);
+        let mc: Vec<McRun> = table
+            .rows
+            .iter()
+            .filter_map(|r| {
+                Some(McRun {
+                    controller: r.case.controller,
+                    index: r.case.index?,
+                    error_at_tau: r.error_at_tau,
+                    failed: r.failure.is_some(),
+                })
+            })
+            .collect();
+        let cases = std::mem::take(&mut s.cases);
+        Self::assemble(built, s.t_switch, cases, &mc, wall_seconds)
+    }
+
+    /// The summary from the written cases' metrics and the Monte Carlo runs.
+    fn assemble(
+        built: &BuiltScenario,
+        t_switch: Option<f64>,
+        summaries: Vec<CaseSummary>,
+        mc: &[McRun],
+        wall_seconds: f64,
+    ) -> Self {
+        let sc = built.spec();
+        let runs = mc.iter().map(|r| r.index).max().map_or(0, |i| i + 1);
         let monte_carlo = (runs > 0).then(|| {
             let stat = |ctrl: ControllerKind| -> Option<Percentiles> {
-                let v: Vec<&CaseRun> = cases
-                    .iter()
-                    .filter(|c| c.case.controller == ctrl && c.case.index.is_some())
-                    .collect();
+                let v: Vec<&McRun> = mc.iter().filter(|r| r.controller == ctrl).collect();
                 if v.is_empty() {
                     return None;
                 }
-                let errs: Vec<f64> = v
-                    .iter()
-                    .filter_map(|c| error_at(&c.solution.trajectory, goal, t_tau))
-                    .collect();
-                let failed = v
-                    .iter()
-                    .filter(|c| c.solution.status != Status::Completed)
-                    .count();
+                let errs: Vec<f64> = v.iter().filter_map(|r| r.error_at_tau).collect();
+                let failed = v.iter().filter(|r| r.failed).count();
                 Some(percentiles(errs, failed))
             };
             MonteCarloSummary {

@@ -299,3 +299,43 @@ pub fn run(built: &BuiltScenario, opts: &StudyOptions) -> Result<StudyResult> {
         interrupted,
     })
 }
+
+/// The study result of a whole-study run table of a scenario without `[sweep]` (for instance
+/// [`merge`]d from shards), for the files a study writes: the runs those files draw (the
+/// nominal cases and disturbed runs `0..figure_runs`, as [`run`] records them in full) are
+/// simulated again, in parallel — every run is deterministic, so they are the runs of the
+/// shards, bit for bit — and the summary's Monte Carlo percentiles come from the table's rows
+/// ([`Summary::from_table`]). [`StudyResult::cases`] holds the runs simulated again only.
+///
+/// Refuses a table of another scenario than `built`'s, a shard's table and a sweep's.
+pub fn from_table(built: &BuiltScenario, table: &RunTable) -> Result<StudyResult> {
+    let start = Instant::now();
+    let sweep = Sweep::new(built.spec())?;
+    if table.meta.shard != Shard::WHOLE {
+        return Err(crate::error::Error::Data(format!(
+            "the table is of shard {} only: merge the shards first",
+            table.meta.shard
+        )));
+    }
+    if sweep.points().len() != 1 || sweep.hash() != table.meta.scenario_hash {
+        return Err(crate::error::Error::Data(format!(
+            "the table (scenario hash {}) is not of this scenario without [sweep] (hash {})",
+            table.meta.scenario_hash,
+            sweep.hash()
+        )));
+    }
+    let drawn: Vec<Case> = cases(built)
+        .into_iter()
+        .filter(|c| shard::full_output(built, c))
+        .collect();
+    let cases: Vec<CaseRun> = drawn
+        .par_iter()
+        .map(|c| run_case(built, c, true))
+        .collect::<Result<_>>()?;
+    let summary = Summary::from_table(built, &cases, table, start.elapsed().as_secs_f64());
+    Ok(StudyResult {
+        cases,
+        summary,
+        interrupted: false,
+    })
+}

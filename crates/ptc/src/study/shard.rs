@@ -18,7 +18,7 @@
 //! it.
 
 use super::table::{scenario_hash, RunRow, RunTable, Shard, TableMeta, VERSION};
-use super::{cases_of, error_at, run_case_cancellable, Case};
+use super::{cases_of, error_at, run_case_cancellable, Case, CaseRun, StudyResult};
 use crate::error::{Error, Result};
 use crate::scenario::{BuiltScenario, ControllerKind, Scenario, SweepPoint};
 use crate::sim::{CancelFlag, Failure, Status};
@@ -237,7 +237,10 @@ impl Sweep {
         }
     }
 
-    /// The row of one run; `None` if the run was cancelled before it finished.
+    /// The row of one run; `None` if the run was cancelled before it finished. The run records
+    /// its whole output grid when the study would (the nominal cases and disturbed runs
+    /// `0..figure_runs`: see [`super::StudyOptions::full_output_runs`]), so that its row is
+    /// the row of the same case in [`Sweep::table_of_study`].
     fn row(
         &self,
         run_id: usize,
@@ -245,6 +248,22 @@ impl Sweep {
         case: &Case,
         cancel: Option<&CancelFlag>,
     ) -> Option<RunRow> {
+        let run = run_case_cancellable(built, case, full_output(built, case), cancel);
+        if matches!(&run, Ok(r) if matches!(r.solution.status, Status::Failed(Failure::Cancelled { .. })))
+        {
+            return None;
+        }
+        Some(self.row_of(run_id, built, case, run.as_ref()))
+    }
+
+    /// The row of run `run_id` from its result.
+    fn row_of(
+        &self,
+        run_id: usize,
+        built: &BuiltScenario,
+        case: &Case,
+        run: std::result::Result<&CaseRun, &Error>,
+    ) -> RunRow {
         let (point, _) = self.units[run_id];
         let parameters = self.points[point]
             .values
@@ -265,16 +284,8 @@ impl Sweep {
             rejected_steps: 0,
             failure: None,
         };
-        match run_case_cancellable(built, case, false, cancel) {
+        match run {
             Err(e) => row.failure = Some(e.to_string()),
-            Ok(run)
-                if matches!(
-                    run.solution.status,
-                    Status::Failed(Failure::Cancelled { .. })
-                ) =>
-            {
-                return None
-            }
             Ok(run) => {
                 let s = &run.solution;
                 let tr = &s.trajectory;
@@ -301,8 +312,57 @@ impl Sweep {
                 row.failure = run.failure();
             }
         }
-        Some(row)
+        row
     }
+
+    /// The run table of a finished study of a scenario without `[sweep]` (one point), as
+    /// [`Sweep::run`] of the whole study gives it: one row per case, from the study's own runs.
+    /// Refuses a sweep of several points, an interrupted study and a study of another scenario
+    /// (different cases).
+    pub fn table_of_study(&self, built: &BuiltScenario, study: &StudyResult) -> Result<RunTable> {
+        if self.points.len() != 1 {
+            return Err(Error::Data(format!(
+                "a study's table is of a scenario without [sweep]; this one has {} points",
+                self.points.len()
+            )));
+        }
+        if study.interrupted {
+            return Err(Error::Data(
+                "an interrupted study has no run table (not every run finished)".into(),
+            ));
+        }
+        let same = study.cases.len() == self.units.len()
+            && study
+                .cases
+                .iter()
+                .zip(&self.units)
+                .all(|(c, (_, u))| c.case == *u);
+        if !same {
+            return Err(Error::Data(format!(
+                "the study's {} runs are not the scenario's {} cases",
+                study.cases.len(),
+                self.units.len()
+            )));
+        }
+        let rows = study
+            .cases
+            .iter()
+            .enumerate()
+            .map(|(id, c)| self.row_of(id, built, &c.case, Ok(c)))
+            .collect();
+        Ok(RunTable {
+            meta: self.meta(Shard::WHOLE),
+            parameters: self.columns.clone(),
+            rows,
+        })
+    }
+}
+
+/// Whether a study records the whole output grid of `case` (see
+/// [`super::StudyOptions::full_output_runs`]).
+pub(crate) fn full_output(built: &BuiltScenario, case: &Case) -> bool {
+    let keep = built.spec().monte_carlo.figure_runs.max(1);
+    case.index.is_none_or(|i| i < keep)
 }
 
 /// Merges the tables of shards `0..N` of one study into the table of the whole study (shard
