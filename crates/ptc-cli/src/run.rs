@@ -100,8 +100,15 @@ pub fn run(built: &BuiltScenario, opts: &RunOptions) -> Result<StudyResult> {
     }
     let sweep = ptc::study::Sweep::new(sc)?;
     let table = sweep.table_of_study(built, &result)?;
-    crate::sweep_cmd::write_table(&table, out, false, &mut manifest)?;
-    write_study(built, &mut result, &written, out, &mut manifest, opts.quiet)?;
+    write_study(
+        built,
+        &mut result,
+        &table,
+        &written,
+        out,
+        &mut manifest,
+        opts.quiet,
+    )?;
     manifest.save()?;
     Ok(result)
 }
@@ -116,12 +123,14 @@ fn set_csv_names(result: &mut StudyResult, written: &[String]) {
     }
 }
 
-/// The files of a finished study besides its run table: `summary.json` (naming the case CSVs
-/// in `written`), Fig. 2, the obstacle outputs, and the report on standard output unless
-/// `quiet`. Shared by `ptc run` and by `ptc merge` of a study without `[sweep]`.
+/// The files of a finished study besides its case CSVs: `summary.json` (naming the case CSVs
+/// in `written`), its run table (`runs.parquet`, `runs.csv`, `points.json`), Fig. 2, the
+/// obstacle outputs, and the report on standard output unless `quiet`. Shared by `ptc run` and
+/// by `ptc merge` of a study without `[sweep]`.
 pub fn write_study(
     built: &BuiltScenario,
     result: &mut StudyResult,
+    table: &ptc::study::RunTable,
     written: &[String],
     out: &Path,
     manifest: &mut files::Manifest,
@@ -130,6 +139,7 @@ pub fn write_study(
     set_csv_names(result, written);
     files::write_json(&out.join("summary.json"), &result.summary)?;
     manifest.add("summary.json");
+    crate::sweep_cmd::write_table(table, out, false, manifest)?;
     if built.spec().output.figure {
         crate::figures::write_fig2(built, result, out)?;
         manifest.add("figure.png");

@@ -104,6 +104,11 @@ pub fn write_table(
             ptc_plot::render(&fig, &out.join("sweep.png"), &out.join("sweep.svg"))?;
             manifest.add("sweep.png");
             manifest.add("sweep.svg");
+            if let Some(fig) = ptc_plot::figures::heatmap(table) {
+                ptc_plot::render(&fig, &out.join("heatmap.png"), &out.join("heatmap.svg"))?;
+                manifest.add("heatmap.png");
+                manifest.add("heatmap.svg");
+            }
         }
     }
     Ok(())
@@ -135,8 +140,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path, quiet: bool) -> Result<()> {
         .context("merge: the shards' scenario does not read with this ptc")?;
     let _lock = files::lock_dir(out)?;
     let mut manifest = files::Manifest::take_over(out)?;
-    write_table(&merged, out, sc.output.figure, &mut manifest)?;
-    if sc.sweep.is_none() {
+    if sc.sweep.is_some() {
+        write_table(&merged, out, sc.output.figure, &mut manifest)?;
+    } else {
         // a study without [sweep]: also its summary, case CSVs and figures, as `ptc run` writes
         // them; the runs they draw are simulated again (deterministic, so the same runs)
         let built = sc
@@ -152,7 +158,15 @@ pub fn merge(dirs: &[PathBuf], out: &Path, quiet: bool) -> Result<()> {
                 written.push(file);
             }
         }
-        crate::run::write_study(&built, &mut result, &written, out, &mut manifest, quiet)?;
+        crate::run::write_study(
+            &built,
+            &mut result,
+            &merged,
+            &written,
+            out,
+            &mut manifest,
+            quiet,
+        )?;
     }
     manifest.save()?;
     let failed = merged.rows.iter().filter(|r| r.failure.is_some()).count();

@@ -59,9 +59,12 @@ fn merged_shards_equal_the_unsharded_run_file_by_file() {
         .arg(&whole)
         .output()
         .unwrap());
+    // τ × ε over a full grid: the heat map too
     assert_eq!(
         files(&whole),
         [
+            "heatmap.png",
+            "heatmap.svg",
             "points.json",
             "runs.csv",
             "runs.parquet",

@@ -145,7 +145,19 @@ fn compare_csv(a: &str, b: &str, file: &str, errs: &mut Vec<String>) {
             return;
         }
         for (j, (p, q)) in fx.iter().zip(&fy).enumerate() {
-            let (p, q): (f64, f64) = (p.parse().unwrap(), q.parse().unwrap());
+            // text fields (the run table's case names and status, an empty value) match exactly
+            let (Ok(p), Ok(q)) = (p.parse::<f64>(), q.parse::<f64>()) else {
+                if p != q {
+                    bad += 1;
+                    if !worst.0.is_nan() && worst.0 < f64::INFINITY {
+                        worst = (
+                            f64::INFINITY,
+                            format!("{file}:{} field {}: {p:?}, golden {q:?}", k + 1, j + 1),
+                        );
+                    }
+                }
+                continue;
+            };
             if !close(p, q) {
                 bad += 1;
                 let d = (p - q).abs() / q.abs().max(1.0);

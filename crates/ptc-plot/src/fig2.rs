@@ -140,6 +140,7 @@ pub fn fig2(cases: &[Fig2Case], tau: f64, t_switch: Option<f64>) -> Figure {
                 vlines: markers.clone(),
                 hlines: Vec::new(),
                 circles: Vec::new(),
+                rects: Vec::new(),
                 x_range,
                 y_range: Some(y_range),
                 equal_aspect: false,

@@ -153,6 +153,22 @@ pub struct CircleShape {
     pub style: ShapeStyle,
 }
 
+/// A filled axis-aligned rectangle in data coordinates, `[x0, x1] × [y0, y1]` (e.g. a cell of a
+/// heat map). Rectangles with a non-finite corner are skipped.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RectShape {
+    /// Left edge.
+    pub x0: f64,
+    /// Right edge.
+    pub x1: f64,
+    /// Bottom edge.
+    pub y0: f64,
+    /// Top edge.
+    pub y1: f64,
+    /// Fill colour (opaque).
+    pub color: Color,
+}
+
 /// What the horizontal axis of a panel is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum PanelKind {
@@ -182,6 +198,8 @@ pub struct Panel {
     pub hlines: Vec<Marker>,
     /// Circles, drawn below the series.
     pub circles: Vec<CircleShape>,
+    /// Filled rectangles, drawn first (below everything else).
+    pub rects: Vec<RectShape>,
     /// Fixed horizontal range; `None`: all finite data, markers and circles.
     pub x_range: Option<(f64, f64)>,
     /// Fixed vertical range; `None`: all finite data (5 % margin),

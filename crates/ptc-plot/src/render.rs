@@ -272,11 +272,15 @@ fn auto_ranges(p: &Panel) -> ((f64, f64), (f64, f64)) {
             .collect::<Vec<_>>()
     };
     let pairs: Vec<(f64, f64)> = p.series.iter().flat_map(finite_pairs).collect();
+    let rects = p.rects.iter().filter(|r| rect_is_finite(r));
+    let rects_x = rects.clone().flat_map(|r| [r.x0, r.x1]);
+    let rects_y = rects.flat_map(|r| [r.y0, r.y1]);
     let xs = geom::finite_range(
         pairs
             .iter()
             .map(|q| q.0)
             .chain(circles_x)
+            .chain(rects_x)
             .chain(p.vlines.iter().map(|m| m.at)),
     );
     let ys = geom::finite_range(
@@ -284,6 +288,7 @@ fn auto_ranges(p: &Panel) -> ((f64, f64), (f64, f64)) {
             .iter()
             .map(|q| q.1)
             .chain(circles_y)
+            .chain(rects_y)
             .chain(p.hlines.iter().map(|m| m.at)),
     );
     let x = match p.kind {
@@ -292,6 +297,10 @@ fn auto_ranges(p: &Panel) -> ((f64, f64), (f64, f64)) {
         super::PanelKind::Xy => geom::pad(xs, 0.05),
     };
     (x, geom::pad(ys, 0.05))
+}
+
+fn rect_is_finite(r: &super::RectShape) -> bool {
+    [r.x0, r.x1, r.y0, r.y1].iter().all(|v| v.is_finite())
 }
 
 fn valid_range(r: Option<(f64, f64)>) -> Option<(f64, f64)> {
@@ -416,6 +425,15 @@ where
         y0: yr.0,
         y1: yr.1,
     };
+    for r in p.rects.iter().filter(|r| rect_is_finite(r)) {
+        let (x0, x1) = (r.x0.min(r.x1).max(xr.0), r.x0.max(r.x1).min(xr.1));
+        let (y0, y1) = (r.y0.min(r.y1).max(yr.0), r.y0.max(r.y1).min(yr.1));
+        if x0 < x1 && y0 < y1 {
+            chart
+                .plotting_area()
+                .draw(&Rectangle::new([(x0, y0), (x1, y1)], rgb(r.color).filled()))?;
+        }
+    }
     for c in &p.circles {
         draw_circle(&mut chart, c, &rect, s)?;
     }

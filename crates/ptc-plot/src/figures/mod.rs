@@ -8,4 +8,4 @@ pub use assess::assess;
 pub use obstacles::obstacles;
 pub use study::study_fig2;
 mod sweep;
-pub use sweep::sweep;
+pub use sweep::{heatmap, sweep};
