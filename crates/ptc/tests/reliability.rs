@@ -583,3 +583,19 @@ fn a_cancelled_run_stops_in_progress() {
     let last = sol.trajectory.t.last().copied().unwrap();
     assert!(last > 0.0 && last < opts.t_end, "{last}");
 }
+
+#[test]
+fn a_disturbance_table_of_one_row_is_held_at_every_time() {
+    let t = PiecewiseLinear::from_csv("t,d1,d2\n1.0,2.0,3.0\n", 2).unwrap();
+    let mut out = [0.0; 2];
+    // a NaN time read past the single row before
+    for x in [f64::NAN, 0.0, 1.0, 2.0] {
+        t.eval(x, &mut out);
+        assert_eq!(out, [2.0, 3.0], "t = {x}");
+        assert!(t.rate(x, &mut out));
+        assert_eq!(out, [0.0, 0.0], "t = {x}");
+    }
+    assert_eq!(t.next_kink(f64::NAN), None);
+    assert_eq!(t.next_kink(0.0), Some(1.0));
+    assert_eq!(t.next_kink(1.0), None);
+}

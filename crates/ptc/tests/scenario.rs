@@ -384,3 +384,24 @@ fn the_error_at_switch_is_taken_at_each_case_s_own_latched_switch() {
         ptc::study::error_at(&run.solution.trajectory, &sc.itc.goal, scheduled).unwrap();
     assert!((e - at_scheduled).abs() > 1e-6, "{e} {at_scheduled}");
 }
+
+#[test]
+fn huge_monte_carlo_counts_are_errors_without_overflow() {
+    // the count of full-output runs is taken before `monte_carlo.runs` meets MAX_RUNS: it
+    // overflowed (a panic with overflow checks) for counts near 2⁶³
+    let mut sc = builtin("paper-fig2");
+    sc.monte_carlo.runs = i64::MAX as usize;
+    sc.monte_carlo.figure_runs = i64::MAX as usize;
+    let (_, f) = build_err(&sc);
+    assert!(
+        f == "monte_carlo.figure_runs" || f == "monte_carlo.runs",
+        "{f}"
+    );
+    sc.monte_carlo.runs = usize::MAX;
+    sc.monte_carlo.figure_runs = usize::MAX;
+    let (_, f) = build_err(&sc);
+    assert!(
+        f == "monte_carlo.figure_runs" || f == "monte_carlo.runs",
+        "{f}"
+    );
+}

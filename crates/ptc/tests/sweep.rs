@@ -315,3 +315,132 @@ fn a_merged_plain_study_gives_the_study_s_table_summary_and_drawn_runs() {
         .to_string();
     assert!(e.contains("not of this scenario"), "{e}");
 }
+
+#[test]
+fn huge_ranges_samples_and_run_counts_are_errors_not_allocations() {
+    // a range or random draw of 10¹⁸ values overflowed the capacity of its list (a panic)
+    let e = err(
+        "[sweep]\n[[sweep.parameter]]\npath = \"ptc.tau\"\nrange = { start = 1.0, stop = 2.0, num = 1000000000000000000 }\n",
+    );
+    assert!(
+        e.contains("sweep.ptc.tau") && e.contains("range.num"),
+        "{e}"
+    );
+    let e = err(
+        "[sweep]\n[[sweep.parameter]]\npath = \"ptc.tau\"\nrandom = { distribution = \"uniform\", low = 1.0, high = 2.0, samples = 2000000000000000000 }\n",
+    );
+    assert!(
+        e.contains("sweep.ptc.tau") && e.contains("random.samples"),
+        "{e}"
+    );
+    // 10¹² disturbed runs were listed (2·10¹² cases) before their number was refused
+    let text = ptc::scenario::builtin_text("paper-fig2").unwrap();
+    let sc = Scenario::from_toml_str(&text.replace("runs = 20", "runs = 1000000000000")).unwrap();
+    let e = Sweep::new(&sc).unwrap_err().to_string();
+    assert!(e.contains("sweep") && e.contains("runs"), "{e}");
+}
+
+/// An empty table of the plain paper-fig2 study (one point, no parameter columns).
+fn empty_table() -> RunTable {
+    RunTable {
+        meta: ptc::study::table::TableMeta {
+            scenario: String::new(),
+            scenario_hash: String::new(),
+            version: ptc::study::table::VERSION.to_string(),
+            shard: Shard::WHOLE,
+            total_runs: 0,
+        },
+        parameters: Vec::new(),
+        rows: Vec::new(),
+    }
+}
+
+#[test]
+fn a_run_table_with_the_case_column_before_the_point_column_is_an_error() {
+    let b = empty_table().to_record_batch().unwrap();
+    let names: Vec<String> = b
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect();
+    let point = names.iter().position(|n| n == "point").unwrap();
+    // `point` moved to the end: the parameter columns `names[point + 1..case]` were sliced
+    // with an end before their start (a panic)
+    let order: Vec<usize> = (0..names.len())
+        .filter(|&i| i != point)
+        .chain([point])
+        .collect();
+    let moved = b.project(&order).unwrap();
+    let e = RunTable::from_record_batches(&moved.schema(), &[moved])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`case`") && e.contains("`point`"), "{e}");
+}
+
+#[test]
+fn a_run_table_whose_rows_do_not_fit_its_columns_is_an_error() {
+    let sc = swept(TAU_EPS);
+    let s = Sweep::new(&sc).unwrap();
+    // a table of the sweep with other parameter columns than the scenario's (one, not its
+    // two): merged, it had the scenario's two columns and rows of one value, and writing it
+    // indexed past the rows' values (a panic)
+    let rows: Vec<ptc::study::RunRow> = (0..s.len())
+        .map(|run_id| ptc::study::RunRow {
+            run_id,
+            point: 0,
+            parameters: vec![1.0],
+            case: ptc::study::Case {
+                controller: ptc::scenario::ControllerKind::Itc,
+                disturbed: false,
+                index: None,
+                seed: None,
+            },
+            error_at_switch: None,
+            error_at_tau: None,
+            error_at_end: None,
+            t_switch: None,
+            peak_torque: 0.0,
+            steps: 0,
+            rejected_steps: 0,
+            failure: None,
+        })
+        .collect();
+    let t = RunTable {
+        meta: ptc::study::table::TableMeta {
+            scenario: sc.to_toml().unwrap(),
+            scenario_hash: s.hash(),
+            version: ptc::study::table::VERSION.to_string(),
+            shard: Shard::WHOLE,
+            total_runs: s.len(),
+        },
+        parameters: vec!["x".into()],
+        rows,
+    };
+    let e = merge(vec![t.clone()], &["dir".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("parameter columns") && e.contains("ptc.tau"),
+        "{e}"
+    );
+    // and a table written with more columns than its rows have values
+    let mut wide = t;
+    wide.parameters.push("y".into());
+    let e = wide.to_parquet().unwrap_err().to_string();
+    assert!(e.contains("parameter"), "{e}");
+}
+
+#[test]
+fn a_shard_table_claiming_a_huge_shard_count_is_refused_at_once() {
+    // `0/2⁴⁰` alone: every missing shard (2⁴⁰ − 1 of them) was listed in the message
+    let mut t = empty_table();
+    t.meta.shard = Shard::new(0, 1 << 40).unwrap();
+    let e = merge(vec![t], &["dir".into()]).unwrap_err().to_string();
+    assert!(
+        e.contains("1099511627775 of 1099511627776 shards missing")
+            && e.contains("k = 1, 2, 3")
+            && e.contains("..."),
+        "{e}"
+    );
+}

@@ -552,6 +552,7 @@ fn build_plant(spec: &PlantSpec, base: &Path) -> Result<AnyPlant> {
             }
             if let Some(g) = gravity {
                 crate::error::check_all_finite("gravity", g)?;
+                // in bounds: `gravity` is a `[f64; 3]`
                 model.set_gravity(Vector3::new(g[0], g[1], g[2]));
             }
             AnyPlant::Robot(Box::new(Robot::new(model)))
@@ -617,6 +618,7 @@ fn build_itc(sc: &Scenario, model: &AnyPlant) -> Result<ScenarioItc> {
                     format!("a joint number in 1..={n}"),
                 ));
             }
+            // no underflow: `l.joint >= 1` (checked just above)
             v.push(JointLimit {
                 joint: l.joint - 1,
                 q_min: l.q_min,
@@ -735,6 +737,7 @@ fn build_avoidance(sc: &Scenario, model: &AnyPlant) -> Result<Option<ObstacleAvo
     // the term calls a segment's ends `a` and `b`; the file, `from` and `to`
     let names: Vec<(String, String)> = (0..s.link_segments.len())
         .flat_map(|j| {
+            // in bounds: `j < link_segments.len()` (the range)
             let end = if s.link_segments[j].to.is_some() {
                 "to"
             } else {
@@ -932,6 +935,7 @@ fn check_cases(spec: &Scenario) -> Result<()> {
         ));
     }
     for (k, a) in c.controllers.iter().enumerate() {
+        // in bounds: `k < controllers.len()` by the enumerate
         if c.controllers[..k].contains(a) {
             return Err(Error::param(
                 "cases.controllers",
@@ -1033,7 +1037,12 @@ fn check_memory(spec: &Scenario, options: &SimOptions, n: usize) -> Result<()> {
     } else {
         1
     };
-    let runs = c.controllers.len() * (usize::from(c.nominal) + disturbed_full);
+    // saturating: `monte_carlo.runs` and `figure_runs` are not yet checked against
+    // `MAX_RUNS` here; a saturated count is far above the limit anyway
+    let runs = c
+        .controllers
+        .len()
+        .saturating_mul(usize::from(c.nominal).saturating_add(disturbed_full));
     let points = (options.t_end - options.t0) / options.output_dt + 1.0;
     let values = runs as f64 * points * (1 + 4 * n) as f64;
     if values > MAX_STUDY_OUTPUT_VALUES {

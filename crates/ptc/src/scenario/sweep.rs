@@ -273,8 +273,14 @@ impl SweepParameter {
         } else if let Some(r) = &self.range {
             check_finite(path, "range.start", r.start)?;
             check_finite(path, "range.stop", r.stop)?;
-            if r.num == 0 {
-                return Err(Error::param(field(path), "range.num = 0", "at least 1"));
+            if r.num == 0 || r.num > MAX_SWEEP_POINTS {
+                return Err(Error::param(
+                    field(path),
+                    format!("range.num = {}", r.num),
+                    format!(
+                        "at least 1 and at most {MAX_SWEEP_POINTS} (the most points of a sweep)"
+                    ),
+                ));
             }
             // both finite (checked above)
             if r.scale == Scale::Log && r.start * r.stop <= 0.0 {
@@ -284,6 +290,7 @@ impl SweepParameter {
                     "`start` and `stop` of one sign and not 0 for a log range",
                 ));
             }
+            // no underflow: `r.num - 1` only for `r.num > 1`
             (0..r.num)
                 .map(|i| {
                     let w = if r.num == 1 {
@@ -315,6 +322,7 @@ impl SweepParameter {
         if v.is_empty() {
             return Err(Error::param(field(path), "no values", "at least one value"));
         }
+        // in bounds: `v` is not empty (checked just above)
         let width = v[0].numbers().len();
         let same = v.iter().all(|x| {
             matches!(
@@ -338,15 +346,16 @@ impl SweepParameter {
 }
 
 fn random_values(path: &str, r: &RandomSpec, index: usize, seed: u64) -> Result<Vec<SweepValue>> {
-    if r.samples == 0 {
+    if r.samples == 0 || r.samples > MAX_SWEEP_POINTS {
         return Err(Error::param(
             field(path),
-            "random.samples = 0",
-            "at least 1",
+            format!("random.samples = {}", r.samples),
+            format!("at least 1 and at most {MAX_SWEEP_POINTS} (the most points of a sweep)"),
         ));
     }
     let seed = r
         .seed
+        // no overflow: `index` is a parameter's position, far below 2⁶³
         .unwrap_or_else(|| run_seed(seed, PARAMETER_SEED_OFFSET + index as u64));
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let need = |name: &str, x: Option<f64>| -> Result<f64> {
@@ -412,6 +421,7 @@ fn parse_path(path: &str) -> Result<Vec<(String, Vec<usize>)>> {
     }
     path.split('.')
         .map(|part| {
+            // in bounds: `find` gives the byte position of a `[` (a char boundary) in `part`
             let (name, rest) = part.split_at(part.find('[').unwrap_or(part.len()));
             if name.is_empty() {
                 return Err(bad(format!("a field name before `{rest}`")));
@@ -555,6 +565,8 @@ impl SweepSpec {
                 "at least one [[sweep.parameter]]",
             ));
         }
+        // in bounds: `i < parameters.len()` by the enumerate; below, `parameters` is not empty
+        // (checked above) and `values` has one entry per parameter
         for (i, p) in self.parameters.iter().enumerate() {
             if self.parameters[..i].iter().any(|q| q.path == p.path) {
                 return Err(Error::param(
@@ -615,6 +627,7 @@ impl SweepSpec {
             .parameters
             .iter()
             .zip(&values)
+            // in bounds: `values` gives each parameter at least one value
             .flat_map(|(p, v)| match &v[0] {
                 SweepValue::Number(_) => vec![p.path.clone()],
                 SweepValue::List(l) => (0..l.len()).map(|i| format!("{}[{i}]", p.path)).collect(),
@@ -649,6 +662,9 @@ impl Scenario {
             // grid: the last parameter varies fastest
             let mut rest = index;
             let mut pick = vec![0usize; values.len()];
+            // in bounds: `pick` has one entry per parameter; each `v` is not empty (no division
+            // by zero); `k < v.len()`: a remainder for a grid, `index < count`, the common
+            // length, for a zip
             for (j, v) in values.iter().enumerate().rev() {
                 pick[j] = match spec.combine {
                     Combine::Grid => {
@@ -678,6 +694,7 @@ impl Scenario {
             })?;
             s.base_dir = self.base_dir.clone();
             if spec.seeds == SeedMode::Independent {
+                // no overflow: `index < count <= MAX_SWEEP_POINTS`
                 s.monte_carlo.seed = run_seed(s.monte_carlo.seed, POINT_SEED_OFFSET + index as u64);
             }
             points.push(SweepPoint {

@@ -112,11 +112,14 @@ impl Disturbance for Sinusoid {
         self.amplitude.len()
     }
     fn eval(&self, t: f64, out: &mut [f64]) {
+        // in bounds: `out` has `dof()` entries (the trait's contract), as many as each of the
+        // three vectors (checked in `new`)
         for (i, o) in out.iter_mut().enumerate() {
             *o = self.amplitude[i] * (self.omega[i] * t + self.phase[i]).sin();
         }
     }
     fn rate(&self, t: f64, out: &mut [f64]) -> bool {
+        // in bounds: as in `eval`
         for (i, o) in out.iter_mut().enumerate() {
             *o = self.amplitude[i] * self.omega[i] * (self.omega[i] * t + self.phase[i]).cos();
         }
@@ -146,11 +149,13 @@ impl PiecewiseLinear {
         if t.is_empty() {
             return Err(Error::Data("disturbance table: no samples".into()));
         }
-        if d.len() != n * t.len() {
-            return Err(Error::dim("disturbance table values", n * t.len(), d.len()));
+        let values = n.saturating_mul(t.len());
+        if d.len() != values {
+            return Err(Error::dim("disturbance table values", values, d.len()));
         }
         check_all_finite("disturbance table t", &t)?;
         check_all_finite("disturbance table d", &d)?;
+        // in bounds: `1 <= k < t.len()`
         for k in 1..t.len() {
             if t[k] <= t[k - 1] {
                 return Err(Error::Data(format!(
@@ -161,6 +166,7 @@ impl PiecewiseLinear {
                 )));
             }
         }
+        // in bounds: `t` has at least 2 entries in this branch
         let uniform = if t.len() >= 2 {
             let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
             let ok = t
@@ -195,10 +201,12 @@ impl PiecewiseLinear {
                 // and a malformed field is an error like any other.
                 Err(_) if header => continue,
                 Err(_) => {
+                    // in bounds: `split` gives at least one field, and `col` is a position in
+                    // them (some field failed to parse, so `position` finds one)
                     let col = fields
                         .iter()
                         .position(|f| f.parse::<f64>().is_err())
-                        .unwrap_or(0); // some field failed to parse, so `col` is one of them
+                        .unwrap_or(0);
                     return Err(Error::Data(format!(
                         "line {}, column {}: `{}` is not a number",
                         lineno + 1,
@@ -239,6 +247,8 @@ impl PiecewiseLinear {
     /// Index `k` with `t_k ≤ t < t_{k+1}` (clamped to the table).
     #[inline]
     fn segment(&self, t: f64) -> usize {
+        // no underflow: `new` refuses an empty table. `k <= last` throughout, and `k + 1` is
+        // read only when `k < last`.
         let last = self.t.len() - 1;
         if let Some((t0, inv_h)) = self.uniform {
             // `as usize` truncates (= floor for x ≥ 0) and saturates; no libm call. The guards
@@ -265,8 +275,12 @@ impl Disturbance for PiecewiseLinear {
     }
     fn eval(&self, t: f64, out: &mut [f64]) {
         let n = self.n;
+        // Indices: `new` refuses an empty table and makes `d` hold `n` values per time, so
+        // `last = t.len() − 1` and the rows `0` and `last` exist. Past the two ends below (a
+        // single time always is, a NaN `t` included), `t[0] < t < t[last]` or `t` is NaN, and
+        // `segment` gives `k < last`, so rows `k` and `k + 1` exist: `(k + 2) n <= d.len()`.
         let last = self.t.len() - 1;
-        if t <= self.t[0] {
+        if last == 0 || t <= self.t[0] {
             out.copy_from_slice(&self.d[..n]);
             return;
         }
@@ -283,11 +297,14 @@ impl Disturbance for PiecewiseLinear {
             return;
         }
         let (a, b) = ab.split_at(n);
+        // in bounds: `a` and `b` have `n` entries, and so has `out` (the trait's contract)
         for i in 0..n {
             out[i] = a[i] + w * (b[i] - a[i]);
         }
     }
     fn next_kink(&self, t: f64) -> Option<f64> {
+        // in bounds: `new` refuses an empty table; `segment` gives `k < last` for
+        // `t[0] <= t < t[last]` (a NaN `t` on a single time finds no next one)
         let last = self.t.len() - 1;
         if t >= self.t[last] {
             return None;
@@ -295,13 +312,14 @@ impl Disturbance for PiecewiseLinear {
         if t < self.t[0] {
             return Some(self.t[0]);
         }
-        Some(self.t[self.segment(t) + 1])
+        self.t.get(self.segment(t) + 1).copied()
     }
     fn rate(&self, t: f64, out: &mut [f64]) -> bool {
         let n = self.n;
+        // in bounds: as in `eval` (a single time gives 0 here, a NaN `t` included)
         let last = self.t.len() - 1;
         let t = t + super::stop_tolerance(t);
-        if t < self.t[0] || t >= self.t[last] {
+        if last == 0 || t < self.t[0] || t >= self.t[last] {
             out.fill(0.0);
             return true;
         }

@@ -57,20 +57,28 @@ impl Sweep {
             Some(s) => s.columns(scenario.monte_carlo.seed)?,
             None => Vec::new(),
         };
+        let too_many = || {
+            Error::param(
+                "sweep",
+                format!("more than {MAX_SWEEP_RUNS} runs"),
+                format!(
+                    "at most {MAX_SWEEP_RUNS} runs (points × cases): fewer points or \
+                     monte_carlo.runs"
+                ),
+            )
+        };
         let mut units = Vec::new();
         for p in &points {
+            // counted before they are listed: a huge `monte_carlo.runs` is refused without
+            // allocating its cases
+            if units.len().saturating_add(case_count(&p.scenario)) > MAX_SWEEP_RUNS {
+                return Err(too_many());
+            }
             for c in cases_of(&p.scenario) {
                 units.push((p.index, c));
             }
             if units.len() > MAX_SWEEP_RUNS {
-                return Err(Error::param(
-                    "sweep",
-                    format!("more than {MAX_SWEEP_RUNS} runs"),
-                    format!(
-                        "at most {MAX_SWEEP_RUNS} runs (points × cases): fewer points or \
-                         monte_carlo.runs"
-                    ),
-                ));
+                return Err(too_many());
             }
         }
         let toml = scenario.to_toml()?;
@@ -134,6 +142,7 @@ impl Sweep {
     /// The expected cost of each case, by `run_id`.
     #[must_use]
     pub fn costs(&self) -> Vec<f64> {
+        // in bounds: a unit's point is the `index` of a point, its position in `points`
         self.units
             .iter()
             .map(|(p, c)| {
@@ -148,6 +157,8 @@ impl Sweep {
     #[must_use]
     pub fn plan(&self, n: usize) -> Vec<usize> {
         let costs = self.costs();
+        // in bounds: `order`, `i`, `a` and `b` index `costs` and `shard` (one entry per case),
+        // `k` indexes `load`, which has at least one entry, so `min_by` always finds one
         let mut order: Vec<usize> = (0..costs.len()).collect();
         order.sort_by(|&a, &b| costs[b].total_cmp(&costs[a]).then(a.cmp(&b)));
         let mut load = vec![0.0f64; n.max(1)];
@@ -186,6 +197,8 @@ impl Sweep {
     ) -> Result<RunTable> {
         self.validate()?;
         let runs = self.shard_runs(shard);
+        // in bounds: `runs` are run ids (positions in `units`), a unit's point a position in
+        // `points`, and `needed` and `built` have one entry per point
         let mut needed = vec![false; self.points.len()];
         for &r in &runs {
             needed[self.units[r].0] = true;
@@ -264,6 +277,8 @@ impl Sweep {
         case: &Case,
         run: std::result::Result<&CaseRun, &Error>,
     ) -> RunRow {
+        // in bounds: `run_id` is a run of this sweep (from `shard_runs`, or a position in a
+        // study whose cases are checked to be `units`), and its point a position in `points`
         let (point, _) = self.units[run_id];
         let parameters = self.points[point]
             .values
@@ -358,6 +373,19 @@ impl Sweep {
     }
 }
 
+/// The number of cases [`cases_of`] lists for `sc`, without listing them (saturating).
+fn case_count(sc: &Scenario) -> usize {
+    let runs = match (sc.cases.disturbed, sc.disturbance_is_random()) {
+        (false, _) => 0,
+        (true, true) => sc.monte_carlo.runs,
+        (true, false) => 1,
+    };
+    sc.cases
+        .controllers
+        .len()
+        .saturating_mul(usize::from(sc.cases.nominal).saturating_add(runs))
+}
+
 /// Whether a study records the whole output grid of `case` (see
 /// [`super::StudyOptions::full_output_runs`]).
 pub(crate) fn full_output(built: &BuiltScenario, case: &Case) -> bool {
@@ -410,6 +438,7 @@ pub fn merge(tables: Vec<RunTable>, names: &[String]) -> Result<RunTable> {
                 &m.total_runs.to_string(),
             ));
         }
+        // in bounds: `i < tables.len()` by the enumerate
         if let Some(j) = tables[..i].iter().position(|u| u.meta.shard.k == m.shard.k) {
             return Err(Error::Data(format!(
                 "merge: shard {} is given twice ({} and {})",
@@ -420,14 +449,23 @@ pub fn merge(tables: Vec<RunTable>, names: &[String]) -> Result<RunTable> {
         }
     }
     let n = m0.shard.n;
-    let missing: Vec<String> = (0..n)
-        .filter(|k| !tables.iter().any(|t| t.meta.shard.k == *k))
-        .map(|k| k.to_string())
-        .collect();
-    if !missing.is_empty() {
+    // No two tables share a `k` (checked above), so those below `n` are the shards present.
+    // At most the first `LISTED` missing ones are named: a table that claims a huge `n` costs
+    // no more than the few shards given.
+    const LISTED: usize = 20;
+    let present = tables.iter().filter(|t| t.meta.shard.k < n).count();
+    let missing_count = n - present;
+    if missing_count > 0 {
+        let mut missing: Vec<String> = (0..n)
+            .filter(|k| !tables.iter().any(|t| t.meta.shard.k == *k))
+            .take(LISTED)
+            .map(|k| k.to_string())
+            .collect();
+        if missing_count > LISTED {
+            missing.push("...".into());
+        }
         return Err(Error::Data(format!(
-            "merge: {} of {n} shards missing: k = {} (run them with --shard k/{n})",
-            missing.len(),
+            "merge: {missing_count} of {n} shards missing: k = {} (run them with --shard k/{n})",
             missing.join(", ")
         )));
     }
@@ -443,6 +481,12 @@ pub fn merge(tables: Vec<RunTable>, names: &[String]) -> Result<RunTable> {
             m0.scenario_hash
         )));
     }
+    if first.parameters != sweep.columns {
+        return Err(Error::Data(format!(
+            "merge: the tables' parameter columns {:?} are not the scenario's {:?}",
+            first.parameters, sweep.columns
+        )));
+    }
     let plan = sweep.plan(n);
     let mut rows: Vec<Option<RunRow>> = vec![None; sweep.len()];
     for (i, t) in tables.into_iter().enumerate() {
@@ -451,6 +495,8 @@ pub fn merge(tables: Vec<RunTable>, names: &[String]) -> Result<RunTable> {
         let got = t.rows.len();
         for r in t.rows {
             let id = r.run_id;
+            // in bounds: `rows` has one entry per entry of `plan`, and `rows[id]` is read only
+            // when `plan.get(id)` found one
             if plan.get(id) != Some(&k) || rows[id].is_some() {
                 return Err(Error::Data(format!(
                     "merge: {} (shard {k}/{n}) holds run {id}, which is not one of its runs",

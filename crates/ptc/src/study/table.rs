@@ -229,6 +229,18 @@ impl RunTable {
                 r.iter().map(|x| x.point as u64),
             )),
         ];
+        if let Some(x) = r
+            .iter()
+            .find(|x| x.parameters.len() != self.parameters.len())
+        {
+            return Err(data_err(format!(
+                "run {} has {} parameter values for the {} parameter columns",
+                x.run_id,
+                x.parameters.len(),
+                self.parameters.len()
+            )));
+        }
+        // in bounds: every row has one value per parameter column (checked just above)
         for j in 0..self.parameters.len() {
             cols.push(Arc::new(Float64Array::from_iter_values(
                 r.iter().map(|x| x.parameters[j]),
@@ -305,6 +317,13 @@ impl RunTable {
         ) else {
             return Err(data_err("no `point` or `case` column"));
         };
+        if p1 < p0 {
+            return Err(data_err(
+                "the `case` column comes before the `point` column (the parameter columns are \
+                 between them)",
+            ));
+        }
+        // in bounds: `p0 < p1 < names.len()` (positions in `names`, checked just above)
         let parameters: Vec<String> = names[p0 + 1..p1].iter().map(|s| s.to_string()).collect();
         let mut rows = Vec::new();
         for b in batches {
@@ -348,6 +367,7 @@ impl RunTable {
             let of = |a: &arrow_array::PrimitiveArray<Float64Type>, i: usize| {
                 (!a.is_null(i)).then(|| a.value(i))
             };
+            // in bounds: `i < num_rows()`, the length of every column of a record batch
             for i in 0..b.num_rows() {
                 let controller = match controller.value(i) {
                     "itc" => ControllerKind::Itc,
@@ -424,6 +444,7 @@ impl RunTable {
     #[must_use]
     pub fn to_csv(&self) -> String {
         let mut out = String::new();
+        // in bounds: `FIXED` has 16 names
         let header: Vec<&str> = FIXED[..2]
             .iter()
             .copied()
@@ -474,6 +495,8 @@ impl RunTable {
     pub fn summary(&self) -> PointsSummary {
         let mut points: Vec<PointSummary> = Vec::new();
         let mut start = 0;
+        // in bounds: `start < rows.len()`, and `end > start` (the row at `start` has point `p`,
+        // so `rows[start..end]` is not empty) and `end <= rows.len()`
         while start < self.rows.len() {
             let p = self.rows[start].point;
             let end = start

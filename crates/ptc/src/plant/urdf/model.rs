@@ -161,6 +161,7 @@ pub struct RobotModel {
 
 #[cfg(feature = "std")]
 fn pose_to_iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    // in bounds: urdf-rs holds `xyz` and `rpy` as `[f64; 3]`
     let r = Rotation3::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]);
     Isometry3::from_parts(
         Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
@@ -232,6 +233,7 @@ fn prescan(text: &str) -> Result<Prescan> {
             _ => continue,
         };
         if let Some(e) = start {
+            // no overflow: `depth` and `joint_depth` stay <= MAX_URDF_DEPTH (refused below)
             let level = depth + 1;
             if level > MAX_URDF_DEPTH {
                 return err(format!(
@@ -300,6 +302,7 @@ fn check_link(link: &urdf_rs::Link) -> Result<LinkInfo> {
         // Symmetric by construction; positive definite iff its Cholesky factorisation exists.
         let ok = ilocal.cholesky().is_some();
         if !ok {
+            // in bounds: the eigenvalues of a 3×3 matrix are a `Vector3`
             let ev = ilocal.symmetric_eigenvalues();
             return err(format!(
                 "link `{name}`: inertia matrix is not positive definite (eigenvalues {:.3e}, {:.3e}, {:.3e})",
@@ -316,6 +319,7 @@ fn check_link(link: &urdf_rs::Link) -> Result<LinkInfo> {
     if mass > 0.0 {
         // Principal moments of a physical body satisfy the triangle inequality.
         let ev = ilocal.symmetric_eigenvalues();
+        // in bounds: the eigenvalues of a 3×3 matrix are a `Vector3`
         let (a, b, c) = (ev[0], ev[1], ev[2]);
         let slack = 1e-9 * (a + b + c);
         if a + b < c - slack || a + c < b - slack || b + c < a - slack {
@@ -328,6 +332,7 @@ fn check_link(link: &urdf_rs::Link) -> Result<LinkInfo> {
     }
     let o = &inr.origin;
     check_pose(&format!("link `{name}`: inertial origin"), o)?;
+    // in bounds: urdf-rs holds `xyz` and `rpy` as `[f64; 3]`
     let r = Rotation3::from_euler_angles(o.rpy[0], o.rpy[1], o.rpy[2]);
     let rm = *r.matrix();
     Ok(LinkInfo {
@@ -355,6 +360,7 @@ fn check_joint(j: &urdf_rs::Joint, has_limit: bool) -> Result<JointInfo> {
     };
     check_pose(&format!("joint `{name}`: origin"), &j.origin)?;
     let origin = pose_to_iso(&j.origin);
+    // in bounds: urdf-rs holds the axis as `[f64; 3]`
     let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
     // Scaled by its largest entry first, so that a huge axis normalises without overflow.
     let amax = a.amax();
@@ -504,6 +510,9 @@ impl RobotModel {
                     j.name, j.parent
                 ));
             }
+            // in bounds: `p` and `c` are link indices from `link_idx` (the enumerate over
+            // `links`), `parent_joint` and `children` have one entry per link, and `other` is an
+            // earlier `k` of this enumerate over `joints`
             if let Some(other) = parent_joint[c] {
                 return err(format!(
                     "link `{}` has two parent joints `{}` and `{}` (kinematic loop or multiple parents)",
@@ -514,6 +523,7 @@ impl RobotModel {
             children[p].push(k);
             child_of.push(c);
         }
+        // in bounds: `k < links.len()` (the range), and `parent_joint` has one entry per link
         let roots: Vec<usize> = (0..links.len())
             .filter(|&k| parent_joint[k].is_none())
             .collect();
@@ -530,6 +540,7 @@ impl RobotModel {
                 names.join(", ")
             ));
         }
+        // in bounds: `roots` is not empty (checked above)
         let root = roots[0];
 
         // Depth-first traversal, fixed joints merged into their parent body.
@@ -559,6 +570,10 @@ impl RobotModel {
         }];
         while let Some(task) = stack.pop() {
             let (link, body, x) = match task {
+                // Indices below: `idx` and `b` are bodies pushed before (with an `acc` entry
+                // each), `jk` is a joint index (from `children`), `link` the root or
+                // `child_of[jk]` (a link index); `link_frames` and `children` have one entry per
+                // link, `child_of` one per joint (the loop over `joints` above ran to the end).
                 Task::Close(idx) => {
                     let end = bodies.len();
                     bodies[idx].subtree_end = end;
@@ -636,6 +651,7 @@ impl RobotModel {
             }
         }
 
+        // in bounds: `k` is a position in `link_frames` (one entry per link), `root` a link index
         if let Some(k) = link_frames.iter().position(|f| f.is_none()) {
             return err(format!(
                 "link `{}` is not reachable from the root link `{}` (kinematic loop)",
@@ -650,6 +666,7 @@ impl RobotModel {
                 let c = h / *m;
                 let cc = c.dot(&c);
                 let mut ic = *io;
+                // in bounds: `r`, `k` < 3 on a 3×3 matrix and 3-vectors
                 for r in 0..3 {
                     for k in 0..3 {
                         let d = if r == k { cc } else { 0.0 };
@@ -662,6 +679,8 @@ impl RobotModel {
             }
         }
         // A moving joint whose whole subtree is massless gives a zero row/column in M.
+        // in bounds: `k < b.subtree_end <= bodies.len()` (a body's subtree ends after it, at most
+        // at the last body), and `moving` has one entry per body (pushed together)
         for (k, b) in bodies.iter().enumerate() {
             let sub: f64 = bodies[k..b.subtree_end].iter().map(|d| d.mass).sum();
             if sub <= 0.0 {
@@ -672,6 +691,7 @@ impl RobotModel {
                 ));
             }
         }
+        // in bounds: `root` is a link index
         Ok(RobotModel {
             name,
             root: links[root].name.clone(),
@@ -723,12 +743,14 @@ impl RobotModel {
     /// The moving joints in dof order.
     #[must_use]
     pub fn joints(&self) -> impl ExactSizeIterator<Item = &JointInfo> + '_ {
+        // in bounds: `moving` holds indices into `joints` (set by `build`)
         self.moving.iter().map(move |&k| &self.joints[k])
     }
 
     /// The `i`-th moving joint (dof order). Panics if `i >= dof()`.
     #[must_use]
     pub fn joint(&self, i: usize) -> &JointInfo {
+        // panics on `i >= dof()` (documented); `moving` holds indices into `joints`
         &self.joints[self.moving[i]]
     }
 

@@ -238,7 +238,8 @@ pub fn check(model: &RobotModel, reference: &Reference, tol: f64) -> Result<Chec
     let (mut g, mut nle, mut cv, mut tau) =
         (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     for s in &r.samples {
-        // Shapes were checked by `validate`.
+        // in bounds: `validate` checked every vector of length `n` and every matrix `n × n`,
+        // and `n` is the model's dof (the joint names agree)
         let m_ref = DMatrix::from_fn(n, n, |i, j| s.M[i][j]);
         let c_ref = DMatrix::from_fn(n, n, |i, j| s.C[i][j]);
         robot.mass_matrix(&s.q, &mut m);
