@@ -10,7 +10,8 @@ A thin typed facade over the Rust library ``ptc`` (the extension module ``ptc._p
 - :class:`Robot` (URDF or built-in models) and :class:`Model` (a model from Python functions).
 - :func:`design` (Algorithm 1) and :func:`assess` (Theorem 3).
 - :func:`run_shard` → :class:`RunTable` (an Arrow table: one row per run of a ``[sweep]``, or of
-  shard ``k`` of ``n``), :func:`merge_tables`, and :mod:`ptc.distributed` (the shards as Ray tasks).
+  shard ``k`` of ``n``), :func:`merge_tables`, :func:`study_from_table` (a plain study's summary,
+  cases and figure from its merged table), and :mod:`ptc.distributed` (the shards as Ray tasks).
 
 Every invalid input raises :class:`PtcError` (a ``ValueError``) whose message names the field.
 """
@@ -39,6 +40,7 @@ from ._ptc import (
     merge_tables,
     prescribed_time,
     run_shard,
+    study_from_table,
 )
 
 __all__ = [
@@ -62,6 +64,7 @@ __all__ = [
     "design",
     "merge_tables",
     "run_shard",
+    "study_from_table",
 ]
 
 

@@ -94,3 +94,32 @@ def test_ray_result_equals_the_single_process_result() -> None:
         ray.shutdown()
     assert table == single
     assert summary == single.summary()
+
+
+def test_a_plain_study_s_table_and_the_study_from_its_merged_shards() -> None:
+    sc = ptc.Scenario.builtin("paper-fig2")
+    sc.set("simulation.t_end", 25.0)
+    sc.set("monte_carlo.runs", 3)
+    study = sc.run()
+    table = study.table()
+    # the study's own table is the whole-study shard's, and the merge of two shards
+    assert table == ptc.run_shard(sc, 0, 1)
+    merged = ptc.merge_tables([ptc.run_shard(sc, k, 2) for k in range(2)])
+    assert merged == table
+    again = ptc.study_from_table(sc, merged)
+
+    def strip(v: object) -> object:
+        if isinstance(v, dict):
+            return {k: strip(x) for k, x in v.items() if k != "wall_seconds"}
+        if isinstance(v, list):
+            return [strip(x) for x in v]
+        return v
+
+    assert strip(again.summary) == strip(study.summary)
+    assert again.summary["monte_carlo"]["runs"] == 3
+    for name in study.names():
+        a, b = again[name], study[name]
+        assert (a.t == b.t).all() and (a.q == b.q).all() and (a.u == b.u).all()
+    # a shard's table is refused with the library's message
+    with pytest.raises(ptc.PtcError, match="shard"):
+        ptc.study_from_table(sc, ptc.run_shard(sc, 0, 2))

@@ -76,6 +76,7 @@ fn _ptc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<table::RunTable>()?;
     m.add_function(wrap_pyfunction!(table::run_shard, m)?)?;
     m.add_function(wrap_pyfunction!(table::merge_tables, m)?)?;
+    m.add_function(wrap_pyfunction!(table::study_from_table, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::builtin_names, m)?)?;
     m.add_function(wrap_pyfunction!(realtime::prescribed_time, m)?)?;
     m.add_function(wrap_pyfunction!(design::design, m)?)?;

@@ -123,6 +123,15 @@ impl StudyResult {
         Ok(d)
     }
 
+    /// The run table of the study (`runs.parquet` of `ptc run`): one row per run, as
+    /// `run_shard(scenario, 0, 1)` gives it.
+    fn table(&self) -> PyResult<crate::table::RunTable> {
+        let t = study::Sweep::new(self.built.spec())
+            .and_then(|s| s.table_of_study(&self.built, &self.result))
+            .map_err(lib_err)?;
+        Ok(crate::table::RunTable { inner: Arc::new(t) })
+    }
+
     /// The written cases: the nominal cases and disturbed run 0, in the summary's order.
     #[getter]
     fn cases(&self) -> Vec<Case> {

@@ -19,7 +19,7 @@ use std::sync::Arc;
 /// `__arrow_c_stream__`.
 #[pyclass(module = "ptc._ptc", frozen)]
 pub struct RunTable {
-    inner: Arc<study::RunTable>,
+    pub(crate) inner: Arc<study::RunTable>,
 }
 
 #[pymethods]
@@ -184,4 +184,29 @@ pub fn merge_tables(tables: Vec<Bound<'_, PyAny>>) -> PyResult<RunTable> {
     Ok(RunTable {
         inner: Arc::new(merged),
     })
+}
+
+/// The study of a scenario without `[sweep]` from its whole-study run table (for instance
+/// [`merge_tables`] of its shards): the library's [`study::from_table`], with the GIL released.
+/// The runs the study's files draw (the nominal cases and disturbed runs `0..figure_runs`) are
+/// simulated again — deterministic, so they are the shards' runs bit for bit — and the summary's
+/// Monte Carlo percentiles come from the table's rows; `StudyResult.runs` holds those runs only.
+#[pyfunction]
+pub fn study_from_table(
+    py: Python<'_>,
+    scenario: &Scenario,
+    table: &Bound<'_, PyAny>,
+) -> PyResult<crate::study::StudyResult> {
+    let t = match table.cast::<RunTable>() {
+        Ok(r) => r.get().inner.as_ref().clone(),
+        Err(_) => import(table)?,
+    };
+    let built = scenario.built()?;
+    let b = built.clone();
+    let result = py.detach(move || {
+        guard("a study from its table", || {
+            study::from_table(&b, &t).map_err(lib_err)
+        })
+    })?;
+    Ok(crate::study::StudyResult { built, result })
 }
