@@ -129,9 +129,11 @@ struct Axis {
 }
 
 impl Axis {
-    fn new(mut values: Vec<f64>) -> Self {
+    fn new(values: Vec<f64>) -> Self {
+        // `+ 0.0` makes −0 and 0 one value (as in `index`)
+        let mut values: Vec<f64> = values.into_iter().map(|v| v + 0.0).collect();
         values.sort_by(f64::total_cmp);
-        values.dedup();
+        values.dedup_by(|a, b| a.total_cmp(b).is_eq());
         let (lo, hi) = (values[0], values[values.len() - 1]);
         let log = lo > 0.0 && hi / lo >= 10.0;
         let c: Vec<f64> = values
@@ -150,7 +152,9 @@ impl Axis {
         Self { values, log, edges }
     }
     fn index(&self, v: f64) -> Option<usize> {
-        self.values.iter().position(|&x| x == v)
+        // the values are sorted by `total_cmp` and distinct
+        let v = v + 0.0;
+        self.values.binary_search_by(|x| x.total_cmp(&v)).ok()
     }
     fn label(&self, name: &str) -> String {
         if self.log {
@@ -176,6 +180,14 @@ pub fn heatmap(table: &RunTable) -> Option<Figure> {
     let ax = Axis::new(table.rows.iter().map(|r| r.parameters[0]).collect());
     let ay = Axis::new(table.rows.iter().map(|r| r.parameters[1]).collect());
     let (nx, ny) = (ax.values.len(), ay.values.len());
+    // every cell holds a row of its own: more cells than rows cannot be a full grid (a random or
+    // zipped sweep of many points), and is not allocated
+    if nx
+        .checked_mul(ny)
+        .is_none_or(|cells| cells > table.rows.len())
+    {
+        return None;
+    }
     let mut filled = vec![false; nx * ny];
     for r in &table.rows {
         let (i, j) = (ax.index(r.parameters[0])?, ay.index(r.parameters[1])?);
@@ -421,6 +433,13 @@ mod tests {
     fn no_heat_map_without_a_full_grid_of_two_parameters() {
         let zipped = [(10.0, 0.5), (20.0, 1.0), (30.0, 2.0)];
         assert!(heatmap(&table(&zipped, |_, _| Some(1e-3))).is_none());
+        // a zipped sweep of many points: no grid of 10¹⁰ cells is allocated
+        let many: Vec<(f64, f64)> = (0..100_000).map(|i| (i as f64, -(i as f64))).collect();
+        assert!(heatmap(&table(&many, |_, _| Some(1e-3))).is_none());
+        // −0 and 0 are one value
+        let signed = grid(&[-0.0, 1.0], &[2.0, 3.0]);
+        let fig = heatmap(&table(&signed, |_, _| Some(1e-3))).unwrap();
+        assert_eq!(fig.panels[0].rects.len(), 4);
         let mut one = table(&grid(&[1.0, 2.0], &[1.0]), |_, _| Some(1e-3));
         one.parameters.pop();
         one.rows.iter_mut().for_each(|r| {

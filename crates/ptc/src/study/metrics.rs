@@ -205,6 +205,51 @@ impl Summary {
     /// The metrics of `cases` (as [`super::run`] returns them).
     #[must_use]
     pub fn new(built: &BuiltScenario, cases: &[CaseRun], wall_seconds: f64) -> Self {
+        let (t_switch, summaries) = Self::written(built, cases);
+        let (goal, t_tau) = (built.goal(), built.t_tau());
+        let mc: Vec<McRun> = cases
+            .iter()
+            .filter_map(|c| {
+                Some(McRun {
+                    controller: c.case.controller,
+                    index: c.case.index?,
+                    error_at_tau: error_at(&c.solution.trajectory, goal, t_tau),
+                    failed: c.solution.status != Status::Completed,
+                })
+            })
+            .collect();
+        Self::assemble(built, t_switch, summaries, &mc, wall_seconds)
+    }
+
+    /// The summary of a study from its run table (a merge of shard tables): the written cases'
+    /// metrics from `drawn` (the study's runs that its files draw, simulated again: see
+    /// [`super::from_table`]) and the Monte Carlo percentiles from the table's rows, which are the
+    /// same numbers [`Summary::new`] takes from the runs.
+    #[must_use]
+    pub fn from_table(
+        built: &BuiltScenario,
+        drawn: &[CaseRun],
+        table: &RunTable,
+        wall_seconds: f64,
+    ) -> Self {
+        let (t_switch, summaries) = Self::written(built, drawn);
+        let mc: Vec<McRun> = table
+            .rows
+            .iter()
+            .filter_map(|r| {
+                Some(McRun {
+                    controller: r.case.controller,
+                    index: r.case.index?,
+                    error_at_tau: r.error_at_tau,
+                    failed: r.failure.is_some(),
+                })
+            })
+            .collect();
+        Self::assemble(built, t_switch, summaries, &mc, wall_seconds)
+    }
+
+    /// The switching time of the study and the metrics of its written cases among `cases`.
+    fn written(built: &BuiltScenario, cases: &[CaseRun]) -> (Option<f64>, Vec<CaseSummary>) {
         let sc = built.spec();
         let goal = built.goal();
         let t_tau = built.t_tau();
@@ -253,46 +298,7 @@ impl Summary {
                 }
             })
             .collect();
-        let mc: Vec<McRun> = cases
-            .iter()
-            .filter_map(|c| {
-                Some(McRun {
-                    controller: c.case.controller,
-                    index: c.case.index?,
-                    error_at_tau: error_at(&c.solution.trajectory, goal, t_tau),
-                    failed: c.solution.status != Status::Completed,
-                })
-            })
-            .collect();
-        Self::assemble(built, t_switch, summaries, &mc, wall_seconds)
-    }
-
-    /// The summary of a study from its run table (a merge of shard tables): the written cases'
-    /// metrics from `drawn` (the study's runs that its files draw, simulated again: see
-    /// [`super::from_table`]) and the Monte Carlo percentiles from the table's rows, which are the
-    /// same numbers [`Summary::new`] takes from the runs.
-    #[must_use]
-    pub fn from_table(
-        built: &BuiltScenario,
-        drawn: &[CaseRun],
-        table: &RunTable,
-        wall_seconds: f64,
-    ) -> Self {
-        let mut s = Self::new(built, drawn, wall_seconds);
-        let mc: Vec<McRun> = table
-            .rows
-            .iter()
-            .filter_map(|r| {
-                Some(McRun {
-                    controller: r.case.controller,
-                    index: r.case.index?,
-                    error_at_tau: r.error_at_tau,
-                    failed: r.failure.is_some(),
-                })
-            })
-            .collect();
-        let cases = std::mem::take(&mut s.cases);
-        Self::assemble(built, s.t_switch, cases, &mc, wall_seconds)
+        (t_switch, summaries)
     }
 
     /// The summary from the written cases' metrics and the Monte Carlo runs.
