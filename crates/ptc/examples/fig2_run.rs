@@ -46,13 +46,23 @@ fn run(keep_steps: bool) -> Solution {
     simulate(&mut plant, &mut c, &d, &[0.0, 0.0], &[0.0, 0.0], &opts).unwrap()
 }
 
-/// The same case built from the scenario file, as `ptc run` runs it.
-fn run_scenario() -> Solution {
-    let built = ptc::scenario::Scenario::builtin("paper-fig2")
+/// The same case built from the scenario file, as `ptc run` runs it (the ITC's with `itc`).
+fn run_scenario(controller: ptc::scenario::ControllerKind) -> Solution {
+    let mut text = ptc::scenario::builtin_text("paper-fig2")
+        .expect("built-in scenario")
+        .to_string();
+    // PTC_METHOD / PTC_RTOL: another method or tolerance, for comparisons
+    if let Ok(m) = std::env::var("PTC_METHOD") {
+        text = text.replace("method = \"auto\"", &format!("method = \"{m}\""));
+    }
+    if let Ok(r) = std::env::var("PTC_RTOL") {
+        text = text.replace("rtol = 1e-8", &format!("rtol = {r}"));
+    }
+    let built = ptc::scenario::Scenario::from_toml_str(&text)
         .and_then(|s| s.build())
         .expect("built-in scenario");
     let case = ptc::study::Case {
-        controller: ptc::scenario::ControllerKind::Ptc,
+        controller,
         disturbed: true,
         index: Some(0),
         seed: Some(1),
@@ -66,15 +76,29 @@ fn main() {
     let repeats: usize = std::env::args()
         .nth(1)
         .map_or(1, |s| s.parse().expect("repeats: a whole number"));
-    if std::env::args().nth(2).as_deref() == Some("scenario") {
+    let mode = std::env::args().nth(2);
+    if let Some(kind) = match mode.as_deref() {
+        Some("scenario") => Some(ptc::scenario::ControllerKind::Ptc),
+        Some("itc") => Some(ptc::scenario::ControllerKind::Itc),
+        _ => None,
+    } {
         let mut best = f64::INFINITY;
         for _ in 0..repeats {
             let start = std::time::Instant::now();
-            let sol = run_scenario();
+            let sol = run_scenario(kind);
             best = best.min(start.elapsed().as_secs_f64());
             assert!(sol.status.failure().is_none());
         }
+        let sol = run_scenario(kind);
         println!("scenario path, min seconds per run: {best:e}");
+        println!("stats: {:?}", sol.stats);
+        println!("integrators: {:?}", sol.integrators);
+        let tr = &sol.trajectory;
+        println!(
+            "end: q = {:?}, dq = {:?}",
+            tr.q_at(tr.t.len() - 1),
+            tr.qd_at(tr.t.len() - 1)
+        );
         return;
     }
     let mut best = f64::INFINITY;

@@ -148,6 +148,9 @@ impl<P: EulerLagrange + ?Sized> Itc<P> for JointLimits {
     fn goal(&self) -> Option<&[f64]> {
         None
     }
+    fn fuse_into(&self, f: &mut super::FusedItc) -> bool {
+        self.n == 2 && self.limits.iter().all(|l| f.add_limit(l))
+    }
     fn add_torque(&mut self, _model: &mut P, q: &[f64], _qd: &[f64], out: &mut [f64]) {
         for l in &self.limits {
             out[l.joint] += l.gamma(q[l.joint]);

@@ -15,6 +15,7 @@ use crate::plant::EulerLagrange;
 mod computed_torque;
 mod corollaries;
 pub mod fixed;
+mod fused;
 mod joint_limits;
 mod matrix;
 mod obstacles;
@@ -24,6 +25,7 @@ mod switching;
 
 pub use computed_torque::ComputedTorque;
 pub use corollaries::{FeedbackLinearizingPtc, GainScheduledPd};
+pub use fused::{FusedGains, FusedItc, FusedLaw};
 pub use joint_limits::{JointLimit, JointLimits};
 pub use matrix::check_negative_definite;
 pub use obstacles::{
@@ -55,6 +57,13 @@ pub trait Itc<P: EulerLagrange + ?Sized>: Send {
     /// and an exactly linear closed loop needs no numerical check of Assumption 1.
     fn exact_closed_loop_matrix(&self) -> Option<nalgebra::DMatrix<f64>> {
         None
+    }
+    /// Adds this ITC, summed after what `f` holds, to a two-joint ITC that a closed loop of
+    /// two-link models evaluates in one pass; `false` (the default) if it cannot be written so
+    /// (`f` is then left to be discarded).
+    fn fuse_into(&self, f: &mut FusedItc) -> bool {
+        let _ = f;
+        false
     }
 }
 
@@ -88,6 +97,9 @@ impl<P: EulerLagrange + ?Sized, A: Itc<P>, B: Itc<P>> Itc<P> for ItcSum<A, B> {
         self.a.add_torque(model, q, qd, out);
         self.b.add_torque(model, q, qd, out);
     }
+    fn fuse_into(&self, f: &mut FusedItc) -> bool {
+        self.a.fuse_into(f) && self.b.fuse_into(f)
+    }
 }
 
 impl<P: EulerLagrange + ?Sized> Itc<P> for Box<dyn Itc<P>> {
@@ -102,6 +114,9 @@ impl<P: EulerLagrange + ?Sized> Itc<P> for Box<dyn Itc<P>> {
     }
     fn exact_closed_loop_matrix(&self) -> Option<nalgebra::DMatrix<f64>> {
         (**self).exact_closed_loop_matrix()
+    }
+    fn fuse_into(&self, f: &mut FusedItc) -> bool {
+        (**self).fuse_into(f)
     }
 }
 
@@ -205,6 +220,18 @@ pub trait Simulated: Controller {
         let _ = t;
         None
     }
+    /// The law as a closed loop of two-link models evaluates it in one pass (with
+    /// [`Simulated::fused_gains`]), when the nominal model is a built-in two-link model and the
+    /// ITC can be written as a [`FusedItc`]; `None` (the default) otherwise.
+    fn fused_two_link(&self) -> Option<FusedLaw> {
+        None
+    }
+    /// The branch of the fused law at `t`, updating what the controller reports exactly as
+    /// [`Simulated::torque_frozen`] at `t` would; `None` (the default) if the law is not fused.
+    fn fused_gains(&mut self, t: f64) -> Option<FusedGains> {
+        let _ = t;
+        None
+    }
 }
 
 impl<C: Controller + ?Sized> Controller for Box<C> {
@@ -240,5 +267,11 @@ impl<C: Simulated + ?Sized> Simulated for Box<C> {
     }
     fn switch_time(&self, t: f64) -> Option<f64> {
         (**self).switch_time(t)
+    }
+    fn fused_two_link(&self) -> Option<FusedLaw> {
+        (**self).fused_two_link()
+    }
+    fn fused_gains(&mut self, t: f64) -> Option<FusedGains> {
+        (**self).fused_gains(t)
     }
 }

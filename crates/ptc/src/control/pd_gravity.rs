@@ -89,6 +89,12 @@ impl<P: EulerLagrange + ?Sized> Itc<P> for PdGravity {
     fn goal(&self) -> Option<&[f64]> {
         Some(&self.q_d)
     }
+    fn fuse_into(&self, f: &mut super::FusedItc) -> bool {
+        match &self.diag {
+            Some((p, d)) => f.set_pd(p, d, &self.q_d, self.gravity_compensation),
+            None => false,
+        }
+    }
     fn add_torque(&mut self, model: &mut P, q: &[f64], qd: &[f64], out: &mut [f64]) {
         match out.len() {
             1 => self.add_torque_fixed::<1, P>(model, q, qd, out),

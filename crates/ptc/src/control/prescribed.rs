@@ -6,7 +6,7 @@ use crate::prelude::*;
 
 use super::matrix::add_mat_vec;
 use super::switching::{Phase, SwitchClock, Switching};
-use super::{Controller, ControllerStatus, Itc, Simulated};
+use super::{Controller, ControllerStatus, FusedGains, FusedItc, FusedLaw, Itc, Simulated};
 use crate::error::{Error, Result};
 use crate::mapping::TimeScale;
 use crate::plant::EulerLagrange;
@@ -179,32 +179,43 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
         eq19_fixed(kd, ratio, qd, self.m.as_slice(), &g, out);
     }
 
-    /// Eq. 19 / 26p evaluated in the given branch.
+    /// The branch of eq. 19 / 26p in `phase` (`κ̇` and `κ̈/κ̇` evaluated), recorded in the
+    /// status.
     #[inline]
-    fn eval_phase(&mut self, phase: Phase, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        match phase {
+    fn gains(&mut self, phase: Phase) -> FusedGains {
+        let gains = match phase {
             Phase::Final => {
-                self.itc.torque(&mut self.model, q, qd, out);
                 self.status.kappa_dot = 1.0;
                 self.status.kddot_over_kdot = 0.0;
                 self.status.switched = true;
+                FusedGains::Itc
             }
             Phase::Scaled { dt, frozen } => {
                 let e = self.kappa.eval(dt);
                 let kd = e.kd;
                 let ratio = e.kdd / e.kd;
-                match self.goal.len() {
-                    1 => self.scaled_fixed::<1>(kd, ratio, q, qd, out),
-                    2 => self.scaled_fixed::<2>(kd, ratio, q, qd, out),
-                    3 => self.scaled_fixed::<3>(kd, ratio, q, qd, out),
-                    _ => self.scaled(kd, ratio, q, qd, out),
-                }
                 self.status.kappa_dot = kd;
                 self.status.kddot_over_kdot = ratio;
                 self.status.switched = frozen;
+                FusedGains::Scaled { kd, ratio }
             }
-        }
+        };
         self.status.t_switch = self.clock.t_switch();
+        gains
+    }
+
+    /// Eq. 19 / 26p evaluated in the given branch.
+    #[inline]
+    fn eval_phase(&mut self, phase: Phase, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        match self.gains(phase) {
+            FusedGains::Itc => self.itc.torque(&mut self.model, q, qd, out),
+            FusedGains::Scaled { kd, ratio } => match self.goal.len() {
+                1 => self.scaled_fixed::<1>(kd, ratio, q, qd, out),
+                2 => self.scaled_fixed::<2>(kd, ratio, q, qd, out),
+                3 => self.scaled_fixed::<3>(kd, ratio, q, qd, out),
+                _ => self.scaled(kd, ratio, q, qd, out),
+            },
+        }
     }
 }
 
@@ -255,6 +266,20 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Simulated for PrescribedTime<P, 
     fn switch_time(&self, t: f64) -> Option<f64> {
         self.clock.switch_time(t)
     }
+    fn fused_two_link(&self) -> Option<FusedLaw> {
+        fused_law(&self.model, &self.itc)
+    }
+    fn fused_gains(&mut self, t: f64) -> Option<FusedGains> {
+        let phase = self.clock.phase(t);
+        Some(self.gains(phase))
+    }
+}
+
+/// The fused form of an ITC on a two-link nominal model, if it has one.
+fn fused_law<P: EulerLagrange, F: Itc<P>>(model: &P, itc: &F) -> Option<FusedLaw> {
+    let model = model.two_link_constants()?;
+    let mut f = FusedItc::default();
+    (itc.dof() == 2 && itc.fuse_into(&mut f)).then_some(FusedLaw { model, itc: f })
 }
 
 /// An ITC run on its own as a [`Controller`] (`u = f(q̇, q)` for all `t`; time-invariant, without
@@ -304,6 +329,12 @@ impl<P: EulerLagrange, F: Itc<P>> Simulated for ItcController<P, F> {
     }
     fn time_invariant_at(&self, _t: f64) -> bool {
         true
+    }
+    fn fused_two_link(&self) -> Option<FusedLaw> {
+        fused_law(&self.model, &self.itc)
+    }
+    fn fused_gains(&mut self, _t: f64) -> Option<FusedGains> {
+        Some(FusedGains::Itc)
     }
 }
 

@@ -51,4 +51,7 @@ impl EulerLagrange for AnyPlant {
     fn name(&self) -> &str {
         dispatch!(self, p => p.name())
     }
+    fn two_link_constants(&self) -> Option<super::TwoLinkConstants> {
+        dispatch!(self, p => p.two_link_constants())
+    }
 }

@@ -14,6 +14,7 @@ use nalgebra::DMatrix;
 mod any;
 mod forward;
 mod kinematics;
+mod two_link;
 mod two_link_paper;
 mod two_link_planar;
 pub mod urdf;
@@ -21,6 +22,7 @@ pub mod urdf;
 pub use any::AnyPlant;
 pub use forward::ForwardDynamics;
 pub use kinematics::Kinematics;
+pub use two_link::{TwoLinkConstants, TwoLinkTrig};
 pub use two_link_paper::TwoLinkPaper;
 pub use two_link_planar::{TwoLinkParams, TwoLinkPlanar};
 
@@ -108,6 +110,13 @@ pub trait EulerLagrange: Send {
     #[must_use]
     fn name(&self) -> &str {
         "euler-lagrange model"
+    }
+    /// The constants of a built-in two-link model ([`TwoLinkPaper`], [`TwoLinkPlanar`]), with
+    /// which a closed loop evaluates the model's `M`, `g` and `C q̇ + g` together with the
+    /// controller's in one pass; `None` (the default) for every other model.
+    #[must_use]
+    fn two_link_constants(&self) -> Option<TwoLinkConstants> {
+        None
     }
 }
 
@@ -235,6 +244,19 @@ impl NoSharedTrig {
 static LAST_TRIG: NoSharedTrig = NoSharedTrig;
 
 impl Trig2 {
+    /// The cached values.
+    #[inline(always)]
+    pub fn values(&self) -> TwoLinkTrig {
+        TwoLinkTrig {
+            s1: self.s1,
+            c1: self.c1,
+            s2: self.s2,
+            c2: self.c2,
+            s12: self.s12,
+            c12: self.c12,
+        }
+    }
+
     #[inline(always)]
     pub fn at(&mut self, q: &[f64]) -> &Self {
         let key = [q[0].to_bits(), q[1].to_bits()];
@@ -252,12 +274,9 @@ impl Trig2 {
             if shared.valid && shared.q == key {
                 [self.s1, self.c1, self.s2, self.c2, self.s12, self.c12] = shared.v;
             } else {
-                (self.s1, self.c1) = q[0].sin_cos();
-                (self.s12, self.c12) = (q[0] + q[1]).sin_cos();
-                // q2 = (q1 + q2) − q1 by the angle-difference identities: two sin_cos calls, not
-                // three
-                self.s2 = self.s12 * self.c1 - self.c12 * self.s1;
-                self.c2 = self.c12 * self.c1 + self.s12 * self.s1;
+                let t = TwoLinkTrig::new(q[0], q[1]);
+                [self.s1, self.c1, self.s2, self.c2, self.s12, self.c12] =
+                    [t.s1, t.c1, t.s2, t.c2, t.s12, t.c12];
                 let v = [self.s1, self.c1, self.s2, self.c2, self.s12, self.c12];
                 LAST_TRIG.with(|c| {
                     c.set(SharedTrig {
@@ -294,5 +313,8 @@ impl<T: EulerLagrange + ?Sized> EulerLagrange for Box<T> {
     }
     fn name(&self) -> &str {
         (**self).name()
+    }
+    fn two_link_constants(&self) -> Option<TwoLinkConstants> {
+        (**self).two_link_constants()
     }
 }

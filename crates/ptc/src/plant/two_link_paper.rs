@@ -42,6 +42,13 @@ impl TwoLinkPaper {
         })
     }
 
+    /// The constants of eqs. 33–35.
+    #[inline]
+    #[must_use]
+    pub fn constants(&self) -> super::TwoLinkConstants {
+        super::TwoLinkConstants::Paper { g0: self.g0 }
+    }
+
     /// Gravitational acceleration `g0` (m/s²).
     #[must_use]
     pub fn g0(&self) -> f64 {
@@ -55,12 +62,11 @@ impl TwoLinkPaper {
         q: &[f64],
         m: &mut M,
     ) {
-        let t = self.trig.at(q);
-        let m12 = 0.5 * t.s12 * t.s1 + 0.25 * t.s12 * t.s12 + 0.33;
-        m[(0, 0)] = t.c2 + 2.16;
+        let [m11, m12, m22] = self.constants().mass(&self.trig.at(q).values());
+        m[(0, 0)] = m11;
         m[(0, 1)] = m12;
         m[(1, 0)] = m12;
-        m[(1, 1)] = 0.25 * t.s12 * t.s12 + 0.33;
+        m[(1, 1)] = m22;
     }
 }
 
@@ -71,9 +77,7 @@ impl EulerLagrange for TwoLinkPaper {
 
     /// Eq. 33.
     fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
-        let t = self.trig.at(q);
-        let m12 = 0.5 * t.s12 * t.s1 + 0.25 * t.s12 * t.s12 + 0.33;
-        let (m11, m22) = (t.c2 + 2.16, 0.25 * t.s12 * t.s12 + 0.33);
+        let [m11, m12, m22] = self.constants().mass(&self.trig.at(q).values());
         // column-major 2 × 2 storage, written at once
         if let [a11, a21, a12, a22] = m.as_mut_slice() {
             (*a11, *a21, *a12, *a22) = (m11, m12, m12, m22);
@@ -96,23 +100,29 @@ impl EulerLagrange for TwoLinkPaper {
 
     /// Eq. 35.
     fn gravity(&mut self, q: &[f64], g: &mut [f64]) {
-        let t = self.trig.at(q);
-        g[0] = self.g0 * (1.5 * t.c1 + 0.5 * t.c12);
-        g[1] = self.g0 * 0.5 * t.c12;
+        let [g1, g2] = self.constants().gravity(&self.trig.at(q).values());
+        g[0] = g1;
+        g[1] = g2;
     }
 
     fn coriolis_times_velocity(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        let k = -self.trig.at(q).c12;
-        out[0] = k * (qd[1] * qd[0] + (qd[0] + qd[1]) * qd[1]);
-        out[1] = -k * qd[0] * qd[0];
+        let [c1, c2] = self
+            .constants()
+            .coriolis_times_velocity(&self.trig.at(q).values(), &[qd[0], qd[1]]);
+        out[0] = c1;
+        out[1] = c2;
     }
 
     fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        let t = self.trig.at(q);
-        let k = -t.c12;
-        out[0] =
-            k * (qd[1] * qd[0] + (qd[0] + qd[1]) * qd[1]) + self.g0 * (1.5 * t.c1 + 0.5 * t.c12);
-        out[1] = -k * qd[0] * qd[0] + self.g0 * 0.5 * t.c12;
+        let [n1, n2] = self
+            .constants()
+            .nonlinear_effects(&self.trig.at(q).values(), &[qd[0], qd[1]]);
+        out[0] = n1;
+        out[1] = n2;
+    }
+
+    fn two_link_constants(&self) -> Option<super::TwoLinkConstants> {
+        Some(self.constants())
     }
 
     fn name(&self) -> &str {

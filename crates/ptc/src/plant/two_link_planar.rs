@@ -166,11 +166,27 @@ impl TwoLinkPlanar {
         q: &[f64],
         m: &mut M,
     ) {
-        let c2 = self.trig.at(q).c2;
-        m[(0, 0)] = self.a + 2.0 * self.b * c2;
-        m[(0, 1)] = self.d + self.b * c2;
-        m[(1, 0)] = self.d + self.b * c2;
-        m[(1, 1)] = self.d;
+        let [m11, m12, m22] = self.constants().mass(&self.trig.at(q).values());
+        m[(0, 0)] = m11;
+        m[(0, 1)] = m12;
+        m[(1, 0)] = m12;
+        m[(1, 1)] = m22;
+    }
+
+    /// The constants of `M`, `C` and `g`.
+    #[inline]
+    #[must_use]
+    pub fn constants(&self) -> super::TwoLinkConstants {
+        let p = &self.p;
+        super::TwoLinkConstants::Planar {
+            a: self.a,
+            b: self.b,
+            d: self.d,
+            g0: p.g0,
+            w1: p.m1 * p.lc1 + p.m2 * p.l1,
+            w2: p.m2 * p.lc2,
+            g2c: p.g0 * p.m2 * p.lc2,
+        }
     }
 }
 
@@ -180,16 +196,15 @@ impl EulerLagrange for TwoLinkPlanar {
     }
 
     fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
-        let c2 = self.trig.at(q).c2;
-        let (m11, m12) = (self.a + 2.0 * self.b * c2, self.d + self.b * c2);
+        let [m11, m12, m22] = self.constants().mass(&self.trig.at(q).values());
         // column-major 2 × 2 storage, written at once
         if let [a11, a21, a12, a22] = m.as_mut_slice() {
-            (*a11, *a21, *a12, *a22) = (m11, m12, m12, self.d);
+            (*a11, *a21, *a12, *a22) = (m11, m12, m12, m22);
         } else {
             m[(0, 0)] = m11;
             m[(0, 1)] = m12;
             m[(1, 0)] = m12;
-            m[(1, 1)] = self.d;
+            m[(1, 1)] = m22;
         }
     }
 
@@ -202,24 +217,29 @@ impl EulerLagrange for TwoLinkPlanar {
     }
 
     fn gravity(&mut self, q: &[f64], g: &mut [f64]) {
-        let t = self.trig.at(q);
-        let p = &self.p;
-        g[0] = p.g0 * ((p.m1 * p.lc1 + p.m2 * p.l1) * t.c1 + p.m2 * p.lc2 * t.c12);
-        g[1] = p.g0 * p.m2 * p.lc2 * t.c12;
+        let [g1, g2] = self.constants().gravity(&self.trig.at(q).values());
+        g[0] = g1;
+        g[1] = g2;
     }
 
     fn coriolis_times_velocity(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        let h = -self.b * self.trig.at(q).s2;
-        out[0] = h * (qd[1] * qd[0] + (qd[0] + qd[1]) * qd[1]);
-        out[1] = -h * qd[0] * qd[0];
+        let [c1, c2] = self
+            .constants()
+            .coriolis_times_velocity(&self.trig.at(q).values(), &[qd[0], qd[1]]);
+        out[0] = c1;
+        out[1] = c2;
     }
 
     fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        self.coriolis_times_velocity(q, qd, out);
-        let mut g = [0.0; 2];
-        self.gravity(q, &mut g);
-        out[0] += g[0];
-        out[1] += g[1];
+        let [n1, n2] = self
+            .constants()
+            .nonlinear_effects(&self.trig.at(q).values(), &[qd[0], qd[1]]);
+        out[0] = n1;
+        out[1] = n2;
+    }
+
+    fn two_link_constants(&self) -> Option<super::TwoLinkConstants> {
+        Some(self.constants())
     }
 
     fn name(&self) -> &str {

@@ -94,6 +94,17 @@ impl Itc<AnyPlant> for ScenarioItc {
             a.add_torque(model, q, qd, out);
         }
     }
+    fn fuse_into(&self, f: &mut crate::control::FusedItc) -> bool {
+        let base = match &self.base {
+            BaseItc::Pd(p) => Itc::<AnyPlant>::fuse_into(p, f),
+            BaseItc::ComputedTorque(_) => false,
+        };
+        base && self
+            .limits
+            .as_ref()
+            .is_none_or(|l| Itc::<AnyPlant>::fuse_into(l, f))
+            && self.avoidance.is_none()
+    }
     /// Corollary 2's `Q` for a computed-torque ITC without potentials; else `None`.
     fn exact_closed_loop_matrix(&self) -> Option<DMatrix<f64>> {
         match (&self.base, &self.limits, &self.avoidance) {

@@ -3,9 +3,9 @@
 
 use super::disturbance::Disturbance;
 use super::integrate::OdeSystem;
-use crate::control::Simulated;
+use crate::control::{FusedLaw, Simulated};
 use crate::error::{Error, Result};
-use crate::plant::{EulerLagrange, ForwardDynamics};
+use crate::plant::{EulerLagrange, ForwardDynamics, TwoLinkConstants, TwoLinkTrig};
 
 /// The closed loop as an ODE `y = [q; q̇]`, `ẏ = [q̇; M⁻¹(h + d − C q̇ − g)]`.
 pub struct ClosedLoop<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
@@ -23,6 +23,9 @@ pub struct ClosedLoop<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
     /// `(t, y)` of the last evaluation of `u` and `d`, to reuse them at the same point.
     last_t: f64,
     last_y: Vec<f64>,
+    /// A built-in two-link plant under a controller of a two-link nominal model that can be
+    /// evaluated in one pass.
+    fused: Option<(TwoLinkConstants, FusedLaw)>,
 }
 
 impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
@@ -41,6 +44,10 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         if disturbance.dof() != n {
             return Err(Error::dim("disturbance (joints)", n, disturbance.dof()));
         }
+        let fused = plant
+            .two_link_constants()
+            .zip(controller.fused_two_link())
+            .filter(|_| n == 2);
         Ok(Self {
             plant,
             controller,
@@ -53,6 +60,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
             singular: false,
             last_t: f64::NAN,
             last_y: vec![f64::NAN; 2 * n],
+            fused,
         })
     }
 
@@ -128,6 +136,67 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         }
     }
 
+    /// [`Self::rhs_fixed`] for a two-link plant and a fused law (`fused`): the plant's and the
+    /// nominal model's `M`, `g` and `C q̇ + g`, the ITC and eq. 19 from one set of `sin`/`cos`
+    /// values, with the operations of the separate evaluations in their order (bit-identical
+    /// results). `false` (nothing written) if the loop is not fused, the controller gives no
+    /// fused branch at `t` or a length is not 2.
+    #[inline]
+    fn rhs_two_link(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> bool {
+        // the fields borrowed apart, so that the constants are read in place
+        let Self {
+            fused: Some((plant, law)),
+            controller,
+            disturbance,
+            u,
+            d,
+            last_t,
+            last_y,
+            singular,
+            ..
+        } = self
+        else {
+            return false;
+        };
+        let (Ok(&[q1, q2, v1, v2]), Ok(dy), Ok(u), Ok(last)) = (
+            <&[f64; 4]>::try_from(y),
+            <&mut [f64; 4]>::try_from(dy),
+            <&mut [f64; 2]>::try_from(&mut u[..]),
+            <&mut [f64; 4]>::try_from(&mut last_y[..]),
+        ) else {
+            return false;
+        };
+        let Some(gains) = controller.fused_gains(t) else {
+            return false;
+        };
+        let (q, qd) = ([q1, q2], [v1, v2]);
+        let trig = TwoLinkTrig::new(q1, q2);
+        *u = law.torque(gains, &trig, &q, &qd);
+        disturbance.eval(t, d);
+        *last_t = t;
+        *last = [q1, q2, v1, v2];
+        let Ok(d) = <&[f64; 2]>::try_from(&d[..]) else {
+            return false;
+        };
+        // forward dynamics: M q̈ = u + d − (C q̇ + g), solved as `cholesky_solve_in_place` does
+        let [m11, m12, m22] = plant.mass(&trig);
+        let nle = plant.nonlinear_effects(&trig, &qd);
+        let (b1, b2) = ((u[0] + d[0]) - nle[0], (u[1] + d[1]) - nle[1]);
+        let det = m11 * m22 - m12 * m12;
+        *dy = if m11 > 0.0 && det > 0.0 {
+            [
+                v1,
+                v2,
+                (m22 * b1 - m12 * b2) / det,
+                (m11 * b2 - m12 * b1) / det,
+            ]
+        } else {
+            *singular = true;
+            [v1, v2, f64::NAN, f64::NAN]
+        };
+        true
+    }
+
     /// Forgets the last evaluation (the controller's state changed, e.g. a latched switch).
     pub(super) fn invalidate(&mut self) {
         self.last_t = f64::NAN;
@@ -143,7 +212,11 @@ impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         match self.n() {
             1 => self.rhs_fixed::<1>(t, y, dy),
-            2 => self.rhs_fixed::<2>(t, y, dy),
+            2 => {
+                if !self.rhs_two_link(t, y, dy) {
+                    self.rhs_fixed::<2>(t, y, dy)
+                }
+            }
             3 => self.rhs_fixed::<3>(t, y, dy),
             _ => self.rhs_dyn(t, y, dy),
         }
@@ -233,5 +306,161 @@ mod tests {
         }
         check!(TwoLinkPaper::default());
         check!(TwoLinkPlanar::paper());
+    }
+
+    /// The fused two-link right-hand side (plant, nominal model, ITC and eq. 19 in one pass) is
+    /// bit-identical to the separate evaluations, and leaves the controller's status as they do:
+    /// both models as plant and as nominal model, PTC (scaled, frozen and final branches, with and
+    /// without switching) and ITC controllers, with and without gravity compensation and with the
+    /// joint-limit potential active on either joint; laws it cannot write are not fused.
+    #[test]
+    fn fused_two_link_path_equals_the_separate_evaluations() {
+        use crate::control::{Controller, Itc, ItcController};
+        let d =
+            integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 30.0, 7).unwrap();
+        let limit = |joint| JointLimit {
+            joint,
+            q_min: -0.05,
+            q_max: 0.05,
+            rho: 0.01,
+            eta: 1e-9,
+        };
+        let pd = |gc| PdGravity::diagonal(&[-0.1, -0.2], &[-1.0, -0.7], &[0.03, 0.0], gc).unwrap();
+        let states = |k: usize| {
+            let x = k as f64 * 0.37;
+            [
+                0.045 * x.sin(),
+                0.045 * (1.3 * x).cos(),
+                0.3 * x.cos(),
+                -0.2 * x.sin(),
+            ]
+        };
+        let mut fused_runs = 0;
+        macro_rules! compare {
+            ($plant:expr, $ctrl:expr, $times:expr) => {{
+                let mut plant = $plant;
+                let mut c = $ctrl;
+                let mut sys = ClosedLoop::new(&mut plant, &mut c, &d).unwrap();
+                assert!(sys.fused.is_some(), "not fused");
+                fused_runs += 1;
+                let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+                for k in 0..300 {
+                    let t = $times(k);
+                    let y = states(k);
+                    crate::sim::integrate::OdeSystem::rhs(&mut sys, t, &y, &mut a);
+                    let fused_status = sys.controller.status_of();
+                    sys.rhs_fixed::<2>(t, &y, &mut b);
+                    assert_eq!(
+                        a.map(f64::to_bits),
+                        b.map(f64::to_bits),
+                        "t = {t}, y = {y:?}"
+                    );
+                    assert!(a.iter().all(|v| v.is_finite()));
+                    assert_eq!(fused_status, sys.controller.status_of(), "t = {t}");
+                }
+            }};
+        }
+        trait StatusOf {
+            fn status_of(&self) -> Option<crate::control::ControllerStatus>;
+        }
+        impl<P, F, K> StatusOf for PrescribedTime<P, F, K>
+        where
+            P: crate::plant::EulerLagrange,
+            F: Itc<P>,
+            K: crate::mapping::TimeScale,
+        {
+            fn status_of(&self) -> Option<crate::control::ControllerStatus> {
+                Some(self.status())
+            }
+        }
+        impl<P, F> StatusOf for ItcController<P, F> {
+            fn status_of(&self) -> Option<crate::control::ControllerStatus> {
+                None
+            }
+        }
+        fn ptc<P: crate::plant::EulerLagrange, F: Itc<P>>(
+            model: P,
+            itc: F,
+            switching: Switching,
+        ) -> PrescribedTime<P, F, FractionalPolynomial> {
+            PrescribedTime::new(
+                model,
+                itc,
+                FractionalPolynomial::paper_example(),
+                0.0,
+                switching,
+            )
+            .unwrap()
+        }
+        // across the gain schedule, the switch at 19 s and beyond τ = 20 s
+        let times = |k: usize| 0.0713 * k as f64;
+        for gc in [true, false] {
+            for j in [0, 1] {
+                let lim = || JointLimits::new(2, vec![limit(j)]).unwrap();
+                compare!(
+                    TwoLinkPaper::default(),
+                    ptc(
+                        TwoLinkPaper::default(),
+                        pd(gc).plus(lim()),
+                        Switching::time(1.0)
+                    ),
+                    times
+                );
+                compare!(
+                    TwoLinkPlanar::paper(),
+                    ptc(
+                        TwoLinkPaper::default(),
+                        pd(gc).plus(lim()),
+                        Switching::time(1.0)
+                    ),
+                    times
+                );
+                compare!(
+                    TwoLinkPaper::default(),
+                    ptc(
+                        TwoLinkPlanar::paper(),
+                        pd(gc).plus(lim()),
+                        Switching::time(1.0)
+                    ),
+                    times
+                );
+                compare!(
+                    TwoLinkPlanar::paper(),
+                    ItcController::new(TwoLinkPlanar::paper(), pd(gc).plus(lim())).unwrap(),
+                    times
+                );
+            }
+            // no switching: eq. 19's final branch (u = f) from τ on
+            compare!(
+                TwoLinkPaper::default(),
+                ptc(TwoLinkPaper::default(), pd(gc), Switching::none()),
+                times
+            );
+        }
+        assert_eq!(fused_runs, 18);
+        // what cannot be written as PD (+ g) then joint limits is not fused
+        let mut plant = TwoLinkPaper::default();
+        let mut limits_first = ptc(
+            TwoLinkPaper::default(),
+            JointLimits::new(2, vec![limit(0)]).unwrap().plus(pd(true)),
+            Switching::time(1.0),
+        );
+        assert!(ClosedLoop::new(&mut plant, &mut limits_first, &d)
+            .unwrap()
+            .fused
+            .is_none());
+        let full = PdGravity::new(
+            nalgebra::DMatrix::from_row_slice(2, 2, &[-0.1, 0.01, 0.01, -0.2]),
+            nalgebra::DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, -0.7]),
+            &[0.03, 0.0],
+            true,
+        )
+        .unwrap();
+        let mut not_diagonal = ItcController::new(TwoLinkPaper::default(), full).unwrap();
+        assert!(ClosedLoop::new(&mut plant, &mut not_diagonal, &d)
+            .unwrap()
+            .fused
+            .is_none());
+        assert_eq!(Controller::dof(&not_diagonal), 2);
     }
 }

@@ -1,0 +1,139 @@
+//! Controllers of two-link models in a form that a closed loop evaluates in one pass
+//! ([`FusedLaw`]): the plant's and the nominal model's `M`, `g` and `C q̇ + g`, the ITC and
+//! eq. 19 from one set of `sin`/`cos` values, on plain values, with the same operations in the
+//! same order as the controller's own evaluation (so the results are the same bits).
+
+use super::JointLimit;
+use crate::plant::{TwoLinkConstants, TwoLinkTrig};
+
+/// Eq. 36's diagonal PD (+ g) on two joints.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Pd2 {
+    p: [f64; 2],
+    d: [f64; 2],
+    goal: [f64; 2],
+    gravity_compensation: bool,
+}
+
+/// An ITC of two joints as a fused closed loop evaluates it: eq. 36's PD with diagonal gains
+/// (+ g), then eq. 37's joint-limit terms (at most one per joint), summed in that order. Built
+/// by [`super::Itc::fuse_into`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FusedItc {
+    pd: Option<Pd2>,
+    limits: [Option<JointLimit>; 2],
+}
+
+impl FusedItc {
+    /// Sets the PD part; `false` if a part is already set (another order of summation) or the
+    /// gains are not of two joints.
+    pub(crate) fn set_pd(
+        &mut self,
+        p: &[f64],
+        d: &[f64],
+        goal: &[f64],
+        gravity_compensation: bool,
+    ) -> bool {
+        let (Ok(p), Ok(d), Ok(goal)) = (p.try_into(), d.try_into(), goal.try_into()) else {
+            return false;
+        };
+        if self.pd.is_some() || self.limits.iter().any(Option::is_some) {
+            return false;
+        }
+        self.pd = Some(Pd2 {
+            p,
+            d,
+            goal,
+            gravity_compensation,
+        });
+        true
+    }
+
+    /// Adds a joint-limit term after the PD part; `false` without a PD part, for a joint other
+    /// than 0 and 1, or for a joint that has one.
+    pub(crate) fn add_limit(&mut self, l: &JointLimit) -> bool {
+        if self.pd.is_none() {
+            return false;
+        }
+        match self.limits.get_mut(l.joint) {
+            Some(slot @ None) => {
+                *slot = Some(*l);
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// `f(v, q)` with `g = g(q)` of the nominal model (used with gravity compensation).
+    #[inline]
+    fn torque(&self, g: &[f64; 2], q: &[f64; 2], v: &[f64; 2]) -> [f64; 2] {
+        let mut o = [0.0; 2];
+        if let Some(pd) = &self.pd {
+            for i in 0..2 {
+                o[i] += pd.p[i] * (q[i] - pd.goal[i]) + pd.d[i] * v[i];
+            }
+            if pd.gravity_compensation {
+                for i in 0..2 {
+                    o[i] += g[i];
+                }
+            }
+        }
+        for (i, l) in self.limits.iter().enumerate() {
+            if let Some(l) = l {
+                o[i] += l.gamma(q[i]);
+            }
+        }
+        o
+    }
+}
+
+/// A controller of a two-link model that a closed loop can evaluate in one pass
+/// ([`super::Simulated::fused_two_link`]): its nominal model's constants and its ITC.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FusedLaw {
+    /// The nominal model.
+    pub model: TwoLinkConstants,
+    /// The ITC.
+    pub itc: FusedItc,
+}
+
+/// The branch of the law at one instant ([`super::Simulated::fused_gains`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FusedGains {
+    /// `u = f(q̇, q)`: the ITC itself (an ITC controller, or eq. 19 for `t ≥ t0 + τ` without
+    /// switching).
+    Itc,
+    /// Eq. 19's scaled branch with `κ̇` and `κ̈/κ̇`.
+    Scaled {
+        /// `κ̇`.
+        kd: f64,
+        /// `κ̈/κ̇`.
+        ratio: f64,
+    },
+}
+
+impl FusedLaw {
+    /// The torque in the branch `gains` at `(q, q̇)`, from the `sin`/`cos` values `t` of `q`:
+    /// the same bits as the controller's [`super::Simulated::torque_frozen`].
+    #[inline]
+    #[must_use]
+    pub fn torque(
+        &self,
+        gains: FusedGains,
+        t: &TwoLinkTrig,
+        q: &[f64; 2],
+        qd: &[f64; 2],
+    ) -> [f64; 2] {
+        let g = self.model.gravity(t);
+        match gains {
+            FusedGains::Itc => self.itc.torque(&g, q, qd),
+            FusedGains::Scaled { kd, ratio } => {
+                let qs = super::prescribed::scaled_velocity(kd, qd);
+                let mut out = self.itc.torque(&g, q, &qs);
+                let [m11, m12, m22] = self.model.mass(t);
+                super::prescribed::eq19_fixed(kd, ratio, qd, &[m11, m12, m12, m22], &g, &mut out);
+                out
+            }
+        }
+    }
+}

@@ -1,0 +1,125 @@
+//! The formulas of the two built-in two-link models ([`super::TwoLinkPaper`],
+//! [`super::TwoLinkPlanar`]) on plain values: the models evaluate them through their trait
+//! methods, and a closed loop of two-link models evaluates them all at once
+//! ([`TwoLinkConstants`]), with the same operations in the same order.
+
+/// `sin` and `cos` of `q1`, `q2` and `q1 + q2`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TwoLinkTrig {
+    /// `sin q1`, `cos q1`.
+    pub s1: f64,
+    /// `cos q1`.
+    pub c1: f64,
+    /// `sin q2`.
+    pub s2: f64,
+    /// `cos q2`.
+    pub c2: f64,
+    /// `sin(q1 + q2)`.
+    pub s12: f64,
+    /// `cos(q1 + q2)`.
+    pub c12: f64,
+}
+
+impl TwoLinkTrig {
+    /// The values at `(q1, q2)`: two `sin_cos` calls, `q2`'s from the angle-difference
+    /// identities.
+    #[inline]
+    #[must_use]
+    pub fn new(q1: f64, q2: f64) -> Self {
+        let (s1, c1) = q1.sin_cos();
+        let (s12, c12) = (q1 + q2).sin_cos();
+        // q2 = (q1 + q2) − q1 by the angle-difference identities: two sin_cos calls, not three
+        Self {
+            s1,
+            c1,
+            s2: s12 * c1 - c12 * s1,
+            c2: c12 * c1 + s12 * s1,
+            s12,
+            c12,
+        }
+    }
+}
+
+/// The constants of a built-in two-link model, enough to evaluate `M(q)`, `g(q)` and
+/// `C(q̇,q)q̇ + g(q)` from a [`TwoLinkTrig`] without the model (see
+/// [`super::EulerLagrange::two_link_constants`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum TwoLinkConstants {
+    /// The paper's printed model (eqs. 33–35) with gravitational acceleration `g0`.
+    Paper {
+        /// `g0` (m/s²).
+        g0: f64,
+    },
+    /// The textbook planar arm: `M11 = a + 2b cos q2`, `M12 = d + b cos q2`, `M22 = d`,
+    /// `g1 = g0 (w1 cos q1 + w2 cos(q1+q2))`, `g2 = g2c cos(q1+q2)`.
+    Planar {
+        /// `a = I1 + I2 + m1 lc1² + m2 (l1² + lc2²)`.
+        a: f64,
+        /// `b = m2 l1 lc2`.
+        b: f64,
+        /// `d = I2 + m2 lc2²`.
+        d: f64,
+        /// `g0`.
+        g0: f64,
+        /// `m1 lc1 + m2 l1`.
+        w1: f64,
+        /// `m2 lc2`.
+        w2: f64,
+        /// `g0 m2 lc2`.
+        g2c: f64,
+    },
+}
+
+impl TwoLinkConstants {
+    /// `[M11, M12, M22]`.
+    #[inline]
+    #[must_use]
+    pub fn mass(&self, t: &TwoLinkTrig) -> [f64; 3] {
+        match *self {
+            // eq. 33
+            Self::Paper { .. } => [
+                t.c2 + 2.16,
+                0.5 * t.s12 * t.s1 + 0.25 * t.s12 * t.s12 + 0.33,
+                0.25 * t.s12 * t.s12 + 0.33,
+            ],
+            Self::Planar { a, b, d, .. } => [a + 2.0 * b * t.c2, d + b * t.c2, d],
+        }
+    }
+
+    /// `g(q)`.
+    #[inline]
+    #[must_use]
+    pub fn gravity(&self, t: &TwoLinkTrig) -> [f64; 2] {
+        match *self {
+            // eq. 35
+            Self::Paper { g0 } => [g0 * (1.5 * t.c1 + 0.5 * t.c12), g0 * 0.5 * t.c12],
+            Self::Planar {
+                g0, w1, w2, g2c, ..
+            } => [g0 * (w1 * t.c1 + w2 * t.c12), g2c * t.c12],
+        }
+    }
+
+    /// `C(q̇,q)q̇` (eq. 34 for the paper's model).
+    #[inline]
+    #[must_use]
+    pub fn coriolis_times_velocity(&self, t: &TwoLinkTrig, qd: &[f64; 2]) -> [f64; 2] {
+        let k = match *self {
+            Self::Paper { .. } => -t.c12,
+            Self::Planar { b, .. } => -b * t.s2,
+        };
+        [
+            k * (qd[1] * qd[0] + (qd[0] + qd[1]) * qd[1]),
+            -k * qd[0] * qd[0],
+        ]
+    }
+
+    /// `C(q̇,q)q̇ + g(q)`.
+    #[inline]
+    #[must_use]
+    pub fn nonlinear_effects(&self, t: &TwoLinkTrig, qd: &[f64; 2]) -> [f64; 2] {
+        let c = self.coriolis_times_velocity(t, qd);
+        let g = self.gravity(t);
+        [c[0] + g[0], c[1] + g[1]]
+    }
+}
