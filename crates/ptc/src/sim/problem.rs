@@ -229,6 +229,20 @@ impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
             return false;
         }
         dfdt[..n].fill(0.0);
+        if let (Some((plant, _)), [q1, q2, ..], [r1, r2], [_, _, a1, a2]) =
+            (&self.fused, y, &self.d_rate[..], &mut *dfdt)
+        {
+            // M(q) ḋ solved as `solve_mass` does, from the constants of the two-link plant
+            let [m11, m12, m22] = plant.mass(&TwoLinkTrig::new(*q1, *q2));
+            let det = m11 * m22 - m12 * m12;
+            (*a1, *a2) = if m11 > 0.0 && det > 0.0 {
+                ((m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det)
+            } else {
+                self.singular = true;
+                (f64::NAN, f64::NAN)
+            };
+            return true;
+        }
         if !self
             .fd
             .solve_mass(self.plant, &y[..n], &self.d_rate, &mut dfdt[n..])
@@ -335,7 +349,7 @@ mod tests {
                 -0.2 * x.sin(),
             ]
         };
-        let mut fused_runs = 0;
+        let (mut fused_runs, mut time_derivatives) = (0, 0);
         macro_rules! compare {
             ($plant:expr, $ctrl:expr, $times:expr) => {{
                 let mut plant = $plant;
@@ -357,6 +371,18 @@ mod tests {
                     );
                     assert!(a.iter().all(|v| v.is_finite()));
                     assert_eq!(fused_status, sys.controller.status_of(), "t = {t}");
+                    // ∂F/∂t where the law is time-invariant: M⁻¹ ḋ from the constants
+                    let fused = sys.fused.take();
+                    let separate =
+                        crate::sim::integrate::OdeSystem::time_derivative(&mut sys, t, &y, &mut b);
+                    sys.fused = fused;
+                    let together =
+                        crate::sim::integrate::OdeSystem::time_derivative(&mut sys, t, &y, &mut a);
+                    assert_eq!(separate, together);
+                    if together {
+                        time_derivatives += 1;
+                        assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "t = {t}");
+                    }
                 }
             }};
         }
@@ -438,6 +464,7 @@ mod tests {
             );
         }
         assert_eq!(fused_runs, 18);
+        assert!(time_derivatives > 1000, "{time_derivatives}");
         // what cannot be written as PD (+ g) then joint limits is not fused
         let mut plant = TwoLinkPaper::default();
         let mut limits_first = ptc(
