@@ -62,7 +62,9 @@ fn paper_ptc() -> PrescribedTime<TwoLinkPaper, ItcSum<PdGravity, JointLimits>, F
     .unwrap()
 }
 
-/// One evaluation of `F(t, y)` at states along a sweep of `t` over the gain schedule.
+/// One evaluation of `F(t, y)` at states along a sweep of `t` over the gain schedule; the
+/// state moves a little at every call, as in an integration, so that no cache of the last
+/// configuration's `sin`/`cos` is hit.
 fn bench_rhs(c: &mut Criterion) {
     let d = integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 50.0, 1).unwrap();
     let mut plant = TwoLinkPaper::default();
@@ -70,15 +72,18 @@ fn bench_rhs(c: &mut Criterion) {
     let mut sys = ClosedLoop::new(&mut plant, &mut ctrl, &d).unwrap();
     let mut dy = [0.0; 4];
     let mut t = 0.0;
+    let mut q1 = 0.7;
     c.bench_function("closed_loop_rhs_paper_fig2", |b| {
         b.iter(|| {
             t += 1.234e-4;
+            q1 += 1e-9;
             if t > 25.0 {
                 t = 0.0;
+                q1 = 0.7;
             }
             sys.rhs(
                 black_box(t),
-                black_box(&[0.7, 2.7 * DEG, 0.3, -0.01]),
+                black_box(&[q1, 2.7 * DEG, 0.3, -0.01]),
                 &mut dy,
             );
             black_box(dy);
