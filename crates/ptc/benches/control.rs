@@ -31,15 +31,19 @@ fn bench(c: &mut Criterion) {
     .unwrap();
     let mut u = [0.0; 2];
     let mut t = 0.0;
+    // the state moves at every call, as in a control loop: no cache of the last configuration
+    let mut q1 = 0.7;
     c.bench_function("ptc_torque_paper_example", |b| {
         b.iter(|| {
             t += 1e-4;
+            q1 += 1e-9;
             if t > 18.0 {
                 t = 0.0;
+                q1 = 0.7;
             }
             ptc.torque(
                 black_box(t),
-                black_box(&[0.7, 2.7 * DEG]),
+                black_box(&[q1, 2.7 * DEG]),
                 black_box(&[0.3, -0.01]),
                 &mut u,
             );

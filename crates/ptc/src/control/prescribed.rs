@@ -9,7 +9,7 @@ use super::switching::{Phase, SwitchClock, Switching};
 use super::{Controller, ControllerStatus, FusedGains, FusedItc, FusedLaw, Itc, Simulated};
 use crate::error::{Error, Result};
 use crate::mapping::TimeScale;
-use crate::plant::EulerLagrange;
+use crate::plant::{EulerLagrange, TwoLinkTrig};
 use nalgebra::{DMatrix, DVector};
 
 /// `‖[q − q_d; q̇]‖`, the state test of eq. 26pp.
@@ -44,6 +44,8 @@ pub struct PrescribedTime<P, F, K> {
     m: DMatrix<f64>,
     g: DVector<f64>,
     status: ControllerStatus,
+    /// The ITC written for a two-link nominal model's one-pass evaluation, if it can be.
+    fused_itc: Option<FusedItc>,
 }
 
 impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
@@ -72,6 +74,7 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
         if goal.len() != n {
             return Err(Error::dim("itc goal q_d", n, goal.len()));
         }
+        let fused_itc = fused_itc(&itc);
         Ok(Self {
             model,
             itc,
@@ -85,6 +88,7 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
                 kappa_dot: 1.0,
                 ..Default::default()
             },
+            fused_itc,
         })
     }
 
@@ -204,10 +208,15 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
         gains
     }
 
-    /// Eq. 19 / 26p evaluated in the given branch.
+    /// Eq. 19 / 26p evaluated in the given branch (in one pass for a two-link nominal model
+    /// and an ITC that can be written so: the same bits).
     #[inline]
     fn eval_phase(&mut self, phase: Phase, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        match self.gains(phase) {
+        let gains = self.gains(phase);
+        if fused_torque(&self.model, self.fused_itc.as_ref(), gains, q, qd, out) {
+            return;
+        }
+        match gains {
             FusedGains::Itc => self.itc.torque(&mut self.model, q, qd, out),
             FusedGains::Scaled { kd, ratio } => match self.goal.len() {
                 1 => self.scaled_fixed::<1>(kd, ratio, q, qd, out),
@@ -267,7 +276,7 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Simulated for PrescribedTime<P, 
         self.clock.switch_time(t)
     }
     fn fused_two_link(&self) -> Option<FusedLaw> {
-        fused_law(&self.model, &self.itc)
+        fused_law(&self.model, self.fused_itc)
     }
     fn fused_gains(&mut self, t: f64) -> Option<FusedGains> {
         let phase = self.clock.phase(t);
@@ -275,11 +284,42 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Simulated for PrescribedTime<P, 
     }
 }
 
-/// The fused form of an ITC on a two-link nominal model, if it has one.
-fn fused_law<P: EulerLagrange, F: Itc<P>>(model: &P, itc: &F) -> Option<FusedLaw> {
-    let model = model.two_link_constants()?;
+/// The ITC written for a two-link model's one-pass evaluation, if it can be.
+fn fused_itc<P: EulerLagrange, F: Itc<P>>(itc: &F) -> Option<FusedItc> {
     let mut f = FusedItc::default();
-    (itc.dof() == 2 && itc.fuse_into(&mut f)).then_some(FusedLaw { model, itc: f })
+    (itc.dof() == 2 && itc.fuse_into(&mut f)).then_some(f)
+}
+
+/// The fused law of a two-link nominal model (its constants read now: the model may have been
+/// replaced through `model_mut`) and a fused ITC.
+fn fused_law<P: EulerLagrange>(model: &P, itc: Option<FusedItc>) -> Option<FusedLaw> {
+    Some(FusedLaw {
+        model: model.two_link_constants()?,
+        itc: itc?,
+    })
+}
+
+/// Writes the law's torque in the branch `gains` in one pass, if the model and the ITC allow
+/// it and the slices have two entries; `false` (nothing written) otherwise.
+#[inline]
+fn fused_torque<P: EulerLagrange>(
+    model: &P,
+    itc: Option<&FusedItc>,
+    gains: FusedGains,
+    q: &[f64],
+    qd: &[f64],
+    out: &mut [f64],
+) -> bool {
+    let (Some(itc), [q1, q2], [v1, v2], [o1, o2]) = (itc, q, qd, out) else {
+        return false;
+    };
+    let Some(model) = model.two_link_constants() else {
+        return false;
+    };
+    let law = FusedLaw { model, itc: *itc };
+    let trig = TwoLinkTrig::new(*q1, *q2);
+    [*o1, *o2] = law.torque(gains, &trig, &[*q1, *q2], &[*v1, *v2]);
+    true
 }
 
 /// An ITC run on its own as a [`Controller`] (`u = f(q̇, q)` for all `t`; time-invariant, without
@@ -288,6 +328,7 @@ fn fused_law<P: EulerLagrange, F: Itc<P>>(model: &P, itc: &F) -> Option<FusedLaw
 pub struct ItcController<P, F> {
     model: P,
     itc: F,
+    fused_itc: Option<FusedItc>,
 }
 
 impl<P: EulerLagrange, F: Itc<P>> ItcController<P, F> {
@@ -300,7 +341,12 @@ impl<P: EulerLagrange, F: Itc<P>> ItcController<P, F> {
                 itc.dof(),
             ));
         }
-        Ok(Self { model, itc })
+        let fused_itc = fused_itc(&itc);
+        Ok(Self {
+            model,
+            itc,
+            fused_itc,
+        })
     }
     /// The ITC.
     #[must_use]
@@ -319,7 +365,10 @@ impl<P: EulerLagrange, F: Itc<P>> Controller for ItcController<P, F> {
         self.model.dof()
     }
     fn torque(&mut self, _t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        self.itc.torque(&mut self.model, q, qd, out);
+        let fused = self.fused_itc.as_ref();
+        if !fused_torque(&self.model, fused, FusedGains::Itc, q, qd, out) {
+            self.itc.torque(&mut self.model, q, qd, out);
+        }
     }
 }
 
@@ -331,7 +380,7 @@ impl<P: EulerLagrange, F: Itc<P>> Simulated for ItcController<P, F> {
         true
     }
     fn fused_two_link(&self) -> Option<FusedLaw> {
-        fused_law(&self.model, &self.itc)
+        fused_law(&self.model, self.fused_itc)
     }
     fn fused_gains(&mut self, _t: f64) -> Option<FusedGains> {
         Some(FusedGains::Itc)

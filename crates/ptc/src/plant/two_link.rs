@@ -114,6 +114,31 @@ impl TwoLinkConstants {
         ]
     }
 
+    /// Solves `M(q) x = b` as [`super::ForwardDynamics::solve_mass`] does for two degrees of
+    /// freedom (the same operations); `None` if `M(q)` is not positive definite.
+    #[inline]
+    #[must_use]
+    pub fn solve_mass(&self, t: &TwoLinkTrig, b: &[f64; 2]) -> Option<[f64; 2]> {
+        let [m11, m12, m22] = self.mass(t);
+        let det = m11 * m22 - m12 * m12;
+        (m11 > 0.0 && det > 0.0).then(|| {
+            [
+                (m22 * b[0] - m12 * b[1]) / det,
+                (m11 * b[1] - m12 * b[0]) / det,
+            ]
+        })
+    }
+
+    /// `q̈ = M(q)⁻¹ (τ − C(q̇,q)q̇ − g(q))` (eq. 2 with `τ = u + d`) as
+    /// [`super::ForwardDynamics::acceleration`] computes it for two degrees of freedom (the same
+    /// operations); `None` if `M(q)` is not positive definite.
+    #[inline]
+    #[must_use]
+    pub fn acceleration(&self, t: &TwoLinkTrig, qd: &[f64; 2], tau: &[f64; 2]) -> Option<[f64; 2]> {
+        let nle = self.nonlinear_effects(t, qd);
+        self.solve_mass(t, &[tau[0] - nle[0], tau[1] - nle[1]])
+    }
+
     /// `C(q̇,q)q̇ + g(q)`.
     #[inline]
     #[must_use]

@@ -178,22 +178,12 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         let Ok(d) = <&[f64; 2]>::try_from(&d[..]) else {
             return false;
         };
-        // forward dynamics: M q̈ = u + d − (C q̇ + g), solved as `cholesky_solve_in_place` does
-        let [m11, m12, m22] = plant.mass(&trig);
-        let nle = plant.nonlinear_effects(&trig, &qd);
-        let (b1, b2) = ((u[0] + d[0]) - nle[0], (u[1] + d[1]) - nle[1]);
-        let det = m11 * m22 - m12 * m12;
-        *dy = if m11 > 0.0 && det > 0.0 {
-            [
-                v1,
-                v2,
-                (m22 * b1 - m12 * b2) / det,
-                (m11 * b2 - m12 * b1) / det,
-            ]
-        } else {
+        let tau = [u[0] + d[0], u[1] + d[1]];
+        let [a1, a2] = plant.acceleration(&trig, &qd, &tau).unwrap_or_else(|| {
             *singular = true;
-            [v1, v2, f64::NAN, f64::NAN]
-        };
+            [f64::NAN; 2]
+        });
+        *dy = [v1, v2, a1, a2];
         true
     }
 
@@ -232,15 +222,13 @@ impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
         if let (Some((plant, _)), [q1, q2, ..], [r1, r2], [_, _, a1, a2]) =
             (&self.fused, y, &self.d_rate[..], &mut *dfdt)
         {
-            // M(q) ḋ solved as `solve_mass` does, from the constants of the two-link plant
-            let [m11, m12, m22] = plant.mass(&TwoLinkTrig::new(*q1, *q2));
-            let det = m11 * m22 - m12 * m12;
-            (*a1, *a2) = if m11 > 0.0 && det > 0.0 {
-                ((m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det)
-            } else {
-                self.singular = true;
-                (f64::NAN, f64::NAN)
-            };
+            // M(q)⁻¹ ḋ from the constants of the two-link plant
+            [*a1, *a2] = plant
+                .solve_mass(&TwoLinkTrig::new(*q1, *q2), &[*r1, *r2])
+                .unwrap_or_else(|| {
+                    self.singular = true;
+                    [f64::NAN; 2]
+                });
             return true;
         }
         if !self
@@ -286,9 +274,10 @@ mod tests {
         macro_rules! check {
             ($plant:expr) => {{
                 let mut plant = $plant;
+                // hidden from the one-pass evaluation, which has a test of its own
                 let mut c = PrescribedTime::new(
                     $plant,
-                    pd().plus(limits()),
+                    NoFuse(pd().plus(limits())),
                     FractionalPolynomial::paper_example(),
                     0.0,
                     Switching::time(1.0),
@@ -322,14 +311,34 @@ mod tests {
         check!(TwoLinkPlanar::paper());
     }
 
-    /// The fused two-link right-hand side (plant, nominal model, ITC and eq. 19 in one pass) is
-    /// bit-identical to the separate evaluations, and leaves the controller's status as they do:
-    /// both models as plant and as nominal model, PTC (scaled, frozen and final branches, with and
-    /// without switching) and ITC controllers, with and without gravity compensation and with the
-    /// joint-limit potential active on either joint; laws it cannot write are not fused.
+    /// An ITC that hides that it could be fused: the reference for the one-pass evaluations.
+    #[derive(Clone)]
+    struct NoFuse<F>(F);
+    impl<P: crate::plant::EulerLagrange + ?Sized, F: crate::control::Itc<P>> crate::control::Itc<P>
+        for NoFuse<F>
+    {
+        fn dof(&self) -> usize {
+            self.0.dof()
+        }
+        fn goal(&self) -> Option<&[f64]> {
+            self.0.goal()
+        }
+        fn add_torque(&mut self, model: &mut P, q: &[f64], qd: &[f64], out: &mut [f64]) {
+            self.0.add_torque(model, q, qd, out)
+        }
+    }
+
+    /// The one-pass evaluation of two-link models (plant, nominal model, ITC and eq. 19 from one
+    /// set of `sin`/`cos` values) is bit-identical to the separate evaluations, in the closed
+    /// loop's right-hand side and `∂F/∂t` and in the controller's own torque, and leaves the
+    /// controller's status as they do: both models as plant and as nominal model, PTC (scaled,
+    /// frozen and final branches, with and without switching) and ITC controllers, with and
+    /// without gravity compensation and with the joint-limit potential active on either joint;
+    /// laws it cannot write are not fused.
     #[test]
     fn fused_two_link_path_equals_the_separate_evaluations() {
-        use crate::control::{Controller, Itc, ItcController};
+        use crate::control::{Controller, Itc, ItcController, Simulated};
+        use crate::plant::EulerLagrange;
         let d =
             integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 30.0, 7).unwrap();
         let limit = |joint| JointLimit {
@@ -349,51 +358,11 @@ mod tests {
                 -0.2 * x.sin(),
             ]
         };
-        let (mut fused_runs, mut time_derivatives) = (0, 0);
-        macro_rules! compare {
-            ($plant:expr, $ctrl:expr, $times:expr) => {{
-                let mut plant = $plant;
-                let mut c = $ctrl;
-                let mut sys = ClosedLoop::new(&mut plant, &mut c, &d).unwrap();
-                assert!(sys.fused.is_some(), "not fused");
-                fused_runs += 1;
-                let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
-                for k in 0..300 {
-                    let t = $times(k);
-                    let y = states(k);
-                    crate::sim::integrate::OdeSystem::rhs(&mut sys, t, &y, &mut a);
-                    let fused_status = sys.controller.status_of();
-                    sys.rhs_fixed::<2>(t, &y, &mut b);
-                    assert_eq!(
-                        a.map(f64::to_bits),
-                        b.map(f64::to_bits),
-                        "t = {t}, y = {y:?}"
-                    );
-                    assert!(a.iter().all(|v| v.is_finite()));
-                    assert_eq!(fused_status, sys.controller.status_of(), "t = {t}");
-                    // ∂F/∂t where the law is time-invariant: M⁻¹ ḋ from the constants
-                    let fused = sys.fused.take();
-                    let separate =
-                        crate::sim::integrate::OdeSystem::time_derivative(&mut sys, t, &y, &mut b);
-                    sys.fused = fused;
-                    let together =
-                        crate::sim::integrate::OdeSystem::time_derivative(&mut sys, t, &y, &mut a);
-                    assert_eq!(separate, together);
-                    if together {
-                        time_derivatives += 1;
-                        assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "t = {t}");
-                    }
-                }
-            }};
-        }
         trait StatusOf {
             fn status_of(&self) -> Option<crate::control::ControllerStatus>;
         }
-        impl<P, F, K> StatusOf for PrescribedTime<P, F, K>
-        where
-            P: crate::plant::EulerLagrange,
-            F: Itc<P>,
-            K: crate::mapping::TimeScale,
+        impl<P: EulerLagrange, F: Itc<P>, K: crate::mapping::TimeScale> StatusOf
+            for PrescribedTime<P, F, K>
         {
             fn status_of(&self) -> Option<crate::control::ControllerStatus> {
                 Some(self.status())
@@ -404,7 +373,7 @@ mod tests {
                 None
             }
         }
-        fn ptc<P: crate::plant::EulerLagrange, F: Itc<P>>(
+        fn ptc<P: EulerLagrange, F: Itc<P>>(
             model: P,
             itc: F,
             switching: Switching,
@@ -418,49 +387,85 @@ mod tests {
             )
             .unwrap()
         }
-        // across the gain schedule, the switch at 19 s and beyond τ = 20 s
-        let times = |k: usize| 0.0713 * k as f64;
+        fn itc_only<P: EulerLagrange, F: Itc<P>>(
+            model: P,
+            itc: F,
+            _: Switching,
+        ) -> ItcController<P, F> {
+            ItcController::new(model, itc).unwrap()
+        }
+        let (mut fused_runs, mut time_derivatives) = (0, 0);
+        macro_rules! compare {
+            ($plant:expr, $make:ident, $model:expr, $itc:expr, $switching:expr) => {{
+                let (mut plant, mut plant_ref) = ($plant, $plant);
+                let mut c = $make($model, $itc, $switching);
+                let mut c_ref = $make($model, NoFuse($itc), $switching);
+                assert!(c.fused_two_link().is_some() && c_ref.fused_two_link().is_none());
+                let mut sys = ClosedLoop::new(&mut plant, &mut c, &d).unwrap();
+                let mut sys_ref = ClosedLoop::new(&mut plant_ref, &mut c_ref, &d).unwrap();
+                assert!(sys.fused.is_some() && sys_ref.fused.is_none());
+                fused_runs += 1;
+                let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+                let (mut u, mut u_ref) = ([0.0; 2], [0.0; 2]);
+                for k in 0..300 {
+                    // across the gain schedule, the switch at 19 s and beyond τ = 20 s
+                    let t = 0.0713 * k as f64;
+                    let y = states(k);
+                    crate::sim::integrate::OdeSystem::rhs(&mut sys, t, &y, &mut a);
+                    crate::sim::integrate::OdeSystem::rhs(&mut sys_ref, t, &y, &mut b);
+                    assert_eq!(
+                        a.map(f64::to_bits),
+                        b.map(f64::to_bits),
+                        "t = {t}, y = {y:?}"
+                    );
+                    assert!(a.iter().all(|v| v.is_finite()));
+                    assert_eq!(sys.controller.status_of(), sys_ref.controller.status_of());
+                    // the controller's own torque, in the simulation and in real time
+                    sys.controller.torque_frozen(t, &y[..2], &y[2..], &mut u);
+                    sys_ref
+                        .controller
+                        .torque_frozen(t, &y[..2], &y[2..], &mut u_ref);
+                    assert_eq!(u.map(f64::to_bits), u_ref.map(f64::to_bits), "t = {t}");
+                    sys.controller.torque(t, &y[..2], &y[2..], &mut u);
+                    sys_ref.controller.torque(t, &y[..2], &y[2..], &mut u_ref);
+                    assert_eq!(u.map(f64::to_bits), u_ref.map(f64::to_bits), "t = {t}");
+                    assert_eq!(sys.controller.status_of(), sys_ref.controller.status_of());
+                    // ∂F/∂t where the law is time-invariant: M⁻¹ ḋ from the constants
+                    let separate = crate::sim::integrate::OdeSystem::time_derivative(
+                        &mut sys_ref,
+                        t,
+                        &y,
+                        &mut b,
+                    );
+                    let together =
+                        crate::sim::integrate::OdeSystem::time_derivative(&mut sys, t, &y, &mut a);
+                    assert_eq!(separate, together);
+                    if together {
+                        time_derivatives += 1;
+                        assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "t = {t}");
+                    }
+                }
+            }};
+        }
         for gc in [true, false] {
             for j in [0, 1] {
                 let lim = || JointLimits::new(2, vec![limit(j)]).unwrap();
-                compare!(
-                    TwoLinkPaper::default(),
-                    ptc(
-                        TwoLinkPaper::default(),
-                        pd(gc).plus(lim()),
-                        Switching::time(1.0)
-                    ),
-                    times
-                );
-                compare!(
-                    TwoLinkPlanar::paper(),
-                    ptc(
-                        TwoLinkPaper::default(),
-                        pd(gc).plus(lim()),
-                        Switching::time(1.0)
-                    ),
-                    times
-                );
-                compare!(
-                    TwoLinkPaper::default(),
-                    ptc(
-                        TwoLinkPlanar::paper(),
-                        pd(gc).plus(lim()),
-                        Switching::time(1.0)
-                    ),
-                    times
-                );
-                compare!(
-                    TwoLinkPlanar::paper(),
-                    ItcController::new(TwoLinkPlanar::paper(), pd(gc).plus(lim())).unwrap(),
-                    times
-                );
+                let time = || Switching::time(1.0);
+                let paper = TwoLinkPaper::default;
+                let planar = TwoLinkPlanar::paper;
+                compare!(paper(), ptc, paper(), pd(gc).plus(lim()), time());
+                compare!(planar(), ptc, paper(), pd(gc).plus(lim()), time());
+                compare!(paper(), ptc, planar(), pd(gc).plus(lim()), time());
+                compare!(planar(), itc_only, planar(), pd(gc).plus(lim()), time());
             }
             // no switching: eq. 19's final branch (u = f) from τ on
+            let none = Switching::none();
             compare!(
                 TwoLinkPaper::default(),
-                ptc(TwoLinkPaper::default(), pd(gc), Switching::none()),
-                times
+                ptc,
+                TwoLinkPaper::default(),
+                pd(gc),
+                none
             );
         }
         assert_eq!(fused_runs, 18);

@@ -142,6 +142,8 @@ struct HeldTorque<'a, Pl: ?Sized, D: ?Sized> {
     d: Vec<f64>,
     tau: Vec<f64>,
     singular: bool,
+    /// The plant's constants if it is a built-in two-link model (evaluated in one pass).
+    two_link: Option<crate::plant::TwoLinkConstants>,
 }
 
 impl<Pl: EulerLagrange + ?Sized, D: Disturbance + ?Sized> OdeSystem for HeldTorque<'_, Pl, D> {
@@ -156,6 +158,18 @@ impl<Pl: EulerLagrange + ?Sized, D: Disturbance + ?Sized> OdeSystem for HeldTorq
             self.tau[i] = self.u[i] + self.d[i];
         }
         dy[..n].copy_from_slice(qd);
+        if let (Some(p), [q1, q2], [v1, v2], [t1, t2], [a1, a2]) =
+            (&self.two_link, q, qd, &self.tau[..], &mut dy[n..])
+        {
+            let trig = crate::plant::TwoLinkTrig::new(*q1, *q2);
+            [*a1, *a2] = p
+                .acceleration(&trig, &[*v1, *v2], &[*t1, *t2])
+                .unwrap_or_else(|| {
+                    self.singular = true;
+                    [f64::NAN; 2]
+                });
+            return;
+        }
         if !self
             .fd
             .acceleration(self.plant, q, qd, &self.tau, &mut dy[n..])
@@ -297,6 +311,7 @@ where
     if let Some(h) = opts.max_step {
         stepper = stepper.with_max_step(h);
     }
+    let two_link = plant.two_link_constants();
     let mut sys = HeldTorque {
         plant,
         disturbance,
@@ -305,6 +320,7 @@ where
         d: vec![0.0; n],
         tau: vec![0.0; n],
         singular: false,
+        two_link,
     };
     let mut sensors = Sensors {
         s: sampling,
@@ -514,5 +530,60 @@ fn record_until<D: Disturbance + ?Sized>(
     }
     for (m, u) in max_u.iter_mut().zip(u) {
         *m = m.max(u.abs());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::HeldTorque;
+    use crate::plant::{EulerLagrange, ForwardDynamics, TwoLinkPaper, TwoLinkPlanar};
+    use crate::sim::disturbance::{integrated_noise, NoiseModel};
+    use crate::sim::integrate::OdeSystem;
+
+    /// The held-torque plant of a two-link model evaluated from its constants is bit-identical
+    /// to the model's own `M`, `C q̇ + g` and the workspace's solve.
+    #[test]
+    fn two_link_held_torque_equals_the_model_path() {
+        let d =
+            integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 10.0, 3).unwrap();
+        fn check<P: EulerLagrange>(mut plant: P, d: &dyn crate::sim::disturbance::Disturbance) {
+            let two_link = plant.two_link_constants();
+            assert!(two_link.is_some());
+            let mut sys = HeldTorque {
+                plant: &mut plant,
+                disturbance: d,
+                fd: ForwardDynamics::new(2),
+                u: vec![0.3, -0.2],
+                d: vec![0.0; 2],
+                tau: vec![0.0; 2],
+                singular: false,
+                two_link,
+            };
+            let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+            for k in 0..500 {
+                let x = k as f64 * 0.37;
+                let t = 0.0191 * k as f64;
+                let y = [
+                    1.2 * x.sin(),
+                    0.8 * (1.3 * x).cos(),
+                    0.3 * x.cos(),
+                    -2.0 * x.sin(),
+                ];
+                sys.u = vec![0.3 * x.cos(), -0.2 + 0.01 * x];
+                sys.two_link = two_link;
+                sys.rhs(t, &y, &mut a);
+                sys.two_link = None;
+                sys.rhs(t, &y, &mut b);
+                assert_eq!(
+                    a.map(f64::to_bits),
+                    b.map(f64::to_bits),
+                    "t = {t}, y = {y:?}"
+                );
+                assert!(a.iter().all(|v| v.is_finite()));
+            }
+            assert!(!sys.singular);
+        }
+        check(TwoLinkPaper::default(), &d);
+        check(TwoLinkPlanar::paper(), &d);
     }
 }
