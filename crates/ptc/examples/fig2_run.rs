@@ -35,6 +35,11 @@ fn run(keep_steps: bool) -> Solution {
         keep_steps,
         ..SimOptions::default()
     };
+    if std::env::var_os("PTC_ITC").is_some() {
+        // the ITC alone (`PTC_ITC=1 ... steps`: its steps per sample)
+        let mut c = ItcController::new(TwoLinkPaper::default(), pd.plus(jl)).unwrap();
+        return simulate(&mut plant, &mut c, &d, &[0.0, 0.0], &[0.0, 0.0], &opts).unwrap();
+    }
     let mut c = PrescribedTime::new(
         TwoLinkPaper::default(),
         pd.plus(jl),
