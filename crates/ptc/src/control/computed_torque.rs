@@ -105,4 +105,7 @@ impl<P: EulerLagrange + ?Sized> Itc<P> for ComputedTorque {
     fn exact_closed_loop_matrix(&self) -> Option<nalgebra::DMatrix<f64>> {
         Some(self.closed_loop_matrix())
     }
+    fn fuse_into(&self, f: &mut super::FusedItc) -> bool {
+        f.set_computed_torque(self.p.as_slice(), self.d.as_slice(), &self.q_d)
+    }
 }

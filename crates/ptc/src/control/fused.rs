@@ -6,21 +6,31 @@
 use super::JointLimit;
 use crate::plant::{TwoLinkConstants, TwoLinkTrig};
 
-/// Eq. 36's diagonal PD (+ g) on two joints.
+/// The first term of a fused ITC on two joints.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Pd2 {
-    p: [f64; 2],
-    d: [f64; 2],
-    goal: [f64; 2],
-    gravity_compensation: bool,
+enum Base2 {
+    /// Eq. 36's PD with diagonal gains (+ g).
+    Pd {
+        p: [f64; 2],
+        d: [f64; 2],
+        goal: [f64; 2],
+        gravity_compensation: bool,
+    },
+    /// The computed-torque ITC `M(q)(P e + D q̇) + C q̇ + g` (Corollary 2), `P`, `D`
+    /// column-major.
+    ComputedTorque {
+        p: [f64; 4],
+        d: [f64; 4],
+        goal: [f64; 2],
+    },
 }
 
 /// An ITC of two joints as a fused closed loop evaluates it: eq. 36's PD with diagonal gains
-/// (+ g), then eq. 37's joint-limit terms (at most one per joint), summed in that order. Built
-/// by [`super::Itc::fuse_into`].
+/// (+ g) or the computed-torque ITC, then eq. 37's joint-limit terms (at most one per joint),
+/// summed in that order. Built by [`super::Itc::fuse_into`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FusedItc {
-    pd: Option<Pd2>,
+    pd: Option<Base2>,
     limits: [Option<JointLimit>; 2],
 }
 
@@ -37,15 +47,28 @@ impl FusedItc {
         let (Ok(p), Ok(d), Ok(goal)) = (p.try_into(), d.try_into(), goal.try_into()) else {
             return false;
         };
-        if self.pd.is_some() || self.limits.iter().any(Option::is_some) {
-            return false;
-        }
-        self.pd = Some(Pd2 {
+        self.set_base(Base2::Pd {
             p,
             d,
             goal,
             gravity_compensation,
-        });
+        })
+    }
+
+    /// Sets the computed-torque part (`p`, `d` column-major `2 × 2`); `false` as
+    /// [`Self::set_pd`].
+    pub(crate) fn set_computed_torque(&mut self, p: &[f64], d: &[f64], goal: &[f64]) -> bool {
+        let (Ok(p), Ok(d), Ok(goal)) = (p.try_into(), d.try_into(), goal.try_into()) else {
+            return false;
+        };
+        self.set_base(Base2::ComputedTorque { p, d, goal })
+    }
+
+    fn set_base(&mut self, base: Base2) -> bool {
+        if self.pd.is_some() || self.limits.iter().any(Option::is_some) {
+            return false;
+        }
+        self.pd = Some(base);
         true
     }
 
@@ -64,19 +87,48 @@ impl FusedItc {
         }
     }
 
-    /// `f(v, q)` with `g = g(q)` of the nominal model (used with gravity compensation).
+    /// `f(v, q)` of the nominal model `model` with `sin`/`cos` values `t` and `g = g(q)`.
     #[inline]
-    fn torque(&self, g: &[f64; 2], q: &[f64; 2], v: &[f64; 2]) -> [f64; 2] {
+    fn torque(
+        &self,
+        model: &TwoLinkConstants,
+        t: &TwoLinkTrig,
+        g: &[f64; 2],
+        q: &[f64; 2],
+        v: &[f64; 2],
+    ) -> [f64; 2] {
         let mut o = [0.0; 2];
-        if let Some(pd) = &self.pd {
-            for i in 0..2 {
-                o[i] += pd.p[i] * (q[i] - pd.goal[i]) + pd.d[i] * v[i];
-            }
-            if pd.gravity_compensation {
+        match &self.pd {
+            Some(Base2::Pd {
+                p,
+                d,
+                goal,
+                gravity_compensation,
+            }) => {
                 for i in 0..2 {
-                    o[i] += g[i];
+                    o[i] += p[i] * (q[i] - goal[i]) + d[i] * v[i];
+                }
+                if *gravity_compensation {
+                    for i in 0..2 {
+                        o[i] += g[i];
+                    }
                 }
             }
+            Some(Base2::ComputedTorque { p, d, goal }) => {
+                // as `ComputedTorque::add_torque`: a = P e + D v, then M a + (C v + g), each
+                // product accumulated column by column
+                let e = [q[0] - goal[0], q[1] - goal[1]];
+                let mut a = [0.0; 2];
+                add_mat_vec2(&mut a, p, &e);
+                add_mat_vec2(&mut a, d, v);
+                let [m11, m12, m22] = model.mass(t);
+                add_mat_vec2(&mut o, &[m11, m12, m12, m22], &a);
+                let nle = model.nonlinear_effects(t, v);
+                for i in 0..2 {
+                    o[i] += nle[i];
+                }
+            }
+            None => {}
         }
         for (i, l) in self.limits.iter().enumerate() {
             if let Some(l) = l {
@@ -84,6 +136,18 @@ impl FusedItc {
             }
         }
         o
+    }
+}
+
+/// `out += A x` for a column-major `2 × 2` matrix, accumulated column by column as
+/// `add_mat_vec` does (with its scale 1).
+#[inline]
+fn add_mat_vec2(out: &mut [f64; 2], a: &[f64; 4], x: &[f64; 2]) {
+    for j in 0..2 {
+        let xj = x[j] * 1.0;
+        for i in 0..2 {
+            out[i] += a[j * 2 + i] * xj;
+        }
     }
 }
 
@@ -126,10 +190,10 @@ impl FusedLaw {
     ) -> [f64; 2] {
         let g = self.model.gravity(t);
         match gains {
-            FusedGains::Itc => self.itc.torque(&g, q, qd),
+            FusedGains::Itc => self.itc.torque(&self.model, t, &g, q, qd),
             FusedGains::Scaled { kd, ratio } => {
                 let qs = super::prescribed::scaled_velocity(kd, qd);
-                let mut out = self.itc.torque(&g, q, &qs);
+                let mut out = self.itc.torque(&self.model, t, &g, q, &qs);
                 let [m11, m12, m22] = self.model.mass(t);
                 super::prescribed::eq19_fixed(kd, ratio, qd, &[m11, m12, m12, m22], &g, &mut out);
                 out

@@ -3,6 +3,10 @@
 //! methods, and a closed loop of two-link models evaluates them all at once
 //! ([`TwoLinkConstants`]), with the same operations in the same order.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)]
+use crate::prelude::*;
+
 /// `sin` and `cos` of `q1`, `q2` and `q1 + q2`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TwoLinkTrig {

@@ -97,7 +97,7 @@ impl Itc<AnyPlant> for ScenarioItc {
     fn fuse_into(&self, f: &mut crate::control::FusedItc) -> bool {
         let base = match &self.base {
             BaseItc::Pd(p) => Itc::<AnyPlant>::fuse_into(p, f),
-            BaseItc::ComputedTorque(_) => false,
+            BaseItc::ComputedTorque(c) => Itc::<AnyPlant>::fuse_into(c, f),
         };
         base && self
             .limits

@@ -332,9 +332,9 @@ mod tests {
     /// set of `sin`/`cos` values) is bit-identical to the separate evaluations, in the closed
     /// loop's right-hand side and `∂F/∂t` and in the controller's own torque, and leaves the
     /// controller's status as they do: both models as plant and as nominal model, PTC (scaled,
-    /// frozen and final branches, with and without switching) and ITC controllers, with and
-    /// without gravity compensation and with the joint-limit potential active on either joint;
-    /// laws it cannot write are not fused.
+    /// frozen and final branches, with and without switching) and ITC controllers, PD with and
+    /// without gravity compensation and computed torque, with the joint-limit potential active on
+    /// either joint; laws it cannot write are not fused.
     #[test]
     fn fused_two_link_path_equals_the_separate_evaluations() {
         use crate::control::{Controller, Itc, ItcController, Simulated};
@@ -468,7 +468,23 @@ mod tests {
                 none
             );
         }
-        assert_eq!(fused_runs, 18);
+        // the computed-torque ITC (Corollary 2), with full gain matrices, alone and with limits
+        let ct = || {
+            crate::control::ComputedTorque::new(
+                nalgebra::DMatrix::from_row_slice(2, 2, &[-4.0, 0.5, 0.3, -4.0]),
+                nalgebra::DMatrix::from_row_slice(2, 2, &[-4.0, -0.2, 0.1, -3.0]),
+                &[0.03, 0.0],
+            )
+            .unwrap()
+        };
+        let lim = || JointLimits::new(2, vec![limit(1)]).unwrap();
+        let time = || Switching::time(1.0);
+        let (paper, planar) = (TwoLinkPaper::default, TwoLinkPlanar::paper);
+        compare!(planar(), ptc, planar(), ct(), time());
+        compare!(paper(), ptc, planar(), ct().plus(lim()), time());
+        compare!(planar(), ptc, paper(), ct(), Switching::none());
+        compare!(planar(), itc_only, planar(), ct().plus(lim()), time());
+        assert_eq!(fused_runs, 22);
         assert!(time_derivatives > 1000, "{time_derivatives}");
         // what cannot be written as PD (+ g) then joint limits is not fused
         let mut plant = TwoLinkPaper::default();
