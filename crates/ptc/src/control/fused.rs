@@ -178,7 +178,8 @@ pub enum FusedGains {
 
 impl FusedLaw {
     /// The torque in the branch `gains` at `(q, q̇)`, from the `sin`/`cos` values `t` of `q`:
-    /// the same bits as the controller's [`super::Simulated::torque_frozen`].
+    /// eq. 19, `κ̇² f(q̇/κ̇, q) + (κ̈/κ̇) M(q) q̇ + (1 − κ̇²) g(q)`, or `f(q̇, q)` itself; the same
+    /// bits as the controller's [`super::Simulated::torque_frozen`].
     #[inline]
     #[must_use]
     pub fn torque(

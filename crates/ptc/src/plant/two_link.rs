@@ -76,7 +76,7 @@ pub enum TwoLinkConstants {
 }
 
 impl TwoLinkConstants {
-    /// `[M11, M12, M22]`.
+    /// `[M11, M12, M22]` of `M(q)` (eq. 33 for the paper's model).
     #[inline]
     #[must_use]
     pub fn mass(&self, t: &TwoLinkTrig) -> [f64; 3] {
@@ -91,7 +91,7 @@ impl TwoLinkConstants {
         }
     }
 
-    /// `g(q)`.
+    /// `g(q)` (eq. 35 for the paper's model).
     #[inline]
     #[must_use]
     pub fn gravity(&self, t: &TwoLinkTrig) -> [f64; 2] {
