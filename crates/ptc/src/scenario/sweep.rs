@@ -638,7 +638,7 @@ impl SweepSpec {
 
 impl Scenario {
     /// The points of the scenario's sweep, each a scenario with its values set (not yet built:
-    /// [`Scenario::build`] each, as [`crate::study::sweep_study`] does); a scenario without
+    /// [`Scenario::build`] each, as [`crate::study::Sweep::validate`] does); a scenario without
     /// `[sweep]` is one point, itself. Errors name `sweep.<path>` for a bad path or value, and
     /// the point and field for a value that the schema refuses.
     pub fn sweep_points(&self) -> Result<Vec<SweepPoint>> {
