@@ -188,12 +188,7 @@ mod scratch {
 pub(crate) struct Trig2 {
     q: [u64; 2],
     valid: bool,
-    pub s1: f64,
-    pub c1: f64,
-    pub s2: f64,
-    pub c2: f64,
-    pub s12: f64,
-    pub c12: f64,
+    t: TwoLinkTrig,
 }
 
 /// The cache is not part of a model's value.
@@ -205,24 +200,31 @@ impl PartialEq for Trig2 {
 
 /// The trig values of the last `q` computed on this thread, shared by all two-link models: the
 /// true plant and the controller's nominal model are evaluated at the same `q` in every
-/// right-hand side of a closed loop, and `sin`/`cos` are a quarter of its cost. A pure function of
-/// `q`, so sharing it cannot change a result.
+/// right-hand side of a closed loop that is not evaluated in one pass, and `sin`/`cos` are a
+/// quarter of its cost. A pure function of `q`, so sharing it cannot change a result.
 #[derive(Clone, Copy)]
 struct SharedTrig {
     valid: bool,
     q: [u64; 2],
-    v: [f64; 6],
+    t: TwoLinkTrig,
 }
+
+const NO_SHARED_TRIG: SharedTrig = SharedTrig {
+    valid: false,
+    q: [0, 0],
+    t: TwoLinkTrig {
+        s1: 0.0,
+        c1: 0.0,
+        s2: 0.0,
+        c2: 0.0,
+        s12: 0.0,
+        c12: 0.0,
+    },
+};
 
 #[cfg(feature = "std")]
 thread_local! {
-    static LAST_TRIG: std::cell::Cell<SharedTrig> = const {
-        std::cell::Cell::new(SharedTrig {
-            valid: false,
-            q: [0, 0],
-            v: [0.0; 6],
-        })
-    };
+    static LAST_TRIG: std::cell::Cell<SharedTrig> = const { std::cell::Cell::new(NO_SHARED_TRIG) };
 }
 
 /// Without `std` there is no thread-local cache to share: every lookup misses (each model keeps its
@@ -233,62 +235,42 @@ struct NoSharedTrig;
 impl NoSharedTrig {
     #[inline]
     fn with<R>(&self, f: impl FnOnce(&core::cell::Cell<SharedTrig>) -> R) -> R {
-        f(&core::cell::Cell::new(SharedTrig {
-            valid: false,
-            q: [0, 0],
-            v: [0.0; 6],
-        }))
+        f(&core::cell::Cell::new(NO_SHARED_TRIG))
     }
 }
 #[cfg(not(feature = "std"))]
 static LAST_TRIG: NoSharedTrig = NoSharedTrig;
 
 impl Trig2 {
-    /// The cached values.
+    /// The values at `q`.
     #[inline(always)]
-    pub fn values(&self) -> TwoLinkTrig {
-        TwoLinkTrig {
-            s1: self.s1,
-            c1: self.c1,
-            s2: self.s2,
-            c2: self.c2,
-            s12: self.s12,
-            c12: self.c12,
-        }
-    }
-
-    #[inline(always)]
-    pub fn at(&mut self, q: &[f64]) -> &Self {
+    pub fn at(&mut self, q: &[f64]) -> &TwoLinkTrig {
         let key = [q[0].to_bits(), q[1].to_bits()];
         if !self.valid || key != self.q {
             self.update(q, key);
         }
-        self
+        &self.t
     }
 
     /// Recomputes (or copies from the thread's last) the values for a new `q`.
     #[inline(never)]
     fn update(&mut self, q: &[f64], key: [u64; 2]) {
-        {
-            let shared = LAST_TRIG.with(|c| c.get());
-            if shared.valid && shared.q == key {
-                [self.s1, self.c1, self.s2, self.c2, self.s12, self.c12] = shared.v;
-            } else {
-                let t = TwoLinkTrig::new(q[0], q[1]);
-                [self.s1, self.c1, self.s2, self.c2, self.s12, self.c12] =
-                    [t.s1, t.c1, t.s2, t.c2, t.s12, t.c12];
-                let v = [self.s1, self.c1, self.s2, self.c2, self.s12, self.c12];
-                LAST_TRIG.with(|c| {
-                    c.set(SharedTrig {
-                        valid: true,
-                        q: key,
-                        v,
-                    })
-                });
-            }
-            self.q = key;
-            self.valid = true;
+        let shared = LAST_TRIG.with(|c| c.get());
+        if shared.valid && shared.q == key {
+            self.t = shared.t;
+        } else {
+            self.t = TwoLinkTrig::new(q[0], q[1]);
+            let t = self.t;
+            LAST_TRIG.with(|c| {
+                c.set(SharedTrig {
+                    valid: true,
+                    q: key,
+                    t,
+                })
+            });
         }
+        self.q = key;
+        self.valid = true;
     }
 }
 

@@ -8,7 +8,7 @@
 use crate::prelude::*;
 
 /// `sin` and `cos` of `q1`, `q2` and `q1 + q2`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TwoLinkTrig {
     /// `sin q1`, `cos q1`.
     pub s1: f64,
@@ -152,3 +152,37 @@ impl TwoLinkConstants {
         [c[0] + g[0], c[1] + g[1]]
     }
 }
+
+/// The `EulerLagrange` methods that both built-in two-link models evaluate through their
+/// [`TwoLinkConstants`] (`self.constants()`) and their `sin`/`cos` cache (`self.trig`): `g`,
+/// `C q̇`, `C q̇ + g` and `two_link_constants`.
+macro_rules! two_link_dynamics {
+    () => {
+        fn gravity(&mut self, q: &[f64], g: &mut [f64]) {
+            let [g1, g2] = self.constants().gravity(self.trig.at(q));
+            g[0] = g1;
+            g[1] = g2;
+        }
+
+        fn coriolis_times_velocity(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+            let [c1, c2] = self
+                .constants()
+                .coriolis_times_velocity(self.trig.at(q), &[qd[0], qd[1]]);
+            out[0] = c1;
+            out[1] = c2;
+        }
+
+        fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+            let [n1, n2] = self
+                .constants()
+                .nonlinear_effects(self.trig.at(q), &[qd[0], qd[1]]);
+            out[0] = n1;
+            out[1] = n2;
+        }
+
+        fn two_link_constants(&self) -> Option<super::TwoLinkConstants> {
+            Some(self.constants())
+        }
+    };
+}
+pub(super) use two_link_dynamics;

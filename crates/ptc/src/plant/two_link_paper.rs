@@ -62,7 +62,7 @@ impl TwoLinkPaper {
         q: &[f64],
         m: &mut M,
     ) {
-        let [m11, m12, m22] = self.constants().mass(&self.trig.at(q).values());
+        let [m11, m12, m22] = self.constants().mass(self.trig.at(q));
         m[(0, 0)] = m11;
         m[(0, 1)] = m12;
         m[(1, 0)] = m12;
@@ -77,7 +77,7 @@ impl EulerLagrange for TwoLinkPaper {
 
     /// Eq. 33.
     fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
-        let [m11, m12, m22] = self.constants().mass(&self.trig.at(q).values());
+        let [m11, m12, m22] = self.constants().mass(self.trig.at(q));
         // column-major 2 × 2 storage, written at once
         if let [a11, a21, a12, a22] = m.as_mut_slice() {
             (*a11, *a21, *a12, *a22) = (m11, m12, m12, m22);
@@ -98,32 +98,8 @@ impl EulerLagrange for TwoLinkPaper {
         c[(1, 1)] = 0.0;
     }
 
-    /// Eq. 35.
-    fn gravity(&mut self, q: &[f64], g: &mut [f64]) {
-        let [g1, g2] = self.constants().gravity(&self.trig.at(q).values());
-        g[0] = g1;
-        g[1] = g2;
-    }
-
-    fn coriolis_times_velocity(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        let [c1, c2] = self
-            .constants()
-            .coriolis_times_velocity(&self.trig.at(q).values(), &[qd[0], qd[1]]);
-        out[0] = c1;
-        out[1] = c2;
-    }
-
-    fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        let [n1, n2] = self
-            .constants()
-            .nonlinear_effects(&self.trig.at(q).values(), &[qd[0], qd[1]]);
-        out[0] = n1;
-        out[1] = n2;
-    }
-
-    fn two_link_constants(&self) -> Option<super::TwoLinkConstants> {
-        Some(self.constants())
-    }
+    // `g` (eq. 35), `C q̇` (eq. 34), `C q̇ + g` and the constants
+    super::two_link::two_link_dynamics!();
 
     fn name(&self) -> &str {
         "two-link-paper"
