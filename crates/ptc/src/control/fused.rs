@@ -30,7 +30,7 @@ enum Base2 {
 /// summed in that order. Built by [`super::Itc::fuse_into`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FusedItc {
-    pd: Option<Base2>,
+    base: Option<Base2>,
     limits: [Option<JointLimit>; 2],
 }
 
@@ -65,17 +65,17 @@ impl FusedItc {
     }
 
     fn set_base(&mut self, base: Base2) -> bool {
-        if self.pd.is_some() || self.limits.iter().any(Option::is_some) {
+        if self.base.is_some() || self.limits.iter().any(Option::is_some) {
             return false;
         }
-        self.pd = Some(base);
+        self.base = Some(base);
         true
     }
 
-    /// Adds a joint-limit term after the PD part; `false` without a PD part, for a joint other
+    /// Adds a joint-limit term after the PD or computed-torque part; `false` without one, for a joint other
     /// than 0 and 1, or for a joint that has one.
     pub(crate) fn add_limit(&mut self, l: &JointLimit) -> bool {
-        if self.pd.is_none() {
+        if self.base.is_none() {
             return false;
         }
         match self.limits.get_mut(l.joint) {
@@ -98,7 +98,7 @@ impl FusedItc {
         v: &[f64; 2],
     ) -> [f64; 2] {
         let mut o = [0.0; 2];
-        match &self.pd {
+        match &self.base {
             Some(Base2::Pd {
                 p,
                 d,

@@ -154,10 +154,23 @@ impl TwoLinkConstants {
 }
 
 /// The `EulerLagrange` methods that both built-in two-link models evaluate through their
-/// [`TwoLinkConstants`] (`self.constants()`) and their `sin`/`cos` cache (`self.trig`): `g`,
-/// `C q̇`, `C q̇ + g` and `two_link_constants`.
+/// [`TwoLinkConstants`] (`self.constants()`) and their `sin`/`cos` cache (`self.trig`): `M`,
+/// `g`, `C q̇`, `C q̇ + g` and `two_link_constants`.
 macro_rules! two_link_dynamics {
     () => {
+        fn mass_matrix(&mut self, q: &[f64], m: &mut nalgebra::DMatrix<f64>) {
+            let [m11, m12, m22] = self.constants().mass(self.trig.at(q));
+            // column-major 2 × 2 storage, written at once
+            if let [a11, a21, a12, a22] = m.as_mut_slice() {
+                (*a11, *a21, *a12, *a22) = (m11, m12, m12, m22);
+            } else {
+                m[(0, 0)] = m11;
+                m[(0, 1)] = m12;
+                m[(1, 0)] = m12;
+                m[(1, 1)] = m22;
+            }
+        }
+
         fn gravity(&mut self, q: &[f64], g: &mut [f64]) {
             let [g1, g2] = self.constants().gravity(self.trig.at(q));
             g[0] = g1;
@@ -186,3 +199,23 @@ macro_rules! two_link_dynamics {
     };
 }
 pub(super) use two_link_dynamics;
+
+/// The inherent `mass_matrix_into` of both built-in two-link models: `M(q)` into any `2 × 2`
+/// matrix (a `DMatrix` or a stack `Matrix2`).
+macro_rules! two_link_mass_into {
+    () => {
+        #[inline]
+        pub(crate) fn mass_matrix_into<M: core::ops::IndexMut<(usize, usize), Output = f64>>(
+            &mut self,
+            q: &[f64],
+            m: &mut M,
+        ) {
+            let [m11, m12, m22] = self.constants().mass(self.trig.at(q));
+            m[(0, 0)] = m11;
+            m[(0, 1)] = m12;
+            m[(1, 0)] = m12;
+            m[(1, 1)] = m22;
+        }
+    };
+}
+pub(super) use two_link_mass_into;

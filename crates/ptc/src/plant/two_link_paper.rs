@@ -6,7 +6,6 @@ use crate::prelude::*;
 
 use super::EulerLagrange;
 use crate::error::{check_finite, Result};
-use core::ops::IndexMut;
 use nalgebra::DMatrix;
 
 /// The paper's two-link arm, eqs. 33–35 *as printed*.
@@ -55,38 +54,13 @@ impl TwoLinkPaper {
         self.g0
     }
 
-    /// `M(q)` of eq. 33 into any `2 × 2` matrix (a `DMatrix` or a stack `Matrix2`).
-    #[inline]
-    pub(crate) fn mass_matrix_into<M: IndexMut<(usize, usize), Output = f64>>(
-        &mut self,
-        q: &[f64],
-        m: &mut M,
-    ) {
-        let [m11, m12, m22] = self.constants().mass(self.trig.at(q));
-        m[(0, 0)] = m11;
-        m[(0, 1)] = m12;
-        m[(1, 0)] = m12;
-        m[(1, 1)] = m22;
-    }
+    // `M(q)` of eq. 33 into any `2 × 2` matrix
+    super::two_link::two_link_mass_into!();
 }
 
 impl EulerLagrange for TwoLinkPaper {
     fn dof(&self) -> usize {
         2
-    }
-
-    /// Eq. 33.
-    fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
-        let [m11, m12, m22] = self.constants().mass(self.trig.at(q));
-        // column-major 2 × 2 storage, written at once
-        if let [a11, a21, a12, a22] = m.as_mut_slice() {
-            (*a11, *a21, *a12, *a22) = (m11, m12, m12, m22);
-        } else {
-            m[(0, 0)] = m11;
-            m[(0, 1)] = m12;
-            m[(1, 0)] = m12;
-            m[(1, 1)] = m22;
-        }
     }
 
     /// Eq. 34.
@@ -98,7 +72,7 @@ impl EulerLagrange for TwoLinkPaper {
         c[(1, 1)] = 0.0;
     }
 
-    // `g` (eq. 35), `C q̇` (eq. 34), `C q̇ + g` and the constants
+    // `M` (eq. 33), `g` (eq. 35), `C q̇` (eq. 34), `C q̇ + g` and the constants
     super::two_link::two_link_dynamics!();
 
     fn name(&self) -> &str {

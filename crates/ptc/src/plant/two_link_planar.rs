@@ -6,7 +6,6 @@ use crate::prelude::*;
 
 use super::EulerLagrange;
 use crate::error::{check_finite, check_positive, Error, Result};
-use core::ops::IndexMut;
 use nalgebra::DMatrix;
 
 /// Parameters of the planar two-link arm. Angles are measured from the horizontal (gravity acts
@@ -159,19 +158,8 @@ impl TwoLinkPlanar {
 }
 
 impl TwoLinkPlanar {
-    /// `M(q)` into any `2 × 2` matrix (a `DMatrix` or a stack `Matrix2`).
-    #[inline]
-    pub(crate) fn mass_matrix_into<M: IndexMut<(usize, usize), Output = f64>>(
-        &mut self,
-        q: &[f64],
-        m: &mut M,
-    ) {
-        let [m11, m12, m22] = self.constants().mass(self.trig.at(q));
-        m[(0, 0)] = m11;
-        m[(0, 1)] = m12;
-        m[(1, 0)] = m12;
-        m[(1, 1)] = m22;
-    }
+    // `M(q)` into any `2 × 2` matrix
+    super::two_link::two_link_mass_into!();
 
     /// The constants of `M`, `C` and `g`.
     #[inline]
@@ -195,19 +183,6 @@ impl EulerLagrange for TwoLinkPlanar {
         2
     }
 
-    fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
-        let [m11, m12, m22] = self.constants().mass(self.trig.at(q));
-        // column-major 2 × 2 storage, written at once
-        if let [a11, a21, a12, a22] = m.as_mut_slice() {
-            (*a11, *a21, *a12, *a22) = (m11, m12, m12, m22);
-        } else {
-            m[(0, 0)] = m11;
-            m[(0, 1)] = m12;
-            m[(1, 0)] = m12;
-            m[(1, 1)] = m22;
-        }
-    }
-
     fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
         let h = -self.b * self.trig.at(q).s2;
         c[(0, 0)] = h * qd[1];
@@ -216,7 +191,7 @@ impl EulerLagrange for TwoLinkPlanar {
         c[(1, 1)] = 0.0;
     }
 
-    // `g`, `C q̇`, `C q̇ + g` and the constants
+    // `M`, `g`, `C q̇`, `C q̇ + g` and the constants
     super::two_link::two_link_dynamics!();
 
     fn name(&self) -> &str {
