@@ -90,7 +90,13 @@ fn run_paper_fig2_writes_every_output() {
         .iter()
         .map(|u| (u["from"].as_f64().unwrap(), u["method"].as_str().unwrap()))
         .collect();
-    assert_eq!(used, vec![(0.0, "dopri5"), (19.0, "exprb32")]);
+    // Dormand–Prince, exprb43 in the ITC's time as the gains grow, exprb32 after switching
+    assert_eq!(used.first(), Some(&(0.0, "dopri5")));
+    assert_eq!(used.last(), Some(&(19.0, "exprb32")));
+    assert!(
+        used.iter().any(|&(t, m)| m == "exprb43" && t < 19.0),
+        "{used:?}"
+    );
     let itc_nom = cases
         .iter()
         .find(|c| c["controller"] == "itc" && c["disturbed"] == false)

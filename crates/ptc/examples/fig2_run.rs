@@ -15,6 +15,11 @@ use ptc::sim::*;
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
 fn run(keep_steps: bool) -> Solution {
+    run_with(keep_steps, None)
+}
+
+/// [`run`] with another method and tolerances (`(method, rtol, atol)`).
+fn run_with(keep_steps: bool, method: Option<(Method, f64, f64)>) -> Solution {
     let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &[90.0 * DEG, 0.0], true).unwrap();
     let jl = JointLimits::new(
         2,
@@ -29,12 +34,16 @@ fn run(keep_steps: bool) -> Solution {
     .unwrap();
     let d = integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 50.0, 1).unwrap();
     let mut plant = TwoLinkPaper::default();
-    let opts = SimOptions {
+    let mut opts = SimOptions {
         t_end: 50.0,
         extra_outputs: vec![19.0, 20.0],
         keep_steps,
         ..SimOptions::default()
     };
+    if let Some((m, rtol, atol)) = method {
+        opts.method = m;
+        opts.tol = integrate::Tolerances { rtol, atol };
+    }
     if std::env::var_os("PTC_ITC").is_some() {
         // the ITC alone (`PTC_ITC=1 ... steps`: its steps per sample)
         let mut c = ItcController::new(TwoLinkPaper::default(), pd.plus(jl)).unwrap();
@@ -125,6 +134,23 @@ fn main() {
                 .position(|&t| t == target)
                 .expect("output instant");
         println!("t = {target}: q = {:?}, dq = {:?}", tr.q_at(k), tr.qd_at(k));
+    }
+    if std::env::args().nth(2).as_deref() == Some("accuracy") {
+        // against Dormand–Prince at rtol 1e-13, atol 1e-15 throughout
+        let reference = run_with(false, Some((Method::Dopri5, 1e-13, 1e-15)));
+        let (a, b) = (&sol.trajectory, &reference.trajectory);
+        assert_eq!(a.t, b.t, "output grids");
+        for (from, to) in [(0.0, 10.0), (10.0, 15.0), (15.0, 19.0), (19.0, 50.0)] {
+            let (mut dq, mut dv) = (0.0f64, 0.0f64);
+            for k in (0..a.len()).filter(|&k| a.t[k] >= from && a.t[k] <= to) {
+                for i in 0..a.n {
+                    dq = dq.max((a.q_at(k)[i] - b.q_at(k)[i]).abs());
+                    dv = dv.max((a.qd_at(k)[i] - b.qd_at(k)[i]).abs());
+                }
+            }
+            println!("t in [{from}, {to}]: max |Δq| = {dq:.2e} rad, max |Δq̇| = {dv:.2e} rad/s");
+        }
+        return;
     }
     if std::env::args().nth(2).as_deref() != Some("steps") {
         return;

@@ -4,7 +4,8 @@
 
 use nalgebra::{DMatrix, Matrix2, Matrix4, Vector4};
 use ptc::sim::integrate::{
-    Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, RodasCoefficients, StepError, Stepper, Tolerances,
+    Dopri5, Exprb32, Exprb43, OdeSystem, Rk4, Rodas4, RodasCoefficients, StepError, Stepper,
+    Tolerances,
 };
 use ptc::Error;
 
@@ -103,6 +104,7 @@ fn all_methods_solve_linear_scalar_and_oscillator() {
         (Box::new(Dopri5::new(1, t).unwrap()), 1e-8),
         (Box::new(Rodas4::new(1, t).unwrap()), 1e-8),
         (Box::new(Exprb32::new(1, t).unwrap()), 1e-8),
+        (Box::new(Exprb43::new(1, t).unwrap()), 1e-8),
         (Box::new(Rk4::new(1, 1e-3).unwrap()), 1e-11),
     ];
     for (mut st, bound) in steppers {
@@ -118,6 +120,7 @@ fn all_methods_solve_linear_scalar_and_oscillator() {
         (Box::new(Dopri5::new(2, t).unwrap()), 1e-7),
         (Box::new(Rodas4::new(2, t).unwrap()), 1e-7),
         (Box::new(Exprb32::new(2, t).unwrap()), 1e-7),
+        (Box::new(Exprb43::new(2, t).unwrap()), 1e-7),
         (Box::new(Rk4::new(2, 1e-3).unwrap()), 1e-9),
     ];
     for (mut st, bound) in steppers {
@@ -170,18 +173,19 @@ fn rk4_counts_four_evaluations_per_step() {
 
 #[test]
 fn adaptive_global_error_scales_with_tolerance() {
-    for name in ["dopri5", "rodas4", "exprb32"] {
+    for name in ["dopri5", "rodas4", "exprb32", "exprb43"] {
         let mut errs = Vec::new();
         let tols = [1e-4, 1e-6, 1e-8, 1e-10];
         for &tl in &tols {
             let mut st: Box<dyn Stepper> = match name {
                 "dopri5" => Box::new(Dopri5::new(2, tol(tl, tl)).unwrap()),
                 "rodas4" => Box::new(Rodas4::new(2, tol(tl, tl)).unwrap()),
-                _ => Box::new(Exprb32::new(2, tol(tl, tl)).unwrap()),
+                "exprb32" => Box::new(Exprb32::new(2, tol(tl, tl)).unwrap()),
+                _ => Box::new(Exprb43::new(2, tol(tl, tl)).unwrap()),
             };
-            // The exponential method integrates the (linear) oscillator exactly whatever the
-            // step; the pendulum tests it where it is not exact.
-            if name == "exprb32" {
+            // The exponential methods integrate the (linear) oscillator exactly whatever the
+            // step; the pendulum tests them where they are not exact.
+            if name.starts_with("exprb") {
                 let y = run(st.as_mut(), &mut pendulum(), 0.0, &[2.0, 0.0], 5.0);
                 errs.push(max_abs_diff(&y, &pendulum_reference(5.0)));
             } else {
@@ -334,6 +338,7 @@ fn steps_end_exactly_on_stops() {
     check_stops(&mut Rodas4::new(2, tol(1e-7, 1e-9)).unwrap(), "rodas4");
     check_stops(&mut Rk4::new(2, 0.01).unwrap(), "rk4");
     check_stops(&mut Exprb32::new(2, tol(1e-7, 1e-9)).unwrap(), "exprb32");
+    check_stops(&mut Exprb43::new(2, tol(1e-7, 1e-9)).unwrap(), "exprb43");
 }
 
 #[test]
@@ -726,6 +731,7 @@ fn non_finite_rhs_is_reported() {
         Box::new(Dopri5::new(1, Tolerances::default()).unwrap()),
         Box::new(Rodas4::new(1, Tolerances::default()).unwrap()),
         Box::new(Exprb32::new(1, Tolerances::default()).unwrap()),
+        Box::new(Exprb43::new(1, Tolerances::default()).unwrap()),
         Box::new(Rk4::new(1, 0.01).unwrap()),
     ];
     for mut st in steppers {
@@ -762,6 +768,7 @@ fn finite_time_blow_up_is_an_error_not_a_hang() {
         Box::new(Dopri5::new(1, Tolerances::default()).unwrap()),
         Box::new(Rodas4::new(1, Tolerances::default()).unwrap()),
         Box::new(Exprb32::new(1, Tolerances::default()).unwrap()),
+        Box::new(Exprb43::new(1, Tolerances::default()).unwrap()),
         Box::new(Rk4::new(1, 0.01).unwrap()),
     ];
     for mut st in steppers {
@@ -800,6 +807,7 @@ fn invalid_parameters_are_rejected_naming_the_field() {
         assert_eq!(field(Dopri5::new(2, t).unwrap_err()), name);
         assert_eq!(field(Rodas4::new(2, t).unwrap_err()), name);
         assert_eq!(field(Exprb32::new(2, t).unwrap_err()), name);
+        assert_eq!(field(Exprb43::new(2, t).unwrap_err()), name);
     }
     assert_eq!(
         field(Dopri5::new(0, Tolerances::default()).unwrap_err()),
@@ -828,6 +836,7 @@ fn step_interpolate_and_reset_do_not_allocate() {
         Box::new(Rodas4::new(4, Tolerances::default()).unwrap()),
         Box::new(Rk4::new(4, 1e-3).unwrap()),
         Box::new(Exprb32::new(4, Tolerances::default()).unwrap()),
+        Box::new(Exprb43::new(4, Tolerances::default()).unwrap()),
     ];
     let mut out = [0.0; 4];
     for st in steppers.iter_mut() {
@@ -971,24 +980,131 @@ fn exprb32_on_the_stiff_linear_system() {
 }
 
 #[test]
-fn exprb32_renews_a_stale_jacobian() {
+fn exponential_methods_renew_a_stale_jacobian() {
     // Van der Pol with μ = 1000 changes its Jacobian by orders of magnitude along the limit
     // cycle; the steps must stay accurate against a tight Rodas4 reference.
     let y0 = [2.0, 0.0];
-    let mut reference = Rodas4::new(2, tol(1e-11, 1e-11)).unwrap();
-    let mut st = Exprb32::new(2, tol(1e-7, 1e-7)).unwrap();
-    let (mut s_ref, mut s) = (vdp(), vdp());
-    reference.reset(&mut s_ref, 0.0, &y0);
-    st.reset(&mut s, 0.0, &y0);
-    for &tq in &[100.0, 500.0, 1000.0, 2000.0] {
-        reference.advance_to(&mut s_ref, tq).unwrap();
-        st.advance_to(&mut s, tq).unwrap();
-        let e = (st.y()[0] - reference.y()[0]).abs();
-        println!("vdp t = {tq}: error {e:e}");
-        assert!(e < 1e-3, "t = {tq}: error {e:e}");
+    let steppers: Vec<(&str, Box<dyn Stepper>)> = vec![
+        (
+            "exprb32",
+            Box::new(Exprb32::new(2, tol(1e-7, 1e-7)).unwrap()),
+        ),
+        (
+            "exprb43",
+            Box::new(Exprb43::new(2, tol(1e-7, 1e-7)).unwrap()),
+        ),
+    ];
+    for (name, mut st) in steppers {
+        let mut reference = Rodas4::new(2, tol(1e-11, 1e-11)).unwrap();
+        let (mut s_ref, mut s) = (vdp(), vdp());
+        reference.reset(&mut s_ref, 0.0, &y0);
+        st.reset(&mut s, 0.0, &y0);
+        for &tq in &[100.0, 500.0, 1000.0, 2000.0] {
+            reference.advance_to(&mut s_ref, tq).unwrap();
+            st.advance_to(&mut s, tq).unwrap();
+            let e = (st.y()[0] - reference.y()[0]).abs();
+            println!("{name} vdp t = {tq}: error {e:e}");
+            assert!(e < 1e-3, "{name} t = {tq}: error {e:e}");
+        }
+        let stats = st.stats();
+        println!("{name} vdp: {stats:?}");
+        assert!(stats.jacobian_evaluations > 10);
+        assert_eq!(stats.rhs_evaluations, s.calls);
     }
-    let stats = st.stats();
-    println!("exprb32 vdp: {stats:?}");
-    assert!(stats.jacobian_evaluations > 10);
-    assert_eq!(stats.rhs_evaluations, s.calls);
+}
+
+// ---------------------------------------------------------------------------------------------
+// exprb43.
+
+#[test]
+fn exprb43_is_exact_in_one_step_for_a_stiff_linear_system_with_ramp_forcing() {
+    let (a, _, _) = stiff_matrix();
+    let c0 = Vector4::new(0.3, -0.2, 0.1, 0.5);
+    let c1 = Vector4::new(1.0, -2.0, 0.5, 3.0);
+    let mut s = StiffRamp { a, c0, c1 };
+    let mut st = Exprb43::new(4, tol(1e-10, 1e-12))
+        .unwrap()
+        .with_initial_step(0.5);
+    st.reset(&mut s, 0.0, &Y0);
+    st.step(&mut s, 0.5).unwrap();
+    let y0 = Vector4::from_column_slice(&Y0);
+    let exact = c0 + c1 * 0.5 + stiff_expm(0.5) * (y0 - c0);
+    let e = max_abs_diff(st.y(), exact.as_slice());
+    println!("exprb43, one step of 0.5 s: error {e:e}, {:?}", st.stats());
+    assert!(e < 1e-11, "error {e:e}");
+    assert_eq!((st.stats().steps, st.stats().rejected), (1, 0));
+}
+
+#[test]
+fn exprb43_observed_order_is_four_on_a_stiff_forced_system() {
+    // The system of `exprb32_observed_order_is_three…`, |hλ| up to 209: fixed steps, stiff
+    // order 4 (the forcing's third derivative sets the error, whatever hλ).
+    let (a, _, _) = stiff_matrix();
+    let mut errs = Vec::new();
+    for h in [0.1, 0.05, 0.025, 0.0125] {
+        let mut s = StiffLinear {
+            a,
+            forced: true,
+            analytic_jacobian: true,
+        };
+        let mut st = Exprb43::new(4, tol(1e3, 1e3))
+            .unwrap()
+            .with_initial_step(h)
+            .with_max_step(h);
+        let y = run(&mut st, &mut s, 0.0, &Y0, 2.0);
+        assert_eq!(st.stats().steps, (2.0 / h).round() as u64);
+        errs.push(max_abs_diff(&y, stiff_exact(2.0, true).as_slice()));
+    }
+    println!("exprb43 fixed-step errors {errs:?}");
+    for w in errs.windows(2) {
+        let p = (w[0] / w[1]).log2();
+        assert!(
+            (3.6..4.6).contains(&p),
+            "observed order {p}, errors {errs:?}"
+        );
+    }
+}
+
+#[test]
+fn exprb43_takes_far_fewer_steps_than_exprb32_on_the_smoothly_forced_stiff_system() {
+    // Where exprb32's estimate (against exponential Euler) is set by the forcing's second
+    // derivative and its steps are small, exprb43's is set by the third (stops every 10 ms; the
+    // forcing's derivatives are O(1), so at atol 1e-10 it still takes about four steps a stop).
+    let (a, _, _) = stiff_matrix();
+    let (mut s43, mut s32) = (
+        StiffLinear {
+            a,
+            forced: true,
+            analytic_jacobian: true,
+        },
+        StiffLinear {
+            a,
+            forced: true,
+            analytic_jacobian: true,
+        },
+    );
+    let tl = tol(1e-8, 1e-10);
+    let mut e43 = Exprb43::new(4, tl).unwrap();
+    let mut e32 = Exprb32::new(4, tl).unwrap();
+    e43.reset(&mut s43, 0.0, &Y0);
+    e32.reset(&mut s32, 0.0, &Y0);
+    let mut worst: f64 = 0.0;
+    for k in 1..=300 {
+        let stop = 0.01 * f64::from(k);
+        e43.advance_to(&mut s43, stop).unwrap();
+        e32.advance_to(&mut s32, stop).unwrap();
+        worst = worst.max(max_abs_diff(e43.y(), stiff_exact(stop, true).as_slice()));
+    }
+    println!(
+        "300 stops: exprb43 {:?}, error {worst:e}; exprb32 {} steps",
+        e43.stats(),
+        e32.stats().steps
+    );
+    assert!(worst < 1e-8, "error {worst:e}");
+    assert!(
+        e32.stats().steps > 10 * e43.stats().steps,
+        "exprb43 {:?}, exprb32 {} steps",
+        e43.stats(),
+        e32.stats().steps
+    );
 }

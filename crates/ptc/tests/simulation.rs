@@ -596,10 +596,21 @@ fn max_diff_after(a: &Solution, b: &Solution, t_from: f64) -> (f64, f64) {
 }
 
 fn paper_run(d: &dyn Disturbance, method: Method, rtol: f64, atol: f64) -> Solution {
+    paper_run_with(d, method, rtol, atol, false)
+}
+
+fn paper_run_with(
+    d: &dyn Disturbance,
+    method: Method,
+    rtol: f64,
+    atol: f64,
+    keep_steps: bool,
+) -> Solution {
     let mut plant = TwoLinkPaper::default();
     let o = SimOptions {
         method,
         tol: ptc::sim::integrate::Tolerances { rtol, atol },
+        keep_steps,
         ..opts(50.0)
     };
     let sol = simulate(
@@ -616,29 +627,54 @@ fn paper_run(d: &dyn Disturbance, method: Method, rtol: f64, atol: f64) -> Solut
 }
 
 #[test]
-fn auto_after_switching_is_accurate_and_takes_one_step_per_disturbance_sample() {
-    // The paper's disturbance: kinks every 10 ms restart the stiff transient after switching.
+fn auto_is_accurate_and_takes_one_step_per_disturbance_sample_as_the_gains_grow_and_after() {
+    // The paper's disturbance: kinks every 10 ms excite the fast mode, about −5.4·κ̇(t) 1/s, as
+    // the gains grow, and restart the stiff transient after switching.
     let d = integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 50.0, 3).unwrap();
-    let auto = paper_run(&d, Method::Auto, 1e-8, 1e-10);
+    let auto = paper_run_with(&d, Method::Auto, 1e-8, 1e-10, true);
     let dopri = paper_run(&d, Method::Dopri5, 1e-8, 1e-10);
     let reference = paper_run(&d, Method::Dopri5, 1e-13, 1e-15);
     let (dq, dv) = max_diff_after(&auto, &reference, 19.0);
     let (dq_dp, dv_dp) = max_diff_after(&dopri, &reference, 19.0);
+    let (dq10, dv10) = max_diff_after(&auto, &reference, 10.0);
+    let (dq10_dp, dv10_dp) = max_diff_after(&dopri, &reference, 10.0);
     println!(
-        "after switching: auto |Δq| {dq:e} |Δq̇| {dv:e} ({:?}); dopri5 |Δq| {dq_dp:e} |Δq̇| {dv_dp:e} \
-         ({} steps)",
-        auto.stats, dopri.stats.steps
+        "from 10 s: auto |Δq| {dq10:e} |Δq̇| {dv10:e}, dopri5 |Δq| {dq10_dp:e} |Δq̇| {dv10_dp:e}; \
+         after switching: auto |Δq| {dq:e} |Δq̇| {dv:e} ({:?}, {:?}); dopri5 |Δq| {dq_dp:e} \
+         |Δq̇| {dv_dp:e} ({} steps)",
+        auto.stats, auto.integrators, dopri.stats.steps
     );
     assert!(dq < 1e-9 && dv < 1e-8, "auto: |Δq| {dq:e}, |Δq̇| {dv:e}");
-    assert!(auto.stats.matrix_functions > 0, "exprb32 was not used");
-    assert_eq!(
-        auto.integrators,
-        vec![(0.0, Integrator::Dopri5), (19.0, Integrator::Exprb32)]
+    // as the gains grow, in the ITC's time: as accurate as Dormand–Prince in t
+    assert!(
+        dq10 < 1e-9 && dv10 < 1e-8,
+        "auto: |Δq| {dq10:e}, |Δq̇| {dv10:e}"
+    );
+    assert!(
+        auto.stats.matrix_functions > 0,
+        "no exponential method was used"
+    );
+    assert_eq!(auto.integrators.first(), Some(&(0.0, Integrator::Dopri5)));
+    assert_eq!(auto.integrators.last(), Some(&(19.0, Integrator::Exprb32)));
+    let (t_exp, _) = *auto
+        .integrators
+        .iter()
+        .rev()
+        .find(|&&(_, m)| m == Integrator::Exprb43)
+        .expect("exprb43 in the ITC's time before switching");
+    assert!(t_exp < 16.0, "exprb43 from {t_exp} s");
+    // from then on one step per 10 ms sample, where Dormand–Prince takes 4–9
+    let times = auto.steps.as_ref().expect("steps kept").times();
+    let steps = times.iter().filter(|&&t| t > t_exp && t <= 19.0).count() as f64;
+    let samples = ((19.0 - t_exp) / 0.01).round();
+    assert!(
+        steps <= 1.05 * samples,
+        "{steps} steps for {samples} samples from {t_exp} s"
     );
     assert_eq!(dopri.integrators, vec![(0.0, Integrator::Dopri5)]);
     // 1900 samples before switching, 3100 after: Dormand–Prince alone needs ~36 000 steps.
     assert!(
-        auto.stats.steps * 3 < dopri.stats.steps,
+        auto.stats.steps * 5 < dopri.stats.steps,
         "auto {} steps vs dopri5 {}",
         auto.stats.steps,
         dopri.stats.steps

@@ -150,6 +150,9 @@ macro_rules! controller_plumbing {
             fn switch_time(&self, t: f64) -> Option<f64> {
                 self.c.clock.switch_time(t)
             }
+            fn time_scale(&self) -> Option<(&dyn crate::mapping::TimeScale, f64)> {
+                Some((&self.c.kappa, self.c.clock.t0()))
+            }
         }
     };
 }

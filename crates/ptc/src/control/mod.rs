@@ -232,6 +232,13 @@ pub trait Simulated: Controller {
         let _ = t;
         None
     }
+    /// The time scale `κ` the law follows until its gains are frozen ([`Simulated::switch_time`])
+    /// and the `t0` it is applied from (`s = κ(t − t0)`, eq. 19): for a PTC, its own; `None`
+    /// (the default) for a law without one. A simulator may integrate the closed loop in the
+    /// ITC's time `s` there (Theorem 1).
+    fn time_scale(&self) -> Option<(&dyn crate::mapping::TimeScale, f64)> {
+        None
+    }
 }
 
 impl<C: Controller + ?Sized> Controller for Box<C> {
@@ -273,5 +280,8 @@ impl<C: Simulated + ?Sized> Simulated for Box<C> {
     }
     fn fused_gains(&mut self, t: f64) -> Option<FusedGains> {
         (**self).fused_gains(t)
+    }
+    fn time_scale(&self) -> Option<(&dyn crate::mapping::TimeScale, f64)> {
+        (**self).time_scale()
     }
 }

@@ -282,6 +282,9 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Simulated for PrescribedTime<P, 
         let phase = self.clock.phase(t);
         Some(self.gains(phase))
     }
+    fn time_scale(&self) -> Option<(&dyn TimeScale, f64)> {
+        Some((&self.kappa, self.clock.t0()))
+    }
 }
 
 /// The ITC written for a two-link model's one-pass evaluation, if it can be.

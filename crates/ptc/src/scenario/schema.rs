@@ -332,8 +332,9 @@ pub struct SimSpec {
     pub t0: f64,
     /// End time (s).
     pub t_end: f64,
-    /// `auto` (Dormand–Prince, then `exprb32` after switching, handing over to Rodas4 or
-    /// Dormand–Prince when cheaper), `dopri5`, `rodas4`, `exprb32` or `rk4`.
+    /// `auto` (Dormand–Prince, handing over to `exprb43` in the ITC's time as a PTC's gains grow
+    /// when cheaper; `exprb32` after switching, handing over to Rodas4 or Dormand–Prince when
+    /// cheaper), `dopri5`, `rodas4`, `exprb32` or `rk4`.
     #[serde(default)]
     pub method: MethodSpec,
     /// Relative tolerance.
@@ -613,8 +614,8 @@ impl std::fmt::Display for ControllerKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum MethodSpec {
-    /// Dormand–Prince while the gains move, then `exprb32`, handing over to Rodas4 or
-    /// Dormand–Prince when cheaper.
+    /// Dormand–Prince while the gains move, handing over to `exprb43` in the ITC's time when
+    /// cheaper, then `exprb32`, handing over to Rodas4 or Dormand–Prince when cheaper.
     #[default]
     Auto,
     /// Adaptive Dormand–Prince 5(4).

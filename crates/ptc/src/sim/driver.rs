@@ -6,7 +6,7 @@
 use super::auto::Selector;
 use super::disturbance::Disturbance;
 use super::failure::{Failure, StateComponent};
-use super::integrate::{Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, SolverStats, Stepper};
+use super::integrate::{Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, SolverStats, Stepper, TimeScaled};
 use super::options::{CancelFlag, Integrator, Method, SimOptions};
 use super::problem::ClosedLoop;
 use super::solution::{Solution, Status, StepHistory, Trajectory};
@@ -193,6 +193,13 @@ where
             dy_work: vec![0.0; dim],
             status: Status::Completed,
         };
+        // Auto with a PTC whose gains still grow: Dormand–Prince, watched
+        if opts.method == Method::Auto
+            && run.sys.controller.time_scale().is_some()
+            && run.sys.controller.switch_time(opts.t0).is_none()
+        {
+            run.selector = Some(Selector::growing(opts.t0, opts.t_end, run.stepper.stats()));
+        }
         run.keep_step(opts.t0);
         run.out.sample(&mut run.sys, opts.t0, &run.y);
         run.out.next = 1;
@@ -331,6 +338,11 @@ where
         let out = &mut self.out;
         while out.next < out.grid.len() && out.grid[out.next] <= t {
             let tg = out.grid[out.next];
+            if let Some(sel) = self.selector.as_mut() {
+                if tg < t - super::stop_tolerance(t) {
+                    sel.outputs_inside += 1;
+                }
+            }
             self.stepper.interpolate(tg, &mut self.y_work);
             out.sample(&mut self.sys, tg, &self.y_work);
             out.next += 1;
@@ -384,20 +396,33 @@ where
         }
     }
 
-    /// In [`Method::Auto`]: starts the selector once the gains are frozen and changes the
-    /// integrator when it says so.
+    /// `true` if the controller's time scale has a finite `κ̇ > 0` at `t`.
+    fn time_scale_usable(&self, t: f64) -> bool {
+        self.sys.controller.time_scale().is_some_and(|(k, t0)| {
+            t >= t0 && k.eval(t - t0).kd.is_finite() && k.eval(t - t0).kd > 0.0
+        })
+    }
+
+    /// In [`Method::Auto`]: starts the selector of the frozen gains once they are frozen and
+    /// changes the integrator when the selector says so.
     fn select_integrator(&mut self, t: f64, frozen: bool) -> Result<()> {
         if self.opts.method != Method::Auto {
             return Ok(());
         }
         let t_end = self.opts.t_end;
+        let frozen_selector = self.selector.as_ref().is_some_and(|s| s.frozen);
         let next = match self.selector.as_mut() {
-            None if frozen => {
-                self.selector = Some(Selector::start(t, t_end, self.stepper.stats()));
+            _ if frozen && !frozen_selector => {
+                self.selector = Some(Selector::frozen(t, t_end, self.stepper.stats()));
                 Some(Integrator::Exprb32)
             }
-            Some(s) if t >= s.window_end && t < t_end => {
+            Some(s)
+                if (t >= s.window_end || s.probe_lost(&self.stepper.stats(), self.y.len()))
+                    && t < t_end =>
+            {
                 s.next(t, t_end, self.stepper.stats(), self.y.len())
+                    // the ITC's time only where κ̇ is finite and positive
+                    .filter(|&c| c != Integrator::Exprb43 || self.time_scale_usable(t))
             }
             _ => None,
         };
@@ -464,6 +489,10 @@ fn make_stepper(
         (Method::Rodas4, _) | (Method::Auto, Integrator::Rodas4) => (
             Integrator::Rodas4,
             Box::new(Rodas4::new(dim, opts.tol)?.with_max_step(h_max)),
+        ),
+        (Method::Auto, Integrator::Exprb43) => (
+            Integrator::Exprb43,
+            Box::new(TimeScaled::new(dim, opts.tol)?),
         ),
         (Method::Exprb32, _) | (Method::Auto, Integrator::Exprb32) => (
             Integrator::Exprb32,

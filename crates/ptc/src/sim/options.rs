@@ -18,11 +18,17 @@ pub enum Method {
         /// Step size (s).
         h: f64,
     },
-    /// Dormand–Prince 5(4) while the PTC's gains are moving, then the exponential Rosenbrock
-    /// method `exprb32` once they are frozen: after switching the closed loop is stiff (eigenvalues
-    /// near −2000 1/s in the paper's example) but its Jacobian hardly changes, and a disturbance
-    /// kink every 10 ms restarts the stiff transient, which `exprb32` integrates exactly in one
-    /// step where Dormand–Prince or Rodas4 need eight to ten. The default.
+    /// Dormand–Prince 5(4) while the PTC's gains are moving, handing over to the exponential
+    /// Rosenbrock method `exprb43` in the ITC's time ([`super::integrate::TimeScaled`]) when that
+    /// is cheaper (as the gains grow, each disturbance kink excites a mode near `−5.4·κ̇(t)` 1/s in
+    /// the paper's example, which Dormand–Prince in `t` must resolve with several steps per
+    /// sample, and which in the ITC's time is a fixed mode of a Jacobian that hardly changes); then
+    /// the exponential Rosenbrock method `exprb32` once they are frozen: after switching the
+    /// closed loop is stiff (eigenvalues near −2000 1/s) but its Jacobian hardly changes, and a
+    /// disturbance kink every 10 ms restarts the stiff transient, which `exprb32` integrates
+    /// exactly in one step where Dormand–Prince or Rodas4 need eight to ten. The choices are made
+    /// by counted work ([`super::Solution::integrators`] lists them), the same on every machine.
+    /// The default.
     Auto,
 }
 
@@ -35,6 +41,9 @@ pub enum Integrator {
     Rodas4,
     /// Adaptive exponential Rosenbrock method `exprb32` ([`super::integrate::Exprb32`]).
     Exprb32,
+    /// Adaptive exponential Rosenbrock method `exprb43` in the ITC's time, while the PTC's gains
+    /// grow ([`super::integrate::TimeScaled`]).
+    Exprb43,
     /// Fixed-step classical RK4 ([`super::integrate::Rk4`]).
     Rk4,
 }
@@ -48,6 +57,7 @@ impl Integrator {
             Integrator::Dopri5 => "dopri5",
             Integrator::Rodas4 => "rodas4",
             Integrator::Exprb32 => "exprb32",
+            Integrator::Exprb43 => "exprb43",
             Integrator::Rk4 => "rk4",
         }
     }

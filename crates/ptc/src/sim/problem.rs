@@ -211,6 +211,10 @@ impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
             _ => self.rhs_dyn(t, y, dy),
         }
     }
+    /// The controller's time scale ([`Simulated::time_scale`]).
+    fn time_scale(&self) -> Option<(&dyn crate::mapping::TimeScale, f64)> {
+        self.controller.time_scale()
+    }
     /// `∂F/∂t = [0; M(q)⁻¹·ḋ(t)]` where the controller is time-invariant
     /// ([`Simulated::time_invariant_at`]) and the disturbance gives its rate; else `false`.
     fn time_derivative(&mut self, t: f64, y: &[f64], dfdt: &mut [f64]) -> bool {

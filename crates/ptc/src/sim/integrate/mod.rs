@@ -24,15 +24,19 @@ use nalgebra::DMatrix;
 mod common;
 mod dopri5;
 mod exprb;
+mod exprb43;
 mod phi;
 mod rk4;
 mod rosenbrock;
+mod time_scaled;
 
 pub(crate) use common::hermite;
 pub use dopri5::Dopri5;
 pub use exprb::Exprb32;
+pub use exprb43::Exprb43;
 pub use rk4::Rk4;
 pub use rosenbrock::{Rodas4, RodasCoefficients};
+pub use time_scaled::TimeScaled;
 
 /// The right-hand side of an ODE `ẏ = F(t, y)`.
 pub trait OdeSystem {
@@ -50,6 +54,12 @@ pub trait OdeSystem {
     /// difference in `t`, which loses accuracy when `F` is a difference of large terms).
     fn time_derivative(&mut self, _t: f64, _y: &[f64], _dfdt: &mut [f64]) -> bool {
         false
+    }
+    /// For a closed loop `y = [q; q̇]` whose law follows a time scale from `t` to its next kink
+    /// (a PTC before switching, eq. 19): the time scale `κ` and the `t0` it is applied from
+    /// (`s = κ(t − t0)`), which [`TimeScaled`] integrates in. `None` (the default) otherwise.
+    fn time_scale(&self) -> Option<(&dyn crate::mapping::TimeScale, f64)> {
+        None
     }
 }
 

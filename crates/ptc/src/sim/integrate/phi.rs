@@ -9,38 +9,60 @@
 //! `φ_k(2X) = 2^-k·[φ_0(X)·φ_k(X) + Σ_{j=1}^{k} φ_j(X)/(k−j)!]` undo the scaling. Each doubling costs
 //! `p + 1` matrix products; nothing is allocated after construction.
 
-use nalgebra::DMatrix;
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, Dim, Dyn, OMatrix};
 
 /// Taylor degree at the scaled level.
 const DEGREE: usize = 12;
 /// Largest 1-norm of the scaled matrix.
 const THETA: f64 = 0.5;
 
-/// Workspace for [`PhiFunctions::compute`]: `φ_0 .. φ_p` of an `n×n` matrix.
-#[derive(Debug, Clone)]
-pub(crate) struct PhiFunctions {
-    /// `φ_0(X) .. φ_p(X)` after [`PhiFunctions::compute`].
-    pub phi: Vec<DMatrix<f64>>,
-    x: DMatrix<f64>,
-    tmp: DMatrix<f64>,
-    acc: DMatrix<f64>,
+/// `1/k!`.
+fn inv_fact(k: usize) -> f64 {
+    1.0 / (1..=k).map(|i| i as f64).product::<f64>()
 }
 
-impl PhiFunctions {
+/// Workspace for [`PhiFunctions::compute`]: `φ_0 .. φ_p` of an `n×n` matrix, of a size known at
+/// run time (`D = Dyn`, the default) or at compile time (`D = Const<N>`: stack storage and
+/// unrolled products, for the closed loops of few degrees of freedom).
+#[derive(Debug, Clone)]
+pub(crate) struct PhiFunctions<D: Dim = Dyn>
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    /// `φ_0(X) .. φ_p(X)` after [`PhiFunctions::compute`].
+    pub phi: Vec<OMatrix<f64, D, D>>,
+    x: OMatrix<f64, D, D>,
+    tmp: OMatrix<f64, D, D>,
+    acc: OMatrix<f64, D, D>,
+}
+
+impl PhiFunctions<Dyn> {
     /// Storage for `φ_0 .. φ_p` of `n×n` matrices (`p ≥ 1`).
     pub fn new(n: usize, p: usize) -> Self {
+        Self::with_dim(Dyn(n), p)
+    }
+}
+
+impl<D: Dim> PhiFunctions<D>
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    /// Storage for `φ_0 .. φ_p` of matrices of dimension `d` (`p ≥ 1`).
+    pub fn with_dim(d: D, p: usize) -> Self {
         assert!(p >= 1, "PhiFunctions::new: p = {p} must be >= 1");
+        let z = || OMatrix::<f64, D, D>::zeros_generic(d, d);
         Self {
-            phi: (0..=p).map(|_| DMatrix::zeros(n, n)).collect(),
-            x: DMatrix::zeros(n, n),
-            tmp: DMatrix::zeros(n, n),
-            acc: DMatrix::zeros(n, n),
+            phi: (0..=p).map(|_| z()).collect(),
+            x: z(),
+            tmp: z(),
+            acc: z(),
         }
     }
 
     /// Computes `φ_k(h·A)` for `k = 0..=p` into [`PhiFunctions::phi`]. Returns `false` if `h·A` is
     /// not finite (the results are then meaningless).
-    pub fn compute(&mut self, a: &DMatrix<f64>, h: f64) -> bool {
+    pub fn compute(&mut self, a: &OMatrix<f64, D, D>, h: f64) -> bool {
         let p = self.phi.len() - 1;
         let n = a.nrows();
         // 1-norm of hA and the number of halvings.
@@ -63,7 +85,6 @@ impl PhiFunctions {
         self.x *= scale;
 
         // φ_p by Horner: acc = I/(p+m)!, acc = X·acc + I/(p+j)!, j = m−1 .. 0.
-        let inv_fact = |k: usize| -> f64 { 1.0 / (1..=k).map(|i| i as f64).product::<f64>() };
         self.acc.fill(0.0);
         self.acc.fill_diagonal(inv_fact(p + DEGREE));
         for j in (0..DEGREE).rev() {
@@ -86,23 +107,31 @@ impl PhiFunctions {
         }
         // Doublings, highest k first (each uses the old φ_0..φ_k).
         for _ in 0..s {
-            for k in (0..=p).rev() {
-                self.tmp.gemm(1.0, &self.phi[0], &self.phi[k], 0.0);
-                for j in 1..=k {
-                    let c = inv_fact(k - j);
-                    self.tmp.zip_apply(&self.phi[j], |t, v| *t += c * v);
-                }
-                self.tmp *= 0.5f64.powi(k as i32);
-                std::mem::swap(&mut self.tmp, &mut self.phi[k]);
-            }
+            self.double();
         }
         true
+    }
+
+    /// `φ_k(X)` → `φ_k(2X)` for every stored `k`:
+    /// `φ_k(2X) = 2^-k·[φ_0(X)·φ_k(X) + Σ_{j=1}^{k} φ_j(X)/(k−j)!]`, highest `k` first.
+    pub fn double(&mut self) {
+        let p = self.phi.len() - 1;
+        for k in (0..=p).rev() {
+            self.tmp.gemm(1.0, &self.phi[0], &self.phi[k], 0.0);
+            for j in 1..=k {
+                let c = inv_fact(k - j);
+                self.tmp.zip_apply(&self.phi[j], |t, v| *t += c * v);
+            }
+            self.tmp *= 0.5f64.powi(k as i32);
+            std::mem::swap(&mut self.tmp, &mut self.phi[k]);
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::DMatrix;
 
     /// `φ_k(z)` of a scalar by its series (|z| small) or closed form.
     fn phi_scalar(k: usize, z: f64) -> f64 {

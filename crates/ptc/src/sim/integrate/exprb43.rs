@@ -1,0 +1,485 @@
+//! The exponential Rosenbrock method `exprb43` (order 4, embedded order 3) with Jacobian reuse,
+//! for the PTC's closed loop in the ITC's time while the gains grow ([`crate::sim`]'s
+//! time-scaled stepper).
+//!
+//! Source: M. Hochbruck, A. Ostermann and J. Schweitzer, "Exponential Rosenbrock-type methods",
+//! *SIAM J. Numer. Anal.* 47 (2009) 786–803, Sec. 5, and M. Hochbruck and A. Ostermann,
+//! "Exponential integrators", *Acta Numerica* 19 (2010) 209–286, Sec. 2.4, written for the
+//! non-autonomous problem by appending `t` to the state. With `J ≈ ∂F/∂y`, `v = ∂F/∂t` at
+//! `(tₙ, yₙ)`, `Fₙ = F(tₙ, yₙ)`, `φ_k = φ_k(hJ)`, `φ̂_k = φ_k(hJ/2)` and the remainders
+//! `Dᵢ = F(tₙ + cᵢh, Uᵢ) − Fₙ − J·(Uᵢ − yₙ) − cᵢh·v`:
+//!
+//! ```text
+//! U₂ = yₙ + (h/2)·φ̂₁·Fₙ + (h/2)²·φ̂₂·v                         (c₂ = 1/2)
+//! U₃ = yₙ + h·φ₁·(Fₙ + D₂) + h²·φ₂·v                           (c₃ = 1)
+//! yₙ₊₁ = yₙ + h·φ₁·Fₙ + h²·φ₂·v + h·φ₃·(16D₂ − 2D₃) + h·φ₄·(−48D₂ + 12D₃)
+//! ```
+//!
+//! The embedded solution of order 3 drops the `φ₄` term, which is the error estimate. The
+//! weights satisfy the stiff order conditions `b₂c₂²/2 + b₃c₃²/2 = φ₃` and
+//! `b₂c₂³/6 + b₃c₃³/6 = φ₄` (and the order-3 pair the first alone), so a forcing whose third
+//! derivative is small costs no step-size reduction whatever `‖hJ‖`; `exprb32`'s estimate, against
+//! exponential Euler, is instead set by the forcing's second derivative.
+// Index loops over several equally long buffers read more clearly than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::{Const, DMatrix, SMatrix};
+
+use super::common::{
+    adaptive_step, all_finite, hermite, hinit, jacobian, step_size_options, time_derivative,
+    validate, AdaptiveMethod, Attempt, StepControl,
+};
+use super::phi::PhiFunctions;
+use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
+
+/// Safety factor of the step-size controller.
+const SAFE: f64 = 0.9;
+/// Smallest ratio `h_new/h`.
+const FAC_MIN: f64 = 0.2;
+/// Largest ratio `h_new/h`.
+const FAC_MAX: f64 = 5.0;
+/// Two step sizes this close (relative) share the stored `φ_k`.
+const SAME_H: f64 = 1e-12;
+/// Longest run of steps with a renewed Jacobian before a kept one is tried again.
+const MAX_BACKOFF: u32 = 32;
+
+/// Adaptive exponential Rosenbrock method `exprb43` (Hochbruck, Ostermann & Schweitzer 2009)
+/// with Jacobian reuse.
+///
+/// Per step: three right-hand-side evaluations (`F` at the two stages and at the new point,
+/// which is the next step's `Fₙ`) and one for `∂F/∂t` (a forward difference unless
+/// [`OdeSystem::time_derivative`] provides it); the matrices `φ₁(hJ/2), φ₂(hJ/2)` and
+/// `φ₁ … φ₄(hJ)` whenever `J` or `h` changes. The Jacobian is kept across steps and renewed when a
+/// step with a Jacobian from an earlier point is rejected (a stale Jacobian only costs accuracy,
+/// which the error estimate sees: `Dᵢ` then holds `(∂F/∂y − J)·(Uᵢ − yₙ)`, of first order).
+///
+/// Error norm as in [`super::Dopri5`]; `h_new/h = 0.9·err^(−1/4) ∈ [0.2, 5]`.
+/// [`Stepper::interpolate`] is the cubic Hermite interpolant of `(yₙ, Fₙ)` and `(yₙ₊₁, Fₙ₊₁)`.
+///
+/// Until the first [`Stepper::reset`] the state is `t = 0`, `y = 0`.
+#[derive(Debug, Clone)]
+pub struct Exprb43 {
+    n: usize,
+    ctl: StepControl,
+    y: Vec<f64>,
+    y_prev: Vec<f64>,
+    /// `F(t, y)` and `F(t_prev, y_prev)`.
+    f: Vec<f64>,
+    f_prev: Vec<f64>,
+    /// `true` when `f` belongs to the current `(t, y)`.
+    f_valid: bool,
+    /// `∂F/∂t (t, y)`.
+    v: Vec<f64>,
+    jac: DMatrix<f64>,
+    /// A Jacobian is stored; `jac_here`: it was evaluated at the current point.
+    jac_valid: bool,
+    jac_here: bool,
+    /// `φ_k(hJ)`, `k ≤ 4`.
+    phi: PhiStore,
+    /// `φ₁(hJ/2)` and `φ₂(hJ/2)`, column-major one after the other.
+    phi_half: Vec<f64>,
+    /// Step of the stored `φ_k` (NaN: none).
+    h_phi: f64,
+    /// Steps before which the Jacobian is still renewed, and the next such run's length.
+    renew_for: u32,
+    backoff: u32,
+    u: Vec<f64>,
+    fu: Vec<f64>,
+    d2: Vec<f64>,
+    d3: Vec<f64>,
+    base: Vec<f64>,
+    e: Vec<f64>,
+    ynew: Vec<f64>,
+    fnew: Vec<f64>,
+    ytmp: Vec<f64>,
+}
+
+/// The matrix functions of `hJ`: on the stack for a closed loop of two degrees of freedom
+/// (unrolled products), else on the heap.
+#[derive(Debug, Clone)]
+enum PhiStore {
+    Four(Box<(PhiFunctions<Const<4>>, SMatrix<f64, 4, 4>)>),
+    Any(PhiFunctions),
+}
+
+impl PhiStore {
+    /// `φ_k(hJ)` for `k ≤ 4`, with `φ₁(hJ/2), φ₂(hJ/2)` into `half`: the functions of `hJ/2`,
+    /// then one doubling. `false` if `hJ` is not finite.
+    fn compute(&mut self, jac: &DMatrix<f64>, h: f64, half: &mut [f64]) -> bool {
+        fn run<D: nalgebra::Dim>(
+            p: &mut PhiFunctions<D>,
+            j: &nalgebra::OMatrix<f64, D, D>,
+            h: f64,
+            half: &mut [f64],
+        ) -> bool
+        where
+            nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<D, D>,
+        {
+            if !p.compute(j, 0.5 * h) {
+                return false;
+            }
+            let nn = j.len();
+            half[..nn].copy_from_slice(p.phi[1].as_slice());
+            half[nn..2 * nn].copy_from_slice(p.phi[2].as_slice());
+            p.double();
+            true
+        }
+        match self {
+            PhiStore::Four(b) => {
+                let (p, j4) = &mut **b;
+                for (o, v) in j4.iter_mut().zip(jac.iter()) {
+                    *o = *v;
+                }
+                run(p, j4, h, half)
+            }
+            PhiStore::Any(p) => run(p, jac, h, half),
+        }
+    }
+
+    /// `φ₁ … φ₄` as column-major slices.
+    fn slices(&self) -> [&[f64]; 4] {
+        let m = |k: usize| match self {
+            PhiStore::Four(b) => b.0.phi[k].as_slice(),
+            PhiStore::Any(p) => p.phi[k].as_slice(),
+        };
+        [m(1), m(2), m(3), m(4)]
+    }
+}
+
+/// `out = Σ_j m[:, j]·x[j]` for a column-major `n × n` slice `m`.
+#[inline]
+fn matvec(n: usize, m: &[f64], x: &[f64], i: usize) -> f64 {
+    let mut s = 0.0;
+    for j in 0..n {
+        s += m[j * n + i] * x[j];
+    }
+    s
+}
+
+impl Exprb43 {
+    /// A stepper for systems of dimension `dim` with tolerances `tol`.
+    ///
+    /// # Errors
+    /// [`crate::Error::InvalidParameter`] naming `dim`, `rtol` or `atol` if `dim = 0` or a
+    /// tolerance is not a finite number `> 0`.
+    pub fn new(dim: usize, tol: Tolerances) -> crate::Result<Self> {
+        validate(dim, &tol)?;
+        let v = || vec![0.0; dim];
+        Ok(Self {
+            n: dim,
+            ctl: StepControl::new(tol),
+            y: v(),
+            y_prev: v(),
+            f: v(),
+            f_prev: v(),
+            f_valid: false,
+            v: v(),
+            jac: DMatrix::zeros(dim, dim),
+            jac_valid: false,
+            jac_here: false,
+            phi: if dim == 4 {
+                PhiStore::Four(Box::new((
+                    PhiFunctions::with_dim(Const::<4>, 4),
+                    SMatrix::zeros(),
+                )))
+            } else {
+                PhiStore::Any(PhiFunctions::new(dim, 4))
+            },
+            phi_half: vec![0.0; 2 * dim * dim],
+            h_phi: f64::NAN,
+            renew_for: 0,
+            backoff: 1,
+            u: v(),
+            fu: v(),
+            d2: v(),
+            d3: v(),
+            base: v(),
+            e: v(),
+            ynew: v(),
+            fnew: v(),
+            ytmp: v(),
+        })
+    }
+
+    step_size_options!(Exprb43, 4);
+
+    /// Evaluates the Jacobian at the current point and forgets the stored `φ_k`.
+    fn refresh_jacobian(&mut self, sys: &mut dyn OdeSystem) -> bool {
+        let ok = jacobian(
+            sys,
+            self.ctl.t,
+            &self.y,
+            &self.f,
+            &mut self.jac,
+            &mut self.ytmp,
+            &mut self.fu,
+            &mut self.ctl.stats,
+        );
+        self.jac_valid = ok;
+        self.jac_here = ok;
+        self.h_phi = f64::NAN;
+        ok
+    }
+
+    /// `φ_k(hJ/2)` and `φ_k(hJ)`, unless stored for this `J` and `h`.
+    fn ensure_phi(&mut self, h: f64) -> Result<(), StepError> {
+        if (h - self.h_phi).abs() > SAME_H * h || self.h_phi.is_nan() {
+            if !self.phi.compute(&self.jac, h, &mut self.phi_half) {
+                return Err(StepError::NonFinite { t: self.ctl.t });
+            }
+            self.h_phi = h;
+            self.ctl.stats.matrix_functions += 1;
+        }
+        Ok(())
+    }
+
+    /// A Jacobian from an earlier point failed a step: renew it before each of the next
+    /// `backoff` steps, and double the back-off (up to [`MAX_BACKOFF`]).
+    fn stale_failed(&mut self) {
+        self.renew_for = self.backoff;
+        self.backoff = (2 * self.backoff).min(MAX_BACKOFF);
+    }
+
+    /// A Jacobian from an earlier point passed a step: reset the back-off.
+    fn stale_held(&mut self) {
+        self.backoff = 1;
+    }
+
+    /// One attempt of size `h` ending at `t_new` with the stored `φ_k`: fills `ynew` and `e`,
+    /// returns the error norm (NaN if a stage is non-finite).
+    fn stages(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+        let n = self.n;
+        let nn = n * n;
+        let t = self.ctl.t;
+        let (ph1, ph2) = (&self.phi_half[..nn], &self.phi_half[nn..2 * nn]);
+        let [p1, p2, p3, p4] = self.phi.slices();
+        let (p1, p2, p3, p4) = (&p1[..nn], &p2[..nn], &p3[..nn], &p4[..nn]);
+        let jac = &self.jac.as_slice()[..nn];
+        let (y, f, v) = (&self.y[..n], &self.f[..n], &self.v[..n]);
+        let hh = 0.5 * h;
+        // U₂ = y + (h/2)·φ̂₁·F + (h/2)²·φ̂₂·v
+        for i in 0..n {
+            self.u[i] = y[i] + hh * (matvec(n, ph1, f, i) + hh * matvec(n, ph2, v, i));
+        }
+        sys.rhs(t + hh, &self.u, &mut self.fu);
+        self.ctl.stats.rhs_evaluations += 1;
+        if !all_finite(&self.fu) {
+            return f64::NAN;
+        }
+        // D₂ = F(t + h/2, U₂) − F − J·(U₂ − y) − (h/2)·v
+        for i in 0..n {
+            self.ytmp[i] = self.u[i] - y[i];
+        }
+        for i in 0..n {
+            self.d2[i] = self.fu[i] - f[i] - matvec(n, jac, &self.ytmp, i) - hh * v[i];
+        }
+        // base = y + h·φ₁·F + h²·φ₂·v; U₃ = base + h·φ₁·D₂
+        for i in 0..n {
+            self.base[i] = y[i] + h * (matvec(n, p1, f, i) + h * matvec(n, p2, v, i));
+            self.u[i] = self.base[i] + h * matvec(n, p1, &self.d2, i);
+        }
+        sys.rhs(t_new, &self.u, &mut self.fu);
+        self.ctl.stats.rhs_evaluations += 1;
+        if !all_finite(&self.fu) {
+            return f64::NAN;
+        }
+        // D₃ = F(t + h, U₃) − F − J·(U₃ − y) − h·v
+        for i in 0..n {
+            self.ytmp[i] = self.u[i] - y[i];
+        }
+        for i in 0..n {
+            self.d3[i] = self.fu[i] - f[i] - matvec(n, jac, &self.ytmp, i) - h * v[i];
+        }
+        // yₙ₊₁ = base + h·φ₃·(16D₂ − 2D₃) + h·φ₄·(−48D₂ + 12D₃); e = the φ₄ term
+        for i in 0..n {
+            self.ytmp[i] = 16.0 * self.d2[i] - 2.0 * self.d3[i];
+            self.u[i] = -48.0 * self.d2[i] + 12.0 * self.d3[i];
+        }
+        let mut s = 0.0;
+        for i in 0..n {
+            let e = h * matvec(n, p4, &self.u, i);
+            self.ynew[i] = self.base[i] + h * matvec(n, p3, &self.ytmp, i) + e;
+            self.e[i] = e;
+            let sk = self.ctl.tol.atol + self.ctl.tol.rtol * y[i].abs().max(self.ynew[i].abs());
+            let r = e / sk;
+            s += r * r;
+        }
+        if !all_finite(&self.ynew) {
+            return f64::NAN;
+        }
+        (s / n as f64).sqrt()
+    }
+}
+
+impl AdaptiveMethod for Exprb43 {
+    fn control(&mut self) -> &mut StepControl {
+        &mut self.ctl
+    }
+
+    /// `F`, unless kept from the last step; `J`, unless stored; `∂F/∂t`, always.
+    fn prepare(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
+        let t = self.ctl.t;
+        if !self.f_valid {
+            sys.rhs(t, &self.y, &mut self.f);
+            self.ctl.stats.rhs_evaluations += 1;
+            if !all_finite(&self.f) {
+                return Err(StepError::NonFinite { t });
+            }
+            self.f_valid = true;
+            self.f_prev.copy_from_slice(&self.f);
+        }
+        if !self.jac_valid && !self.refresh_jacobian(sys) {
+            return Err(StepError::NonFinite { t });
+        }
+        if !time_derivative(
+            sys,
+            t,
+            t_limit,
+            &self.y,
+            &self.f,
+            &mut self.v,
+            &mut self.fu,
+            &mut self.ctl.stats,
+        ) {
+            return Err(StepError::NonFinite { t });
+        }
+        Ok(())
+    }
+
+    fn initial_step(&mut self, sys: &mut dyn OdeSystem, h_max: f64) -> f64 {
+        hinit(
+            sys,
+            self.ctl.t,
+            &self.y,
+            &self.f,
+            &self.ctl.tol,
+            h_max,
+            4,
+            &mut self.ytmp,
+            &mut self.fu,
+            &mut self.ctl.stats,
+        )
+    }
+
+    /// Computes the `φ_k` unless stored for this `h` and the stages; if the error exceeds 1 with
+    /// a Jacobian from an earlier point, renews it and redoes the attempt (counted as a rejected
+    /// step, but not one that limits the next step's growth). For an error `≤ 1` also `F` at the
+    /// new point (non-finite: the attempt counts as non-finite).
+    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> Attempt {
+        if let Err(e) = self.ensure_phi(h) {
+            return Attempt::Fail(e);
+        }
+        let mut err = self.stages(sys, h, t_new);
+        let failed = err.is_nan() || err > 1.0;
+        if failed && !self.jac_here {
+            self.ctl.stats.rejected += 1;
+            self.stale_failed();
+            if !self.refresh_jacobian(sys) {
+                return Attempt::Fail(StepError::NonFinite { t: self.ctl.t });
+            }
+            if let Err(e) = self.ensure_phi(h) {
+                return Attempt::Fail(e);
+            }
+            err = self.stages(sys, h, t_new);
+        } else if !self.jac_here {
+            self.stale_held();
+        }
+        if err <= 1.0 {
+            sys.rhs(t_new, &self.ynew, &mut self.fnew);
+            self.ctl.stats.rhs_evaluations += 1;
+            if !all_finite(&self.fnew) {
+                err = f64::NAN;
+            }
+        }
+        Attempt::Error(err)
+    }
+
+    /// `h_new/h = 0.9·err^(−1/4)` within `[0.2, 5]`.
+    fn accepted(&mut self, err: f64, h: f64) -> f64 {
+        let fac = if err == 0.0 {
+            FAC_MAX
+        } else {
+            (SAFE * err.powf(-0.25)).clamp(FAC_MIN, FAC_MAX)
+        };
+        h * fac
+    }
+
+    /// `h·0.9·err^(−1/4)` within `[0.2h, h]` (a stale Jacobian was already renewed by
+    /// [`AdaptiveMethod::attempt`]).
+    fn rejected(&mut self, _sys: &mut dyn OdeSystem, err: f64, h: f64) -> Result<f64, StepError> {
+        Ok(h * (SAFE * err.powf(-0.25)).clamp(FAC_MIN, 1.0))
+    }
+
+    /// Makes the attempt the current step; the Jacobian is renewed before the next step while
+    /// the back-off says so.
+    fn commit(&mut self, _h: f64, h_next: f64) -> f64 {
+        if self.renew_for > 0 {
+            self.renew_for -= 1;
+            self.jac_valid = false;
+        }
+        std::mem::swap(&mut self.y_prev, &mut self.y);
+        std::mem::swap(&mut self.y, &mut self.ynew);
+        std::mem::swap(&mut self.f_prev, &mut self.f);
+        std::mem::swap(&mut self.f, &mut self.fnew);
+        self.jac_here = false;
+        h_next
+    }
+}
+
+impl Stepper for Exprb43 {
+    fn reset(&mut self, sys: &mut dyn OdeSystem, t0: f64, y0: &[f64]) {
+        assert_eq!(y0.len(), self.n, "Exprb43::reset: y0 has the wrong length");
+        assert_eq!(
+            sys.dim(),
+            self.n,
+            "Exprb43::reset: system has the wrong dimension"
+        );
+        self.ctl.reset(t0);
+        self.y.copy_from_slice(y0);
+        self.y_prev.copy_from_slice(y0);
+        self.f_valid = false;
+        self.jac_valid = false;
+        self.jac_here = false;
+        self.h_phi = f64::NAN;
+    }
+
+    fn step(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
+        adaptive_step(self, sys, t_limit)
+    }
+
+    fn t(&self) -> f64 {
+        self.ctl.t
+    }
+
+    fn t_prev(&self) -> f64 {
+        self.ctl.t_prev
+    }
+
+    fn y(&self) -> &[f64] {
+        &self.y
+    }
+
+    fn interpolate(&self, t: f64, out: &mut [f64]) {
+        let c = &self.ctl;
+        hermite(
+            c.t_prev,
+            c.t,
+            &self.y_prev,
+            &self.f_prev,
+            &self.y,
+            &self.f,
+            t,
+            out,
+        );
+    }
+
+    fn stats(&self) -> SolverStats {
+        self.ctl.stats
+    }
+
+    /// `true`, as for [`super::Exprb32`]: inside a long step across a fast transient the Hermite
+    /// interpolant is only as accurate as the transient is small.
+    fn prefers_output_stops(&self) -> bool {
+        true
+    }
+}
