@@ -1,7 +1,7 @@
 //! The selection policy of [`super::Method::Auto`] ([`Selector`]): while a PTC's gains grow and
 //! once they are frozen.
 
-use super::integrate::SolverStats;
+use super::integrate::{Exprb43, SolverStats};
 use super::options::Integrator;
 
 /// Method selection of [`super::Method::Auto`] in one phase of a run.
@@ -22,7 +22,7 @@ use super::options::Integrator;
 ///   ITC's time ([`super::integrate::TimeScaled`]) is tried when Dormand–Prince takes more steps
 ///   than the stops (as the gains grow, each disturbance kink excites a mode whose rate grows
 ///   like `κ̇`) and its work exceeds the least `exprb43` could need (a step per stop and output
-///   instant, each of four evaluations and a matrix function); a probe ends as soon as its work
+///   instant, [`Exprb43::least_work_per_step`] each); a probe ends as soon as its work
 ///   exceeds the primary method's in a whole window; the choice holds for 1 s, and longer while it takes no more steps than the
 ///   stops, since the gains keep growing and Dormand–Prince only gets worse.
 #[derive(Debug)]
@@ -156,9 +156,9 @@ impl Selector {
         let cost = work / (t - self.window_start).max(1e-300);
         let steps = now.steps - self.at_start.steps;
         let stopped = self.stopped;
-        // `exprb43` takes at least a step per stop and output instant, each of at least four
-        // evaluations and a matrix function
-        let least_probe_work = (stopped + self.outputs_inside) as f64 * (4 + 2 * dim + 2) as f64;
+        // `exprb43` takes at least a step per stop and output instant
+        let least_probe_work =
+            (stopped + self.outputs_inside) as f64 * Exprb43::least_work_per_step(dim);
         self.window_start = t;
         self.at_start = now;
         self.stopped = 0;

@@ -29,6 +29,7 @@ use super::common::{
     adaptive_step, all_finite, hermite, hinit, jacobian, step_size_options, time_derivative,
     validate, AdaptiveMethod, Attempt, StepControl,
 };
+use super::eigen_phi::EigenPhi4;
 use super::phi::PhiFunctions;
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 
@@ -74,6 +75,10 @@ pub struct Exprb43 {
     /// A Jacobian is stored; `jac_here`: it was evaluated at the current point.
     jac_valid: bool,
     jac_here: bool,
+    /// For 4 states: the Jacobian's eigendecomposition, and whether it holds for the current
+    /// Jacobian (else the matrices of `phi` are used).
+    eig: Option<Box<EigenPhi4>>,
+    eig_ok: bool,
     /// `φ_k(hJ)`, `k ≤ 4`.
     phi: PhiStore,
     /// `φ₁(hJ/2)` and `φ₂(hJ/2)`, column-major one after the other.
@@ -177,6 +182,8 @@ impl Exprb43 {
             jac: DMatrix::zeros(dim, dim),
             jac_valid: false,
             jac_here: false,
+            eig: (dim == 4).then(|| Box::new(EigenPhi4::new())),
+            eig_ok: false,
             phi: if dim == 4 {
                 PhiStore::Four(Box::new((
                     PhiFunctions::with_dim(Const::<4>, 4),
@@ -203,6 +210,18 @@ impl Exprb43 {
 
     step_size_options!(Exprb43, 4);
 
+    /// The least work of a step as [`crate::sim::Method::Auto`] counts it (evaluations plus
+    /// `2·dim + 2` per matrix function): three evaluations and `∂F/∂t`, and for more than 4
+    /// states the matrix functions of the step size (for 4, the scalar functions of the kept
+    /// eigendecomposition are not counted).
+    pub(crate) fn least_work_per_step(dim: usize) -> f64 {
+        if dim == 4 {
+            4.0
+        } else {
+            (4 + 2 * dim + 2) as f64
+        }
+    }
+
     /// Evaluates the Jacobian at the current point and forgets the stored `φ_k`.
     fn refresh_jacobian(&mut self, sys: &mut dyn OdeSystem) -> bool {
         let ok = jacobian(
@@ -218,12 +237,28 @@ impl Exprb43 {
         self.jac_valid = ok;
         self.jac_here = ok;
         self.h_phi = f64::NAN;
+        self.eig_ok = false;
+        if ok {
+            if let Some(e) = self.eig.as_mut() {
+                self.eig_ok = e.decompose(self.jac.as_slice());
+                if self.eig_ok {
+                    self.ctl.stats.matrix_functions += 1;
+                }
+            }
+        }
         ok
     }
 
     /// `φ_k(hJ/2)` and `φ_k(hJ)`, unless stored for this `J` and `h`.
     fn ensure_phi(&mut self, h: f64) -> Result<(), StepError> {
         if (h - self.h_phi).abs() > SAME_H * h || self.h_phi.is_nan() {
+            if self.eig_ok {
+                if let Some(e) = self.eig.as_mut() {
+                    e.set_step(h);
+                    self.h_phi = h;
+                    return Ok(());
+                }
+            }
             if !self.phi.compute(&self.jac, h, &mut self.phi_half) {
                 return Err(StepError::NonFinite { t: self.ctl.t });
             }
@@ -251,15 +286,26 @@ impl Exprb43 {
         let n = self.n;
         let nn = n * n;
         let t = self.ctl.t;
-        let (ph1, ph2) = (&self.phi_half[..nn], &self.phi_half[nn..2 * nn]);
-        let [p1, p2, p3, p4] = self.phi.slices();
-        let (p1, p2, p3, p4) = (&p1[..nn], &p2[..nn], &p3[..nn], &p4[..nn]);
+        let phis = if self.eig_ok {
+            match &self.eig {
+                Some(e) => Phis::Eigen(e),
+                None => return f64::NAN,
+            }
+        } else {
+            let [p1, p2, p3, p4] = self.phi.slices();
+            Phis::Matrices {
+                n,
+                full: [&p1[..nn], &p2[..nn], &p3[..nn], &p4[..nn]],
+                half: [&self.phi_half[..nn], &self.phi_half[nn..2 * nn]],
+            }
+        };
         let jac = &self.jac.as_slice()[..nn];
         let (y, f, v) = (&self.y[..n], &self.f[..n], &self.v[..n]);
         let hh = 0.5 * h;
         // U₂ = y + (h/2)·φ̂₁·F + (h/2)²·φ̂₂·v
+        phis.combine(&[(1, true, hh, f), (2, true, hh * hh, v)], &mut self.ytmp);
         for i in 0..n {
-            self.u[i] = y[i] + hh * (matvec(n, ph1, f, i) + hh * matvec(n, ph2, v, i));
+            self.u[i] = y[i] + self.ytmp[i];
         }
         sys.rhs(t + hh, &self.u, &mut self.fu);
         self.ctl.stats.rhs_evaluations += 1;
@@ -268,15 +314,15 @@ impl Exprb43 {
         }
         // D₂ = F(t + h/2, U₂) − F − J·(U₂ − y) − (h/2)·v
         for i in 0..n {
-            self.ytmp[i] = self.u[i] - y[i];
-        }
-        for i in 0..n {
             self.d2[i] = self.fu[i] - f[i] - matvec(n, jac, &self.ytmp, i) - hh * v[i];
         }
         // base = y + h·φ₁·F + h²·φ₂·v; U₃ = base + h·φ₁·D₂
+        phis.combine(&[(1, false, h, f), (2, false, h * h, v)], &mut self.base);
+        phis.combine(&[(1, false, h, &self.d2)], &mut self.e);
         for i in 0..n {
-            self.base[i] = y[i] + h * (matvec(n, p1, f, i) + h * matvec(n, p2, v, i));
-            self.u[i] = self.base[i] + h * matvec(n, p1, &self.d2, i);
+            self.ytmp[i] = self.base[i] + self.e[i];
+            self.base[i] += y[i];
+            self.u[i] = y[i] + self.ytmp[i];
         }
         sys.rhs(t_new, &self.u, &mut self.fu);
         self.ctl.stats.rhs_evaluations += 1;
@@ -285,9 +331,6 @@ impl Exprb43 {
         }
         // D₃ = F(t + h, U₃) − F − J·(U₃ − y) − h·v
         for i in 0..n {
-            self.ytmp[i] = self.u[i] - y[i];
-        }
-        for i in 0..n {
             self.d3[i] = self.fu[i] - f[i] - matvec(n, jac, &self.ytmp, i) - h * v[i];
         }
         // yₙ₊₁ = base + h·φ₃·(16D₂ − 2D₃) + h·φ₄·(−48D₂ + 12D₃); e = the φ₄ term
@@ -295,19 +338,48 @@ impl Exprb43 {
             self.ytmp[i] = 16.0 * self.d2[i] - 2.0 * self.d3[i];
             self.u[i] = -48.0 * self.d2[i] + 12.0 * self.d3[i];
         }
+        phis.combine(&[(4, false, h, &self.u)], &mut self.e);
+        phis.combine(&[(3, false, h, &self.ytmp)], &mut self.fu);
         let mut s = 0.0;
         for i in 0..n {
-            let e = h * matvec(n, p4, &self.u, i);
-            self.ynew[i] = self.base[i] + h * matvec(n, p3, &self.ytmp, i) + e;
-            self.e[i] = e;
+            self.ynew[i] = self.base[i] + self.fu[i] + self.e[i];
             let sk = self.ctl.tol.atol + self.ctl.tol.rtol * y[i].abs().max(self.ynew[i].abs());
-            let r = e / sk;
+            let r = self.e[i] / sk;
             s += r * r;
         }
         if !all_finite(&self.ynew) {
             return f64::NAN;
         }
         (s / n as f64).sqrt()
+    }
+}
+
+/// The stored `φ_k` of the step: through the eigendecomposition, or as matrices.
+enum Phis<'a> {
+    Eigen(&'a EigenPhi4),
+    Matrices {
+        n: usize,
+        full: [&'a [f64]; 4],
+        half: [&'a [f64]; 2],
+    },
+}
+
+impl Phis<'_> {
+    /// `out = Σ coef·φ_k(c·hJ)·x` over `terms = (k, half, coef, x)`, `c = 1/2` for `half`.
+    fn combine(&self, terms: &[(usize, bool, f64, &[f64])], out: &mut [f64]) {
+        match self {
+            Phis::Eigen(e) => e.combine(terms, out),
+            Phis::Matrices { n, full, half } => {
+                for (i, o) in out.iter_mut().enumerate().take(*n) {
+                    let mut acc = 0.0;
+                    for &(k, is_half, coef, x) in terms {
+                        let m = if is_half { half[k - 1] } else { full[k - 1] };
+                        acc += coef * matvec(*n, m, x, i);
+                    }
+                    *o = acc;
+                }
+            }
+        }
     }
 }
 

@@ -23,6 +23,7 @@ use nalgebra::DMatrix;
 
 mod common;
 mod dopri5;
+mod eigen_phi;
 mod exprb;
 mod exprb43;
 mod phi;
