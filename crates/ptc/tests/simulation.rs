@@ -831,3 +831,83 @@ fn controller_instants_are_on_the_output_grid_without_extra_outputs() {
     assert!(!on_grid(&itc, 19.0) && !on_grid(&itc, 20.0));
     assert_eq!(itc.trajectory.len() + 2, plain.trajectory.len());
 }
+
+#[test]
+fn time_scaled_stepper_is_the_itc_in_its_own_time_and_fails_cleanly_without_a_time_scale() {
+    use ptc::sim::integrate::{OdeSystem, StepError, Stepper, TimeScaled, Tolerances};
+    // Theorem 1 through the stepper itself: on the nominal plant, integrating the PTC's closed
+    // loop in the ITC's time is integrating the ITC, so its state at t is the ITC's at κ(t)
+    let kappa = FractionalPolynomial::paper_example();
+    let nd = NoDisturbance { n: 2 };
+    let stops = [0.5, 2.0, 5.0, 10.0, 15.0, 18.0, 18.99];
+    let mut plant = TwoLinkPaper::default();
+    let mut ptc = paper_ptc();
+    let mut sys = ClosedLoop::new(&mut plant, &mut ptc, &nd).unwrap();
+    let tol = Tolerances {
+        rtol: 1e-11,
+        atol: 1e-13,
+    };
+    let mut st = TimeScaled::new(4, tol).unwrap();
+    st.reset(&mut sys, 0.0, &[0.0; 4]);
+    let o_itc = SimOptions {
+        t_end: kappa.kappa(19.0),
+        method: Method::Dopri5,
+        tol,
+        keep_steps: true,
+        ..Default::default()
+    };
+    let itc = simulate(
+        &mut TwoLinkPaper::default(),
+        &mut paper_itc_ctrl(),
+        &nd,
+        &[0.0; 2],
+        &[0.0; 2],
+        &o_itc,
+    )
+    .unwrap();
+    let mut y_itc = [0.0; 4];
+    let mut mid = [0.0; 4];
+    for &t in &stops {
+        st.advance_to(&mut sys, t).unwrap();
+        assert_eq!(st.t(), t);
+        let e = kappa.eval(t);
+        itc.state_at(e.k, &mut y_itc).unwrap();
+        let y = st.y();
+        for i in 0..2 {
+            assert!(
+                (y[i] - y_itc[i]).abs() < 1e-8,
+                "t = {t}: q{i} {} vs ITC at κ(t) {}",
+                y[i],
+                y_itc[i]
+            );
+            assert!(
+                (y[2 + i] - e.kd * y_itc[2 + i]).abs() < 1e-8 * e.kd,
+                "t = {t}: q̇{i} {} vs κ̇·q̇_ITC {}",
+                y[2 + i],
+                e.kd * y_itc[2 + i]
+            );
+        }
+        // dense output inside the last step, against the ITC re-timed
+        let tm = 0.5 * (st.t_prev() + st.t());
+        st.interpolate(tm, &mut mid);
+        let em = kappa.eval(tm);
+        itc.state_at(em.k, &mut y_itc).unwrap();
+        assert!(
+            (mid[0] - y_itc[0]).abs() < 1e-7,
+            "t = {tm}: {mid:?} vs {y_itc:?}"
+        );
+    }
+    println!("TimeScaled to 18.99 s: {:?}", st.stats());
+    // a closed loop whose law has no time scale (an ITC): the step fails, no panic
+    let mut plant = TwoLinkPaper::default();
+    let mut itc_c = paper_itc_ctrl();
+    let mut sys = ClosedLoop::new(&mut plant, &mut itc_c, &nd).unwrap();
+    assert!(sys.time_scale().is_none());
+    let mut st = TimeScaled::new(4, Tolerances::default()).unwrap();
+    st.reset(&mut sys, 0.0, &[0.0; 4]);
+    assert!(matches!(
+        st.step(&mut sys, 1.0),
+        Err(StepError::NonFinite { .. })
+    ));
+    assert!(TimeScaled::new(3, Tolerances::default()).is_err());
+}
