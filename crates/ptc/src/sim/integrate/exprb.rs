@@ -29,6 +29,128 @@ use super::common::{
 use super::phi::PhiFunctions;
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 
+/// `prepare` and `initial_step` of an exponential Rosenbrock method (`AdaptiveMethod`) whose
+/// fields are `ctl, y, f, f_prev, f_valid, jac_valid, v, fu, ytmp` and which has a
+/// `refresh_jacobian`; `$order` is the order of Hairer's initial step.
+macro_rules! exponential_prepare {
+    ($order:literal) => {
+        /// `F`, unless kept from the last step; `J`, unless stored; `∂F/∂t`, always.
+        fn prepare(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
+            let t = self.ctl.t;
+            if !self.f_valid {
+                sys.rhs(t, &self.y, &mut self.f);
+                self.ctl.stats.rhs_evaluations += 1;
+                if !all_finite(&self.f) {
+                    return Err(StepError::NonFinite { t });
+                }
+                self.f_valid = true;
+                self.f_prev.copy_from_slice(&self.f);
+            }
+            if !self.jac_valid && !self.refresh_jacobian(sys) {
+                return Err(StepError::NonFinite { t });
+            }
+            if !time_derivative(
+                sys,
+                t,
+                t_limit,
+                &self.y,
+                &self.f,
+                &mut self.v,
+                &mut self.fu,
+                &mut self.ctl.stats,
+            ) {
+                return Err(StepError::NonFinite { t });
+            }
+            Ok(())
+        }
+
+        fn initial_step(&mut self, sys: &mut dyn OdeSystem, h_max: f64) -> f64 {
+            hinit(
+                sys,
+                self.ctl.t,
+                &self.y,
+                &self.f,
+                &self.ctl.tol,
+                h_max,
+                $order,
+                &mut self.ytmp,
+                &mut self.fu,
+                &mut self.ctl.stats,
+            )
+        }
+    };
+}
+pub(super) use exponential_prepare;
+
+/// The `Stepper` impl of an exponential Rosenbrock method `$ty` (fields `n, ctl, y, y_prev, f,
+/// f_prev, f_valid, jac_valid, jac_here, h_phi`): the shared step loop, the cubic Hermite
+/// interpolant of the last step, output instants as stops (`$stops_doc` says why).
+macro_rules! hermite_exponential_stepper {
+    ($ty:ident, $stops_doc:literal) => {
+        impl Stepper for $ty {
+            fn reset(&mut self, sys: &mut dyn OdeSystem, t0: f64, y0: &[f64]) {
+                assert_eq!(
+                    y0.len(),
+                    self.n,
+                    concat!(stringify!($ty), "::reset: y0 has the wrong length")
+                );
+                assert_eq!(
+                    sys.dim(),
+                    self.n,
+                    concat!(stringify!($ty), "::reset: system has the wrong dimension")
+                );
+                self.ctl.reset(t0);
+                self.y.copy_from_slice(y0);
+                self.y_prev.copy_from_slice(y0);
+                self.f_valid = false;
+                self.jac_valid = false;
+                self.jac_here = false;
+                self.h_phi = f64::NAN;
+            }
+
+            fn step(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
+                adaptive_step(self, sys, t_limit)
+            }
+
+            fn t(&self) -> f64 {
+                self.ctl.t
+            }
+
+            fn t_prev(&self) -> f64 {
+                self.ctl.t_prev
+            }
+
+            fn y(&self) -> &[f64] {
+                &self.y
+            }
+
+            fn interpolate(&self, t: f64, out: &mut [f64]) {
+                let c = &self.ctl;
+                hermite(
+                    c.t_prev,
+                    c.t,
+                    &self.y_prev,
+                    &self.f_prev,
+                    &self.y,
+                    &self.f,
+                    t,
+                    out,
+                );
+            }
+
+            fn stats(&self) -> SolverStats {
+                self.ctl.stats
+            }
+
+            #[doc = $stops_doc]
+            fn prefers_output_stops(&self) -> bool {
+                true
+            }
+        }
+    };
+}
+pub(super) use hermite_exponential_stepper;
+
 /// Safety factor of the step-size controller.
 const SAFE: f64 = 0.9;
 /// Smallest ratio `h_new/h`.
@@ -219,50 +341,7 @@ impl AdaptiveMethod for Exprb32 {
         &mut self.ctl
     }
 
-    /// `F`, unless kept from the last step; `J`, unless stored; `∂F/∂t`, always.
-    fn prepare(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
-        let t = self.ctl.t;
-        if !self.f_valid {
-            sys.rhs(t, &self.y, &mut self.f);
-            self.ctl.stats.rhs_evaluations += 1;
-            if !all_finite(&self.f) {
-                return Err(StepError::NonFinite { t });
-            }
-            self.f_valid = true;
-            self.f_prev.copy_from_slice(&self.f);
-        }
-        if !self.jac_valid && !self.refresh_jacobian(sys) {
-            return Err(StepError::NonFinite { t });
-        }
-        if !time_derivative(
-            sys,
-            t,
-            t_limit,
-            &self.y,
-            &self.f,
-            &mut self.v,
-            &mut self.fu,
-            &mut self.ctl.stats,
-        ) {
-            return Err(StepError::NonFinite { t });
-        }
-        Ok(())
-    }
-
-    fn initial_step(&mut self, sys: &mut dyn OdeSystem, h_max: f64) -> f64 {
-        hinit(
-            sys,
-            self.ctl.t,
-            &self.y,
-            &self.f,
-            &self.ctl.tol,
-            h_max,
-            3,
-            &mut self.ytmp,
-            &mut self.fu,
-            &mut self.ctl.stats,
-        )
-    }
+    exponential_prepare!(3);
 
     /// Computes `φ_k(hJ)` unless stored for this `h`, the stages, and for an error `≤ 1` also
     /// `F` at the new point (non-finite: the attempt counts as non-finite).
@@ -330,60 +409,8 @@ impl AdaptiveMethod for Exprb32 {
     }
 }
 
-impl Stepper for Exprb32 {
-    fn reset(&mut self, sys: &mut dyn OdeSystem, t0: f64, y0: &[f64]) {
-        assert_eq!(y0.len(), self.n, "Exprb32::reset: y0 has the wrong length");
-        assert_eq!(
-            sys.dim(),
-            self.n,
-            "Exprb32::reset: system has the wrong dimension"
-        );
-        self.ctl.reset(t0);
-        self.y.copy_from_slice(y0);
-        self.y_prev.copy_from_slice(y0);
-        self.f_valid = false;
-        self.jac_valid = false;
-        self.jac_here = false;
-        self.h_phi = f64::NAN;
-    }
-
-    fn step(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
-        adaptive_step(self, sys, t_limit)
-    }
-
-    fn t(&self) -> f64 {
-        self.ctl.t
-    }
-
-    fn t_prev(&self) -> f64 {
-        self.ctl.t_prev
-    }
-
-    fn y(&self) -> &[f64] {
-        &self.y
-    }
-
-    fn interpolate(&self, t: f64, out: &mut [f64]) {
-        let c = &self.ctl;
-        hermite(
-            c.t_prev,
-            c.t,
-            &self.y_prev,
-            &self.f_prev,
-            &self.y,
-            &self.f,
-            t,
-            out,
-        );
-    }
-
-    fn stats(&self) -> SolverStats {
-        self.ctl.stats
-    }
-
-    /// `true`: the Hermite interpolant of a step of `|hλ| ≫ 1` with a mode of amplitude `A` left
-    /// errs by about `A·|hλ|/4`, so outputs are computed as step ends instead.
-    fn prefers_output_stops(&self) -> bool {
-        true
-    }
-}
+hermite_exponential_stepper!(
+    Exprb32,
+    "`true`: the Hermite interpolant of a step of `|hλ| ≫ 1` with a mode of amplitude `A` left \
+     errs by about `A·|hλ|/4`, so outputs are computed as step ends instead."
+);

@@ -30,6 +30,7 @@ use super::common::{
     validate, AdaptiveMethod, Attempt, StepControl,
 };
 use super::eigen_phi::EigenPhi4;
+use super::exprb::{exponential_prepare, hermite_exponential_stepper};
 use super::phi::PhiFunctions;
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 
@@ -388,50 +389,7 @@ impl AdaptiveMethod for Exprb43 {
         &mut self.ctl
     }
 
-    /// `F`, unless kept from the last step; `J`, unless stored; `∂F/∂t`, always.
-    fn prepare(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
-        let t = self.ctl.t;
-        if !self.f_valid {
-            sys.rhs(t, &self.y, &mut self.f);
-            self.ctl.stats.rhs_evaluations += 1;
-            if !all_finite(&self.f) {
-                return Err(StepError::NonFinite { t });
-            }
-            self.f_valid = true;
-            self.f_prev.copy_from_slice(&self.f);
-        }
-        if !self.jac_valid && !self.refresh_jacobian(sys) {
-            return Err(StepError::NonFinite { t });
-        }
-        if !time_derivative(
-            sys,
-            t,
-            t_limit,
-            &self.y,
-            &self.f,
-            &mut self.v,
-            &mut self.fu,
-            &mut self.ctl.stats,
-        ) {
-            return Err(StepError::NonFinite { t });
-        }
-        Ok(())
-    }
-
-    fn initial_step(&mut self, sys: &mut dyn OdeSystem, h_max: f64) -> f64 {
-        hinit(
-            sys,
-            self.ctl.t,
-            &self.y,
-            &self.f,
-            &self.ctl.tol,
-            h_max,
-            4,
-            &mut self.ytmp,
-            &mut self.fu,
-            &mut self.ctl.stats,
-        )
-    }
+    exponential_prepare!(4);
 
     /// Computes the `φ_k` unless stored for this `h` and the stages; if the error exceeds 1 with
     /// a Jacobian from an earlier point, renews it and redoes the attempt (counted as a rejected
@@ -498,60 +456,8 @@ impl AdaptiveMethod for Exprb43 {
     }
 }
 
-impl Stepper for Exprb43 {
-    fn reset(&mut self, sys: &mut dyn OdeSystem, t0: f64, y0: &[f64]) {
-        assert_eq!(y0.len(), self.n, "Exprb43::reset: y0 has the wrong length");
-        assert_eq!(
-            sys.dim(),
-            self.n,
-            "Exprb43::reset: system has the wrong dimension"
-        );
-        self.ctl.reset(t0);
-        self.y.copy_from_slice(y0);
-        self.y_prev.copy_from_slice(y0);
-        self.f_valid = false;
-        self.jac_valid = false;
-        self.jac_here = false;
-        self.h_phi = f64::NAN;
-    }
-
-    fn step(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
-        adaptive_step(self, sys, t_limit)
-    }
-
-    fn t(&self) -> f64 {
-        self.ctl.t
-    }
-
-    fn t_prev(&self) -> f64 {
-        self.ctl.t_prev
-    }
-
-    fn y(&self) -> &[f64] {
-        &self.y
-    }
-
-    fn interpolate(&self, t: f64, out: &mut [f64]) {
-        let c = &self.ctl;
-        hermite(
-            c.t_prev,
-            c.t,
-            &self.y_prev,
-            &self.f_prev,
-            &self.y,
-            &self.f,
-            t,
-            out,
-        );
-    }
-
-    fn stats(&self) -> SolverStats {
-        self.ctl.stats
-    }
-
-    /// `true`, as for [`super::Exprb32`]: inside a long step across a fast transient the Hermite
-    /// interpolant is only as accurate as the transient is small.
-    fn prefers_output_stops(&self) -> bool {
-        true
-    }
-}
+hermite_exponential_stepper!(
+    Exprb43,
+    "`true`, as for [`super::Exprb32`]: inside a long step across a fast transient the Hermite \
+     interpolant is only as accurate as the transient is small."
+);
