@@ -891,32 +891,49 @@ impl OdeSystem for StiffRamp {
 }
 
 #[test]
-fn exprb32_is_exact_in_one_step_for_a_stiff_linear_system_with_ramp_forcing() {
+fn exponential_methods_are_exact_in_one_step_for_a_stiff_linear_system_with_ramp_forcing() {
     // Eigenvalues −2090 … −41: hλ = −1045 for h = 0.5, where explicit methods need thousands
     // of steps and an L-stable method still has to resolve the transient.
     let (a, _, _) = stiff_matrix();
     let c0 = Vector4::new(0.3, -0.2, 0.1, 0.5);
     let c1 = Vector4::new(1.0, -2.0, 0.5, 3.0);
-    let mut s = StiffRamp { a, c0, c1 };
-    let mut st = Exprb32::new(4, tol(1e-10, 1e-12))
-        .unwrap()
-        .with_initial_step(0.5);
-    st.reset(&mut s, 0.0, &Y0);
-    st.step(&mut s, 0.5).unwrap();
-    assert_eq!(st.t(), 0.5);
-    let y0 = Vector4::from_column_slice(&Y0);
-    let exact = c0 + c1 * 0.5 + stiff_expm(0.5) * (y0 - c0);
-    let e = max_abs_diff(st.y(), exact.as_slice());
-    println!("one step of 0.5 s: error {e:e}, {:?}", st.stats());
-    assert!(e < 1e-11, "error {e:e}");
-    assert_eq!(st.stats().steps, 1);
-    assert_eq!(st.stats().rejected, 0);
+    let steppers: Vec<(&str, Box<dyn Stepper>)> = vec![
+        (
+            "exprb32",
+            Box::new(
+                Exprb32::new(4, tol(1e-10, 1e-12))
+                    .unwrap()
+                    .with_initial_step(0.5),
+            ),
+        ),
+        (
+            "exprb43",
+            Box::new(
+                Exprb43::new(4, tol(1e-10, 1e-12))
+                    .unwrap()
+                    .with_initial_step(0.5),
+            ),
+        ),
+    ];
+    for (name, mut st) in steppers {
+        let mut s = StiffRamp { a, c0, c1 };
+        st.reset(&mut s, 0.0, &Y0);
+        st.step(&mut s, 0.5).unwrap();
+        assert_eq!(st.t(), 0.5);
+        let y0 = Vector4::from_column_slice(&Y0);
+        let exact = c0 + c1 * 0.5 + stiff_expm(0.5) * (y0 - c0);
+        let e = max_abs_diff(st.y(), exact.as_slice());
+        println!("{name}, one step of 0.5 s: error {e:e}, {:?}", st.stats());
+        assert!(e < 1e-11, "{name}: error {e:e}");
+        assert_eq!(st.stats().steps, 1);
+        assert_eq!(st.stats().rejected, 0);
+    }
 }
 
-#[test]
-fn exprb32_observed_order_is_three_on_a_stiff_forced_system() {
-    // Fixed steps (tolerances so loose that every step is accepted, step capped): stiff order 3
-    // on ẏ = A(y − g(t)) + ġ(t) with smooth nonlinear g, |hλ| up to 209.
+/// Fixed steps `h = 0.1 … 0.0125` (tolerances so loose that every step is accepted, step capped)
+/// on `ẏ = A(y − g(t)) + ġ(t)` with smooth nonlinear `g`, `|hλ|` up to 209: the errors at 2 s and
+/// the observed orders between successive halvings.
+fn stiff_forced_orders(make: impl Fn(f64) -> Box<dyn Stepper>) -> (Vec<f64>, Vec<f64>) {
     let (a, _, _) = stiff_matrix();
     let mut errs = Vec::new();
     for h in [0.1, 0.05, 0.025, 0.0125] {
@@ -925,17 +942,27 @@ fn exprb32_observed_order_is_three_on_a_stiff_forced_system() {
             forced: true,
             analytic_jacobian: true,
         };
-        let mut st = Exprb32::new(4, tol(1e3, 1e3))
-            .unwrap()
-            .with_initial_step(h)
-            .with_max_step(h);
-        let y = run(&mut st, &mut s, 0.0, &Y0, 2.0);
+        let mut st = make(h);
+        let y = run(st.as_mut(), &mut s, 0.0, &Y0, 2.0);
         assert_eq!(st.stats().steps, (2.0 / h).round() as u64);
         errs.push(max_abs_diff(&y, stiff_exact(2.0, true).as_slice()));
     }
+    let orders = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    (errs, orders)
+}
+
+#[test]
+fn exprb32_observed_order_is_three_on_a_stiff_forced_system() {
+    let (errs, orders) = stiff_forced_orders(|h| {
+        Box::new(
+            Exprb32::new(4, tol(1e3, 1e3))
+                .unwrap()
+                .with_initial_step(h)
+                .with_max_step(h),
+        )
+    });
     println!("exprb32 fixed-step errors {errs:?}");
-    for w in errs.windows(2) {
-        let p = (w[0] / w[1]).log2();
+    for p in orders {
         assert!(
             (2.7..3.5).contains(&p),
             "observed order {p}, errors {errs:?}"
@@ -1017,47 +1044,18 @@ fn exponential_methods_renew_a_stale_jacobian() {
 // exprb43.
 
 #[test]
-fn exprb43_is_exact_in_one_step_for_a_stiff_linear_system_with_ramp_forcing() {
-    let (a, _, _) = stiff_matrix();
-    let c0 = Vector4::new(0.3, -0.2, 0.1, 0.5);
-    let c1 = Vector4::new(1.0, -2.0, 0.5, 3.0);
-    let mut s = StiffRamp { a, c0, c1 };
-    let mut st = Exprb43::new(4, tol(1e-10, 1e-12))
-        .unwrap()
-        .with_initial_step(0.5);
-    st.reset(&mut s, 0.0, &Y0);
-    st.step(&mut s, 0.5).unwrap();
-    let y0 = Vector4::from_column_slice(&Y0);
-    let exact = c0 + c1 * 0.5 + stiff_expm(0.5) * (y0 - c0);
-    let e = max_abs_diff(st.y(), exact.as_slice());
-    println!("exprb43, one step of 0.5 s: error {e:e}, {:?}", st.stats());
-    assert!(e < 1e-11, "error {e:e}");
-    assert_eq!((st.stats().steps, st.stats().rejected), (1, 0));
-}
-
-#[test]
 fn exprb43_observed_order_is_four_on_a_stiff_forced_system() {
-    // The system of `exprb32_observed_order_is_three…`, |hλ| up to 209: fixed steps, stiff
-    // order 4 (the forcing's third derivative sets the error, whatever hλ).
-    let (a, _, _) = stiff_matrix();
-    let mut errs = Vec::new();
-    for h in [0.1, 0.05, 0.025, 0.0125] {
-        let mut s = StiffLinear {
-            a,
-            forced: true,
-            analytic_jacobian: true,
-        };
-        let mut st = Exprb43::new(4, tol(1e3, 1e3))
-            .unwrap()
-            .with_initial_step(h)
-            .with_max_step(h);
-        let y = run(&mut st, &mut s, 0.0, &Y0, 2.0);
-        assert_eq!(st.stats().steps, (2.0 / h).round() as u64);
-        errs.push(max_abs_diff(&y, stiff_exact(2.0, true).as_slice()));
-    }
+    // stiff order 4: the forcing's third derivative sets the error, whatever hλ
+    let (errs, orders) = stiff_forced_orders(|h| {
+        Box::new(
+            Exprb43::new(4, tol(1e3, 1e3))
+                .unwrap()
+                .with_initial_step(h)
+                .with_max_step(h),
+        )
+    });
     println!("exprb43 fixed-step errors {errs:?}");
-    for w in errs.windows(2) {
-        let p = (w[0] / w[1]).log2();
+    for p in orders {
         assert!(
             (3.6..4.6).contains(&p),
             "observed order {p}, errors {errs:?}"

@@ -399,7 +399,8 @@ where
     /// `true` if the controller's time scale has a finite `κ̇ > 0` at `t`.
     fn time_scale_usable(&self, t: f64) -> bool {
         self.sys.controller.time_scale().is_some_and(|(k, t0)| {
-            t >= t0 && k.eval(t - t0).kd.is_finite() && k.eval(t - t0).kd > 0.0
+            let kd = if t >= t0 { k.eval(t - t0).kd } else { f64::NAN };
+            kd.is_finite() && kd > 0.0
         })
     }
 

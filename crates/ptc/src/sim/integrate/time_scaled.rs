@@ -132,7 +132,8 @@ impl TimeScaled {
         self
     }
 
-    /// The work counters and the system in `s` over this stepper's buffers.
+    /// The closed loop `sys` seen in the ITC's time, over this stepper's buffers, with the step's
+    /// end `(s, t)`.
     fn in_s<'a>(
         sys: &'a mut dyn OdeSystem,
         t0: f64,
