@@ -43,6 +43,15 @@ fn run_with(keep_steps: bool, method: Option<(Method, f64, f64)>) -> Solution {
     if let Some((m, rtol, atol)) = method {
         opts.method = m;
         opts.tol = integrate::Tolerances { rtol, atol };
+    } else if let Ok(m) = std::env::var("PTC_METHOD") {
+        // another method at the same tolerances, for comparisons
+        opts.method = match m.as_str() {
+            "dopri5" => Method::Dopri5,
+            "rodas4" => Method::Rodas4,
+            "exprb32" => Method::Exprb32,
+            "auto" => Method::Auto,
+            other => panic!("PTC_METHOD: unknown method {other:?}"),
+        };
     }
     if std::env::var_os("PTC_ITC").is_some() {
         // the ITC alone (`PTC_ITC=1 ... steps`: its steps per sample)

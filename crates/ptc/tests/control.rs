@@ -380,3 +380,114 @@ fn laws_say_when_they_do_not_depend_on_time() {
     let itc = ItcController::new(TwoLinkPaper::default(), pd).unwrap();
     assert!(itc.time_invariant_at(3.0));
 }
+
+/// A URDF model that hides its `M(q) v` (the trait's default), so that the controllers form
+/// `M(q)` by the composite-rigid-body algorithm instead.
+struct FormsM(ptc::plant::urdf::Robot);
+
+impl EulerLagrange for FormsM {
+    fn dof(&self) -> usize {
+        self.0.dof()
+    }
+    fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>) {
+        self.0.mass_matrix(q, m);
+    }
+    fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
+        self.0.coriolis_matrix(q, qd, c);
+    }
+    fn gravity(&mut self, q: &[f64], g: &mut [f64]) {
+        self.0.gravity(q, g);
+    }
+    fn coriolis_times_velocity(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        self.0.coriolis_times_velocity(q, qd, out);
+    }
+    fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        self.0.nonlinear_effects(q, qd, out);
+    }
+}
+
+/// On the Panda (7 arm joints), eq. 19 on PD + g and on computed torque and both corollaries
+/// take `M(q) v` from the model's Newton–Euler pass (`mass_times`); the same controllers on the
+/// same model with `M(q)` formed give the same torques to rounding, in the scaled branch
+/// (`κ̈/κ̇ ≠ 0`) and after switching.
+#[test]
+fn urdf_controllers_with_and_without_forming_m_agree() {
+    use ptc::plant::urdf::{Robot, RobotModel};
+    let robot = || {
+        Robot::new(
+            RobotModel::builtin("panda")
+                .unwrap()
+                .lock_joints(&[("panda_finger_joint1", 0.02), ("panda_finger_joint2", 0.02)])
+                .unwrap(),
+        )
+    };
+    let n = 7;
+    let p = DMatrix::from_diagonal(&nalgebra::DVector::from_fn(n, |i, _| -4.0 + 0.3 * i as f64));
+    let d = DMatrix::from_diagonal(&nalgebra::DVector::from_fn(n, |i, _| -2.0 + 0.1 * i as f64));
+    let goal = [0.9, 0.2, 0.1, -1.9, 0.1, 2.2, 0.6];
+    let kappa = FractionalPolynomial::new(2.0, &[(2.0, 1.0, 1.0)]).unwrap();
+    let sw = Switching::time(0.125);
+    let pd = PdGravity::new(p.clone(), d.clone(), &goal, true).unwrap();
+    let ct = ComputedTorque::new(p.clone(), d.clone(), &goal).unwrap();
+    let mut pairs: Vec<(Box<dyn Controller>, Box<dyn Controller>)> = vec![
+        (
+            Box::new(PrescribedTime::new(robot(), pd.clone(), kappa.clone(), 0.0, sw).unwrap()),
+            Box::new(PrescribedTime::new(FormsM(robot()), pd, kappa.clone(), 0.0, sw).unwrap()),
+        ),
+        (
+            Box::new(PrescribedTime::new(robot(), ct.clone(), kappa.clone(), 0.0, sw).unwrap()),
+            Box::new(PrescribedTime::new(FormsM(robot()), ct, kappa.clone(), 0.0, sw).unwrap()),
+        ),
+        (
+            Box::new(
+                GainScheduledPd::new(robot(), p.clone(), d.clone(), &goal, kappa.clone(), 0.0, sw)
+                    .unwrap(),
+            ),
+            Box::new(
+                GainScheduledPd::new(
+                    FormsM(robot()),
+                    p.clone(),
+                    d.clone(),
+                    &goal,
+                    kappa.clone(),
+                    0.0,
+                    sw,
+                )
+                .unwrap(),
+            ),
+        ),
+        (
+            Box::new(
+                FeedbackLinearizingPtc::new(
+                    robot(),
+                    p.clone(),
+                    d.clone(),
+                    &goal,
+                    kappa.clone(),
+                    0.0,
+                    sw,
+                )
+                .unwrap(),
+            ),
+            Box::new(
+                FeedbackLinearizingPtc::new(FormsM(robot()), p, d, &goal, kappa, 0.0, sw).unwrap(),
+            ),
+        ),
+    ];
+    let (mut a, mut b) = ([0.0; 7], [0.0; 7]);
+    for (k, (fast, formed)) in pairs.iter_mut().enumerate() {
+        for (j, t) in [0.0, 0.4, 1.2, 1.8, 2.5].into_iter().enumerate() {
+            let q: Vec<f64> = (0..n)
+                .map(|i| goal[i] + 0.3 * ((i + j) as f64).sin())
+                .collect();
+            let v: Vec<f64> = (0..n).map(|i| 0.8 * ((2 * i + j) as f64).cos()).collect();
+            fast.torque(t, &q, &v, &mut a);
+            formed.torque(t, &q, &v, &mut b);
+            assert!(
+                rel(&a, &b) < 1e-13,
+                "controller {k} at t = {t}: {a:?} vs {b:?}"
+            );
+            assert!(a.iter().all(|x| x.is_finite()));
+        }
+    }
+}

@@ -82,6 +82,8 @@ struct MaxErr {
     g: f64,
     nle: f64,
     tau: f64,
+    /// `M(q) a` by the Newton–Euler pass (`mass_times`) against Pinocchio's `M` times `a`.
+    ma: f64,
 }
 
 fn compare_with_pinocchio(robot: &mut Robot, r: &Reference) -> MaxErr {
@@ -96,6 +98,7 @@ fn compare_with_pinocchio(robot: &mut Robot, r: &Reference) -> MaxErr {
     let mut nle = vec![0.0; n];
     let mut cv = vec![0.0; n];
     let mut tau = vec![0.0; n];
+    let mut ma = vec![0.0; n];
     for s in &r.samples {
         robot.mass_matrix(&s.q, &mut m);
         robot.coriolis_matrix(&s.q, &s.v, &mut c);
@@ -103,6 +106,10 @@ fn compare_with_pinocchio(robot: &mut Robot, r: &Reference) -> MaxErr {
         robot.nonlinear_effects(&s.q, &s.v, &mut nle);
         robot.coriolis_times_velocity(&s.q, &s.v, &mut cv);
         robot.inverse_dynamics(&s.q, &s.v, &s.a, &mut tau);
+        assert!(
+            robot.mass_times(&s.q, &s.a, &mut ma),
+            "a URDF model provides M(q) v"
+        );
         let m_ref = matrix(&s.M);
         let c_ref = matrix(&s.C);
         let v = DVector::from_column_slice(&s.v);
@@ -115,6 +122,8 @@ fn compare_with_pinocchio(robot: &mut Robot, r: &Reference) -> MaxErr {
         e.g = e.g.max(rel(&g, &s.g));
         e.nle = e.nle.max(rel(&nle, &s.nle));
         e.tau = e.tau.max(rel(&tau, &s.tau));
+        let ma_ref = &m_ref * DVector::from_column_slice(&s.a);
+        e.ma = e.ma.max(rel(&ma, ma_ref.as_slice()));
     }
     e
 }
@@ -128,6 +137,7 @@ fn assert_all_below(e: &MaxErr, tol: f64) {
         ("g", e.g),
         ("nle", e.nle),
         ("tau", e.tau),
+        ("M a", e.ma),
     ] {
         assert!(x <= tol, "{what}: relative error {x:e} > {tol:e}");
     }
@@ -656,6 +666,49 @@ fn evaluation_does_not_allocate() {
     let p = Vector3::new(0.0, 0.0, 0.05);
     let mut q = [0.1, -0.4, 0.3, -2.0, 0.2, 1.4, 0.5, 0.01, 0.02];
     let v = [0.5, -1.0, 0.7, 0.2, -0.3, 1.1, -0.8, 0.05, -0.02];
+    // The PTC of `panda-obstacle` on the arm (fingers held): PD + g, URDF joint limits and an
+    // obstacle within reach of two segments, so that the obstacle forces are summed.
+    use ptc::control::*;
+    use ptc::mapping::FractionalPolynomial;
+    let arm = Robot::new(
+        load_model("panda.urdf")
+            .lock_joints(&[("panda_finger_joint1", 0.02), ("panda_finger_joint2", 0.02)])
+            .unwrap(),
+    );
+    let l = |name: &str| arm.model().link_index(name).unwrap();
+    let avoidance = ObstacleAvoidance::new(
+        &arm,
+        vec![Obstacle::sphere([0.3, 0.3, 0.8], 0.08, 0.3, 1e-3)],
+        vec![
+            LinkSegment::new(l("panda_link4"), [0.0; 3], [-0.0825, 0.384, 0.0], 0.07),
+            LinkSegment::new(l("panda_hand"), [0.0, -0.09, 0.03], [0.0, 0.09, 0.03], 0.03),
+        ],
+    )
+    .unwrap();
+    // the sphere acts along the loop below (clearance within its influence of 0.3 m)
+    let (mut probe, mut arm_probe, mut clearance) = (avoidance.clone(), arm.clone(), [0.0]);
+    for q0 in [0.0, 0.99] {
+        let mut qa = q;
+        qa[0] = q0;
+        probe.clearances(&mut arm_probe, &qa[..7], &mut clearance);
+        assert!(
+            clearance[0] > 0.0 && clearance[0] < 0.3,
+            "clearance {clearance:?}"
+        );
+    }
+    let itc = PdGravity::diagonal(
+        &[-4.0; 7],
+        &[-6.0; 7],
+        &[0.9, 0.2, 0.1, -1.9, 0.1, 2.2, 0.6],
+        true,
+    )
+    .unwrap()
+    .plus(JointLimits::from_urdf(arm.model(), 0.15, 1e-3).unwrap())
+    .plus(avoidance);
+    let kappa = FractionalPolynomial::new(2.0, &[(2.0, 1.0, 1.0)]).unwrap();
+    let mut ptc = PrescribedTime::new(arm, itc, kappa, 0.0, Switching::time(0.125)).unwrap();
+    let mut u = [0.0; 7];
+    let mut mv = vec![0.0; n];
     let before = allocations_on_this_thread();
     for k in 0..100 {
         q[0] = 0.01 * k as f64;
@@ -665,6 +718,8 @@ fn evaluation_does_not_allocate() {
         robot.coriolis_matrix(&q, &v, &mut c);
         robot.gravity(&q, &mut g);
         robot.inverse_dynamics(&q, &v, &v, &mut tau);
+        assert!(robot.mass_times(&q, &v, &mut mv));
+        ptc.torque(0.02 * k as f64, &q[..7], &v[..7], &mut u);
     }
     let after = allocations_on_this_thread();
     assert_eq!(

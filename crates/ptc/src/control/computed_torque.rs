@@ -4,7 +4,7 @@
 #[allow(unused_imports)]
 use crate::prelude::*;
 
-use super::matrix::{add_mat_vec, check_negative_definite, check_vector};
+use super::matrix::{add_mass_times, add_mat_vec, check_negative_definite, check_vector};
 use super::Itc;
 use crate::error::Result;
 use crate::plant::EulerLagrange;
@@ -94,8 +94,16 @@ impl<P: EulerLagrange + ?Sized> Itc<P> for ComputedTorque {
         self.a.fill(0.0);
         add_mat_vec(&mut self.a, &self.p, &self.e, 1.0);
         add_mat_vec(&mut self.a, &self.d, qd, 1.0);
-        model.mass_matrix(q, &mut self.m);
-        add_mat_vec(out, &self.m, &self.a, 1.0);
+        // (`nle` serves as its scratch before it receives `C q̇ + g`)
+        add_mass_times(
+            model,
+            q,
+            &self.a,
+            1.0,
+            &mut self.m,
+            self.nle.as_mut_slice(),
+            out,
+        );
         model.nonlinear_effects(q, qd, self.nle.as_mut_slice());
         for (o, c) in out.iter_mut().zip(self.nle.iter()) {
             *o += c;

@@ -5,7 +5,7 @@
 #[allow(unused_imports)]
 use crate::prelude::*;
 
-use super::matrix::{add_mat_vec, check_negative_definite, check_vector};
+use super::matrix::{add_mass_times, add_mat_vec, check_negative_definite, check_vector};
 use super::prescribed::error_norm;
 use super::switching::{Phase, SwitchClock, Switching};
 use super::{Controller, ControllerStatus, Simulated};
@@ -25,6 +25,7 @@ struct Common<P, K> {
     q_d: Vec<f64>,
     e: Vec<f64>,
     m: DMatrix<f64>,
+    mv: Vec<f64>,
     status: ControllerStatus,
 }
 
@@ -53,6 +54,7 @@ impl<P: EulerLagrange, K: TimeScale> Common<P, K> {
             q_d: q_d.to_vec(),
             e: vec![0.0; n],
             m: DMatrix::zeros(n, n),
+            mv: vec![0.0; n],
             status: ControllerStatus {
                 kappa_dot: 1.0,
                 ..Default::default()
@@ -192,8 +194,7 @@ impl<P: EulerLagrange, K: TimeScale> GainScheduledPd<P, K> {
         add_mat_vec(out, &c.p, &c.e, kd * kd);
         add_mat_vec(out, &c.d, qd, kd);
         if ratio != 0.0 {
-            c.model.mass_matrix(q, &mut c.m);
-            add_mat_vec(out, &c.m, qd, ratio);
+            add_mass_times(&mut c.model, q, qd, ratio, &mut c.m, &mut c.mv, out);
         }
     }
 }
@@ -245,8 +246,7 @@ impl<P: EulerLagrange, K: TimeScale> FeedbackLinearizingPtc<P, K> {
             *a += ratio * v;
         }
         c.model.nonlinear_effects(q, qd, out);
-        c.model.mass_matrix(q, &mut c.m);
-        add_mat_vec(out, &c.m, &self.a, 1.0);
+        add_mass_times(&mut c.model, q, &self.a, 1.0, &mut c.m, &mut c.mv, out);
     }
 }
 

@@ -5,6 +5,7 @@
 use crate::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::plant::EulerLagrange;
 use nalgebra::DMatrix;
 
 /// Checks that `a` is `n × n` with `n ≥ 1`, finite, and negative definite in its symmetric part
@@ -64,5 +65,26 @@ pub(crate) fn add_mat_vec(out: &mut [f64], a: &DMatrix<f64>, x: &[f64], scale: f
         for (o, a) in out[..n].iter_mut().zip(&a[j * n..(j + 1) * n]) {
             *o += a * xj;
         }
+    }
+}
+
+/// `out += scale · M(q) v`: by the model's [`EulerLagrange::mass_times`] (written into `mv`, `n`
+/// entries) where it provides it, else by forming `M(q)` in `m` (`n × n`) and [`add_mat_vec`].
+pub(crate) fn add_mass_times<P: EulerLagrange + ?Sized>(
+    model: &mut P,
+    q: &[f64],
+    v: &[f64],
+    scale: f64,
+    m: &mut DMatrix<f64>,
+    mv: &mut [f64],
+    out: &mut [f64],
+) {
+    if model.mass_times(q, v, mv) {
+        for (o, x) in out.iter_mut().zip(mv.iter()) {
+            *o += scale * x;
+        }
+    } else {
+        model.mass_matrix(q, m);
+        add_mat_vec(out, m, v, scale);
     }
 }

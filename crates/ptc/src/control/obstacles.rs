@@ -22,7 +22,7 @@ use crate::prelude::*;
 
 use super::Itc;
 use crate::error::{check_finite, check_positive, Error, Result};
-use crate::plant::{EulerLagrange, Kinematics};
+use crate::plant::{EulerLagrange, Kinematics, PointForce};
 use nalgebra::{DMatrix, Vector3};
 
 /// The geometry of an obstacle, in world coordinates (m).
@@ -237,6 +237,8 @@ struct PairGeometry {
     n: Vector3<f64>,
     /// The closest point of the link segment, in the link's frame.
     local: Vector3<f64>,
+    /// The same point in the world.
+    world: Vector3<f64>,
 }
 
 /// Khatib's obstacle-avoidance ITC term: `τ = Σ Jᵀ F` over obstacle–segment pairs, with
@@ -259,6 +261,8 @@ pub struct ObstacleAvoidance {
     /// links, then (from index `2 × segments`) in the world at the last evaluated configuration.
     points: Vec<Vector3<f64>>,
     jac: DMatrix<f64>,
+    /// The repulsive forces of the pairs within their obstacle's influence (capacity: every pair).
+    forces: Vec<PointForce>,
 }
 
 impl ObstacleAvoidance {
@@ -346,6 +350,7 @@ impl ObstacleAvoidance {
             points,
             obstacles,
             segments,
+            forces: Vec::with_capacity(pairs.len()),
             pairs,
             jac: DMatrix::zeros(3, n),
         })
@@ -464,6 +469,7 @@ impl ObstacleAvoidance {
             rho: d - ro - seg.radius,
             n,
             local: seg.a + (seg.b - seg.a) * s,
+            world: p,
         }
     }
 
@@ -508,17 +514,22 @@ impl ObstacleAvoidance {
         out: &mut [f64],
     ) {
         self.update_world(model, q);
-        for idx in 0..self.pairs.len() {
-            let (k, j) = self.pairs[idx];
+        let mut forces = core::mem::take(&mut self.forces);
+        forces.clear();
+        for &(k, j) in &self.pairs {
             let g = self.pair_geometry(k, j);
             let o = &self.obstacles[k];
-            if g.rho >= o.influence {
-                continue;
+            if g.rho < o.influence {
+                forces.push(PointForce {
+                    link: self.segments[j].link,
+                    local: g.local,
+                    world: g.world,
+                    force: g.n * o.force(g.rho),
+                });
             }
-            let f = g.n * o.force(g.rho);
-            let link = self.segments[j].link;
-            model.add_point_force(q, link, &g.local, &f, &mut self.jac, &mut out[..self.n]);
         }
+        model.add_point_forces(q, &forces, &mut self.jac, &mut out[..self.n]);
+        self.forces = forces;
     }
 }
 

@@ -4,7 +4,7 @@
 #[allow(unused_imports)]
 use crate::prelude::*;
 
-use super::matrix::add_mat_vec;
+use super::matrix::add_mass_times;
 use super::switching::{Phase, SwitchClock, Switching};
 use super::{Controller, ControllerStatus, FusedGains, FusedItc, FusedLaw, Itc, Simulated};
 use crate::error::{Error, Result};
@@ -146,8 +146,17 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> PrescribedTime<P, F, K> {
         for o in out.iter_mut() {
             *o *= kd2;
         }
-        self.model.mass_matrix(q, &mut self.m);
-        add_mat_vec(out, &self.m, qd, ratio);
+        // `M(q) q̇` without forming `M` where the model can (URDF: O(n)), else through `M`
+        // (`g` serves as its scratch before it receives `g(q)`).
+        add_mass_times(
+            &mut self.model,
+            q,
+            qd,
+            ratio,
+            &mut self.m,
+            self.g.as_mut_slice(),
+            out,
+        );
         self.model.gravity(q, self.g.as_mut_slice());
         let gk = 1.0 - kd2;
         for (o, g) in out.iter_mut().zip(self.g.iter()) {

@@ -48,6 +48,9 @@ impl EulerLagrange for AnyPlant {
     fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
         dispatch!(self, p => p.nonlinear_effects(q, qd, out))
     }
+    fn mass_times(&mut self, q: &[f64], v: &[f64], out: &mut [f64]) -> bool {
+        dispatch!(self, p => p.mass_times(q, v, out))
+    }
     fn name(&self) -> &str {
         dispatch!(self, p => p.name())
     }

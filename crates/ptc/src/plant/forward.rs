@@ -115,6 +115,26 @@ pub(crate) fn cholesky_solve_in_place(n: usize, a: &mut [f64], b: &mut [f64]) ->
         b[1] = (a11 * b2 - a21 * b1) / det;
         return true;
     }
+    // Sizes of common arms as constants, so that the loops unroll without bounds checks (the
+    // same operations in the same order as for any other size).
+    match n {
+        3 => cholesky_n::<3>(3, a, b),
+        4 => cholesky_n::<4>(4, a, b),
+        5 => cholesky_n::<5>(5, a, b),
+        6 => cholesky_n::<6>(6, a, b),
+        7 => cholesky_n::<7>(7, a, b),
+        8 => cholesky_n::<8>(8, a, b),
+        9 => cholesky_n::<9>(9, a, b),
+        _ => cholesky_n::<0>(n, a, b),
+    }
+}
+
+/// The factorisation and solves of [`cholesky_solve_in_place`] for `n = N` known at compile
+/// time (`N = 0`: `n` at run time).
+#[inline(always)]
+fn cholesky_n<const N: usize>(n: usize, a: &mut [f64], b: &mut [f64]) -> bool {
+    let n = if N == 0 { n } else { N };
+    let (a, b) = (&mut a[..n * n], &mut b[..n]);
     for j in 0..n {
         let mut d = a[j * n + j];
         for k in 0..j {
@@ -156,9 +176,11 @@ pub(crate) fn cholesky_solve_in_place(n: usize, a: &mut [f64], b: &mut [f64]) ->
 mod tests {
     use super::cholesky_solve_in_place;
 
+    /// Every size, the unrolled ones (3–9) and the general loop on both sides of them, solves to
+    /// 1e−12 and gives the general loop's bits.
     #[test]
     fn solves_spd_systems_and_refuses_indefinite_ones() {
-        for n in 1..7 {
+        for n in 1..12 {
             // A = B Bᵀ + n I
             let b: Vec<f64> = (0..n * n)
                 .map(|k| ((k * 7919 % 13) as f64 - 6.0) / 5.0)
@@ -177,12 +199,23 @@ mod tests {
             let mut rhs: Vec<f64> = (0..n)
                 .map(|i| (0..n).map(|j| a[j * n + i] * x_true[j]).sum())
                 .collect();
-            let mut f = a.clone();
+            let (mut f, mut general, mut rhs_general) = (a.clone(), a.clone(), rhs.clone());
             assert!(cholesky_solve_in_place(n, &mut f, &mut rhs));
             for i in 0..n {
                 assert!((rhs[i] - x_true[i]).abs() < 1e-12, "n = {n}: {rhs:?}");
             }
+            if n > 2 {
+                assert!(super::cholesky_n::<0>(n, &mut general, &mut rhs_general));
+                assert_eq!(rhs, rhs_general, "n = {n}");
+                assert_eq!(f, general, "n = {n}");
+            }
         }
+        // an indefinite matrix of an unrolled size
+        let mut a = vec![0.0; 49];
+        for i in 0..7 {
+            a[i * 8] = if i == 5 { -1.0 } else { 2.0 };
+        }
+        assert!(!cholesky_solve_in_place(7, &mut a, &mut [1.0; 7]));
         let mut a = vec![1.0, 2.0, 2.0, 1.0];
         assert!(!cholesky_solve_in_place(2, &mut a, &mut [1.0, 1.0]));
         let mut a = vec![1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0];

@@ -12,6 +12,21 @@ use super::urdf::Robot;
 use super::{AnyPlant, TwoLinkPaper, TwoLinkPlanar};
 use nalgebra::{DMatrix, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
+/// A world-frame force `force` acting at a point fixed on link `link`: the point in the link's
+/// frame (`local`) and in the world (`world`, its position at the configuration the force is
+/// applied at, e.g. from [`Kinematics::link_points`]). Models use whichever of the two they need.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointForce {
+    /// The link the point is fixed on.
+    pub link: usize,
+    /// The point in the frame of `link`.
+    pub local: Vector3<f64>,
+    /// The same point in the world frame.
+    pub world: Vector3<f64>,
+    /// The force, in the world frame.
+    pub force: Vector3<f64>,
+}
+
 /// Forward kinematics of points fixed on the links of a model.
 ///
 /// Links are numbered `0..link_count()`; a point is given in the frame of its link. Methods take
@@ -78,6 +93,21 @@ pub trait Kinematics {
         self.point_jacobian(q, link, point, jac);
         for (i, o) in out.iter_mut().enumerate().take(jac.ncols()) {
             *o += jac[(0, i)] * f.x + jac[(1, i)] * f.y + jac[(2, i)] * f.z;
+        }
+    }
+    /// Adds `Σ J_kᵀ f_k` to `out` for several point forces (the joint torques of all of them):
+    /// by default one [`Kinematics::add_point_force`] each, at the points' `local` positions; a
+    /// URDF model sums the forces' wrenches about the world origin (at their `world` positions)
+    /// by body and makes one pass over its tree, the same torques to rounding.
+    fn add_point_forces(
+        &mut self,
+        q: &[f64],
+        forces: &[PointForce],
+        jac: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) {
+        for pf in forces {
+            self.add_point_force(q, pf.link, &pf.local, &pf.force, jac, out);
         }
     }
     /// A natural end-effector point: its link and its position in that link's frame (the tip of
@@ -232,6 +262,15 @@ impl Kinematics for Robot {
     ) {
         Robot::add_point_force(self, q, link, point, f, out);
     }
+    fn add_point_forces(
+        &mut self,
+        q: &[f64],
+        forces: &[PointForce],
+        _jac: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) {
+        Robot::add_point_forces(self, q, forces, out);
+    }
     fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
         let links = self.model().links();
         let k = links
@@ -312,6 +351,19 @@ impl Kinematics for AnyPlant {
             AnyPlant::Robot(p) => Robot::add_point_force(p, q, link, point, f, out),
         }
     }
+    fn add_point_forces(
+        &mut self,
+        q: &[f64],
+        forces: &[PointForce],
+        jac: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) {
+        match self {
+            AnyPlant::Paper(p) => p.add_point_forces(q, forces, jac, out),
+            AnyPlant::Planar(p) => p.add_point_forces(q, forces, jac, out),
+            AnyPlant::Robot(p) => Robot::add_point_forces(p, q, forces, out),
+        }
+    }
     fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
         match self {
             AnyPlant::Paper(p) => p.end_effector_point(),
@@ -363,6 +415,15 @@ impl<T: Kinematics + ?Sized> Kinematics for Box<T> {
     ) {
         (**self).add_point_force(q, link, point, f, jac, out);
     }
+    fn add_point_forces(
+        &mut self,
+        q: &[f64],
+        forces: &[PointForce],
+        jac: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) {
+        (**self).add_point_forces(q, forces, jac, out);
+    }
     fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)> {
         (**self).end_effector_point()
     }
@@ -387,10 +448,12 @@ mod tests {
             .collect()
     }
 
-    /// `add_point_force` (which walks the link's path without forming `J`) and `link_points` equal
-    /// `Jᵀ f` from `point_jacobian` and the pose of `link_pose` bit for bit, on the URDF model
-    /// (overridden) and on a planar arm (the trait's defaults).
-    fn check<K: Kinematics + crate::plant::EulerLagrange>(model: &mut K) {
+    /// `add_point_force` (which walks the link's path without forming `J`) equals `Jᵀ f` from
+    /// `point_jacobian` bit for bit; `link_points` equals the pose of `link_pose` to rounding
+    /// (the URDF model applies the rotation matrix, `link_pose` its quaternion), and
+    /// `add_point_forces` the sum of one `add_point_force` per force (the URDF model sums wrenches
+    /// by body), on the URDF model (overridden) and on a planar arm (the trait's defaults, exact).
+    fn check<K: Kinematics + crate::plant::EulerLagrange>(model: &mut K, batch_exact: bool) {
         let n = model.dof();
         let mut jac = DMatrix::zeros(3, n);
         let local = [
@@ -404,7 +467,12 @@ mod tests {
                 model.link_points(&q, link, &local, &mut world);
                 let pose = model.link_pose(&q, link);
                 for (w, l) in world.iter().zip(&local) {
-                    assert_eq!(*w, (pose * Point3::from(*l)).coords);
+                    let e = (pose * Point3::from(*l)).coords;
+                    let scale = pose.translation.vector.norm() + l.norm();
+                    assert!(
+                        (w - e).amax() <= 4.0 * f64::EPSILON * scale,
+                        "link {link} at {q:?}: {w:?} against {e:?}"
+                    );
                 }
                 let mut direct = vec![0.25; n];
                 model.add_point_force(&q, link, &local[1], &f, &mut jac, &mut direct);
@@ -415,17 +483,60 @@ mod tests {
                     .collect();
                 assert_eq!(direct, expected, "link {link} at {q:?}");
             }
+            // Three forces on three links at once, against one `add_point_force` each.
+            let links = [
+                0,
+                model.link_count() / 2,
+                model.link_count().saturating_sub(1),
+            ];
+            let forces: Vec<PointForce> = links
+                .iter()
+                .enumerate()
+                .map(|(k, &link)| {
+                    let mut world = [Vector3::zeros()];
+                    model.link_points(&q, link, &local[k % 2..k % 2 + 1], &mut world);
+                    PointForce {
+                        link,
+                        local: local[k % 2],
+                        world: world[0],
+                        force: f * (1.0 + k as f64) - Vector3::new(0.0, 0.5 * k as f64, 0.0),
+                    }
+                })
+                .collect();
+            let mut batch = vec![0.25; n];
+            model.add_point_forces(&q, &forces, &mut jac, &mut batch);
+            let mut one_by_one = vec![0.25; n];
+            for pf in &forces {
+                model.add_point_force(&q, pf.link, &pf.local, &pf.force, &mut jac, &mut one_by_one);
+            }
+            let scale: f64 = forces
+                .iter()
+                .map(|pf| pf.force.norm() * (1.0 + pf.world.norm()))
+                .sum();
+            for (b, o) in batch.iter().zip(&one_by_one) {
+                assert!(
+                    (b - o).abs() <= 1e-14 * scale,
+                    "at {q:?}: {batch:?} against {one_by_one:?}"
+                );
+            }
+            if batch_exact {
+                assert_eq!(batch, one_by_one, "the trait's default is exact");
+            }
         }
     }
 
     #[test]
     fn point_forces_and_link_points_equal_the_jacobian_and_pose() {
-        check(&mut Robot::new(
-            RobotModel::builtin("panda").expect("panda"),
-        ));
-        check(&mut TwoLinkPlanar::paper());
-        check(&mut AnyPlant::Robot(Box::new(Robot::new(
-            RobotModel::builtin("panda").expect("panda"),
-        ))));
+        check(
+            &mut Robot::new(RobotModel::builtin("panda").expect("panda")),
+            false,
+        );
+        check(&mut TwoLinkPlanar::paper(), true);
+        check(
+            &mut AnyPlant::Robot(Box::new(Robot::new(
+                RobotModel::builtin("panda").expect("panda"),
+            ))),
+            false,
+        );
     }
 }

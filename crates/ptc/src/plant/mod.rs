@@ -21,7 +21,7 @@ pub mod urdf;
 
 pub use any::AnyPlant;
 pub use forward::ForwardDynamics;
-pub use kinematics::Kinematics;
+pub use kinematics::{Kinematics, PointForce};
 pub use two_link::{TwoLinkConstants, TwoLinkTrig};
 pub use two_link_paper::TwoLinkPaper;
 pub use two_link_planar::{TwoLinkParams, TwoLinkPlanar};
@@ -91,6 +91,12 @@ pub trait EulerLagrange: Send {
             }
         }
         scratch::give_back_matrix(c);
+    }
+    /// Writes `M(q) v` into `out` without forming `M(q)` and returns `true`, for models that can
+    /// (a URDF model: one Newton–Euler pass, `O(n)`, where [`mass_matrix`](EulerLagrange::mass_matrix)
+    /// takes `O(n²)`). The default writes nothing and returns `false`: the caller forms `M(q)`.
+    fn mass_times(&mut self, _q: &[f64], _v: &[f64], _out: &mut [f64]) -> bool {
+        false
     }
     /// Writes the non-linear effects `C(q̇,q)q̇ + g(q)` into `out`.
     ///
@@ -292,6 +298,9 @@ impl<T: EulerLagrange + ?Sized> EulerLagrange for Box<T> {
     }
     fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
         (**self).nonlinear_effects(q, qd, out)
+    }
+    fn mass_times(&mut self, q: &[f64], v: &[f64], out: &mut [f64]) -> bool {
+        (**self).mass_times(q, v, out)
     }
     fn name(&self) -> &str {
         (**self).name()

@@ -33,6 +33,8 @@ pub struct RobotData {
     pub(crate) dj: Vec<Motion>,
     pub(crate) b: Vec<Matrix6<f64>>,
     pub(crate) dfdv: Vec<Force>,
+    /// Wrenches of point forces summed by body, then by subtree (`add_point_forces`).
+    pub(crate) wrench: Vec<Force>,
     /// Configuration at which `rot`, `pos`, `s` (and `y` when `y_valid`) were computed.
     pub(crate) kin_q: Vec<f64>,
     pub(crate) kin_valid: bool,
@@ -67,6 +69,7 @@ impl RobotData {
             dj: vec![Motion::ZERO; n],
             b: vec![Matrix6::zeros(); n],
             dfdv: vec![Force::ZERO; n],
+            wrench: vec![Force::ZERO; n],
             kin_q: vec![0.0; n],
             kin_valid: false,
             y_valid: false,

@@ -5,13 +5,12 @@
 #[allow(unused_imports)]
 use crate::prelude::*;
 
-use nalgebra::{
-    DMatrix, Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3,
-};
+use nalgebra::{DMatrix, Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 use super::data::RobotData;
 use super::model::{Motion1, RobotModel};
-use super::spatial::{Motion, SpatialInertia};
+use super::spatial::{Force, Motion, SpatialInertia};
+use crate::plant::kinematics::PointForce;
 
 #[inline]
 fn check_len(what: &str, got: usize, n: usize) {
@@ -23,9 +22,9 @@ fn check_len(what: &str, got: usize, n: usize) {
 ///
 /// Cached: nothing is recomputed when `q` is bit-for-bit the configuration of the previous call.
 /// Recomputing invalidates the cached gravity torque.
+#[inline]
 pub(crate) fn update_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f64]) {
-    let n = model.dof();
-    check_len("q", q.len(), n);
+    check_len("q", q.len(), model.dof());
     if data.kin_valid
         && data
             .kin_q
@@ -35,6 +34,13 @@ pub(crate) fn update_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f
     {
         return;
     }
+    compute_kinematics(model, data, q);
+}
+
+/// The work of [`update_kinematics`] after its cache check (kept out of line, so that the
+/// check inlines into its callers).
+#[inline(never)]
+fn compute_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f64]) {
     data.g_valid = false;
     data.epoch += 1;
     for (i, (body, &qi)) in model.bodies.iter().zip(q).enumerate() {
@@ -50,6 +56,25 @@ pub(crate) fn update_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f
                 let w = rp * body.axis_parent;
                 (
                     rp * local,
+                    pos,
+                    Motion {
+                        w,
+                        v: pos.cross(&w),
+                    },
+                )
+            }
+            Motion1::RevoluteAxis { k, sign } => {
+                let (sn, cs) = qi.sin_cos();
+                let local = match k {
+                    0 => axis_rotation::<0>(&body.rot_pl, sign * sn, cs),
+                    1 => axis_rotation::<1>(&body.rot_pl, sign * sn, cs),
+                    _ => axis_rotation::<2>(&body.rot_pl, sign * sn, cs),
+                };
+                let rot = rp * local;
+                let pos = pp + rp * body.trans_pl;
+                let w = rp * body.axis_parent;
+                (
+                    rot,
                     pos,
                     Motion {
                         w,
@@ -81,18 +106,48 @@ pub(crate) fn update_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f
 
 /// [`update_kinematics`] and the world inertias of all bodies (needed by the dynamics, not by
 /// the kinematics alone), each computed once per configuration.
+#[inline]
 pub(crate) fn update_dynamics(model: &RobotModel, data: &mut RobotData, q: &[f64]) {
     update_kinematics(model, data, q);
-    if data.y_valid {
-        return;
+    if !data.y_valid {
+        compute_inertias(model, data);
     }
+}
+
+/// The world inertias of [`update_dynamics`] (out of line, as [`compute_kinematics`]).
+#[inline(never)]
+fn compute_inertias(model: &RobotModel, data: &mut RobotData) {
     for (i, body) in model.bodies.iter().enumerate() {
         let (rot, pos) = (&data.rot[i], &data.pos[i]);
         let c = pos + rot * body.com;
-        let ic = rot * body.inertia_com * rot.transpose();
-        data.y[i] = SpatialInertia::from_com(body.mass, &c, &ic);
+        data.y[i] =
+            SpatialInertia::from_com(body.mass, &c, &rotate_symmetric(rot, &body.inertia_com));
     }
     data.y_valid = true;
+}
+
+/// `P R_K(θ)` for the rotation `R_K` by `θ` (`sn = sin θ`, `cs = cos θ`) about axis `K` of the
+/// joint frame: columns `I`, `J` (cyclic after `K`) of `P` turn in their plane, column `K` stays.
+#[inline(always)]
+fn axis_rotation<const K: usize>(p: &Matrix3<f64>, sn: f64, cs: f64) -> Matrix3<f64> {
+    let (i, j) = ((K + 1) % 3, (K + 2) % 3);
+    let mut r = *p;
+    for row in 0..3 {
+        let (a, b) = (p[(row, i)], p[(row, j)]);
+        r[(row, i)] = a * cs + b * sn;
+        r[(row, j)] = b * cs - a * sn;
+    }
+    r
+}
+
+/// `R I Rᵀ` for a symmetric `I`: the upper triangle from `A = R I`, mirrored (exactly symmetric).
+#[inline]
+fn rotate_symmetric(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
+    let a = r * i;
+    let e =
+        |p: usize, q: usize| a[(p, 0)] * r[(q, 0)] + a[(p, 1)] * r[(q, 1)] + a[(p, 2)] * r[(q, 2)];
+    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
 fn to_iso(rot: &Matrix3<f64>, pos: &Vector3<f64>) -> Isometry3<f64> {
@@ -111,6 +166,7 @@ fn link_rt(model: &RobotModel, data: &mut RobotData, link: usize) -> (Matrix3<f6
     }
     let lf = &model.link_frames[link];
     let rt = match lf.body {
+        Some(b) if lf.is_body_frame => (data.rot[b], data.pos[b]),
         Some(b) => (data.rot[b] * lf.rot, data.pos[b] + data.rot[b] * lf.trans),
         None => (lf.rot, lf.trans),
     };
@@ -194,7 +250,9 @@ pub fn point_jacobian(
     x
 }
 
-/// Writes the world positions of `local` (points in the frame of link `link`) at `q` into `world`.
+/// Writes the world positions of `local` (points in the frame of link `link`) at `q` into `world`:
+/// `p + R l` with the link's world rotation `R` and position `p` (the matrices themselves, not the
+/// quaternion of [`link_pose`]; the two agree to rounding).
 ///
 /// # Panics
 /// If `q.len() != dof`, `link` is out of range or the two slices differ in length.
@@ -214,9 +272,8 @@ pub fn link_points(
     );
     update_kinematics(model, data, q);
     let (r, p) = link_rt(model, data, link);
-    let pose = to_iso(&r, &p);
     for (w, l) in world.iter_mut().zip(local) {
-        *w = (pose * Point3::from(*l)).coords;
+        *w = p + r * l;
     }
 }
 
@@ -236,11 +293,7 @@ pub fn add_point_force(
     out: &mut [f64],
 ) {
     let n = model.dof();
-    assert!(
-        out.len() == n,
-        "`out` has length {}, the model has {n} dof",
-        out.len()
-    );
+    check_len("out", out.len(), n);
     update_kinematics(model, data, q);
     let (r, p) = link_rt(model, data, link);
     let x = p + r * point;
@@ -250,5 +303,123 @@ pub fn add_point_force(
         let col = s.v + s.w.cross(&x);
         out[k] += col.x * f.x + col.y * f.y + col.z * f.z;
         b = model.bodies[k].parent;
+    }
+}
+
+/// Adds `Σ J_kᵀ f_k` to `out` for world-frame forces `f_k` at world points `x_k` on links `link_k`
+/// (`J_k` the Jacobian of [`point_jacobian`] at the point): each force becomes the wrench
+/// `(x_k × f_k, f_k)` about the world origin on its link's body, and one pass from the leaves to
+/// the root sums the wrenches of each subtree `W_i` and adds `τ_i = S_iᵀ W_i`. The same torques as
+/// one [`add_point_force`] per force, `(s_v + s_ω × x) · f = s_v · f + s_ω · (x × f)`, to rounding.
+///
+/// # Panics
+/// If `q.len()` or `out.len()` differs from the dof or a link is out of range.
+pub fn add_point_forces(
+    model: &RobotModel,
+    data: &mut RobotData,
+    q: &[f64],
+    forces: &[PointForce],
+    out: &mut [f64],
+) {
+    let n = model.dof();
+    check_len("out", out.len(), n);
+    update_kinematics(model, data, q);
+    let w = &mut data.wrench[..n];
+    w.fill(Force::ZERO);
+    for pf in forces {
+        if let Some(b) = model.link_frames[pf.link].body {
+            let wb = &mut w[b];
+            wb.n += pf.world.cross(&pf.force);
+            wb.f += pf.force;
+        }
+    }
+    for i in (0..n).rev() {
+        let wi = w[i];
+        out[i] += data.s[i].dot(&wi);
+        if let Some(p) = model.bodies[i].parent {
+            w[p] = w[p].add(&wi);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::urdf::{crba::crba, rnea::nonlinear_effects};
+
+    /// The joint rotations specialised to axes along `±x`, `±y`, `±z` give the poses, joint
+    /// axes, `M(q)` and `C q̇ + g` of Rodrigues' formula (the same model with every revolute
+    /// joint taken as general) to rounding, for every such axis and a general one.
+    #[test]
+    fn axis_rotations_equal_rodrigues() {
+        let axes = [
+            "1 0 0",
+            "0 -1 0",
+            "0 0 1",
+            "-1 0 0",
+            "0 1 0",
+            "0 0 -1",
+            "0.6 0 0.8",
+        ];
+        let mut urdf = String::from(r#"<robot name="axes"><link name="l0"/>"#);
+        for (k, axis) in axes.iter().enumerate() {
+            urdf += &format!(
+                r#"<link name="l{c}"><inertial><origin xyz="0.05 -0.02 0.1" rpy="0.2 -0.1 0.3"/>
+                   <mass value="{m}"/><inertia ixx="0.02" ixy="0.001" ixz="-0.002" iyy="0.025"
+                   iyz="0.0015" izz="0.015"/></inertial></link>
+                   <joint name="j{c}" type="revolute"><parent link="l{k}"/><child link="l{c}"/>
+                   <origin xyz="0.1 0.02 0.2" rpy="{r} 0.4 -0.3"/><axis xyz="{axis}"/>
+                   <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>"#,
+                c = k + 1,
+                m = 1.0 + 0.1 * k as f64,
+                r = 0.5 - 0.2 * k as f64,
+            );
+        }
+        urdf += "</robot>";
+        let special = RobotModel::from_urdf_str(&urdf).unwrap();
+        let kinds: Vec<Motion1> = special.bodies.iter().map(|b| b.kind).collect();
+        assert!(matches!(kinds[0], Motion1::RevoluteAxis { k: 0, sign, .. } if sign == 1.0));
+        assert!(matches!(kinds[1], Motion1::RevoluteAxis { k: 1, sign, .. } if sign == -1.0));
+        assert!(matches!(kinds[5], Motion1::RevoluteAxis { k: 2, sign, .. } if sign == -1.0));
+        assert_eq!(kinds[6], Motion1::Revolute);
+        let mut general = special.clone();
+        for b in &mut general.bodies {
+            b.kind = Motion1::Revolute;
+        }
+        let n = axes.len();
+        let (mut ds, mut dg) = (RobotData::new(&special), RobotData::new(&general));
+        let (mut ms, mut mg) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+        let (mut hs, mut hg) = (vec![0.0; n], vec![0.0; n]);
+        let v: Vec<f64> = (0..n).map(|i| 0.7 - 0.3 * i as f64).collect();
+        for t in [-2.9, -0.4, 0.0, 1.3, 2.5] {
+            let q: Vec<f64> = (0..n).map(|i| t + 0.37 * i as f64).collect();
+            update_kinematics(&special, &mut ds, &q);
+            update_kinematics(&general, &mut dg, &q);
+            for i in 0..n {
+                assert!(
+                    (ds.rot[i] - dg.rot[i]).amax() < 1e-14,
+                    "rotation {i} at {q:?}"
+                );
+                assert!(
+                    (ds.pos[i] - dg.pos[i]).amax() < 1e-14,
+                    "position {i} at {q:?}"
+                );
+                assert!((ds.s[i].w - dg.s[i].w).amax() < 1e-14, "axis {i} at {q:?}");
+                assert!((ds.s[i].v - dg.s[i].v).amax() < 1e-14, "axis {i} at {q:?}");
+            }
+            crba(&special, &mut ds, &q, &mut ms);
+            crba(&general, &mut dg, &q, &mut mg);
+            assert!((&ms - &mg).amax() < 1e-13 * mg.amax(), "M at {q:?}");
+            assert_eq!(ms, ms.transpose(), "M is symmetric");
+            nonlinear_effects(&special, &mut ds, &q, &v, &mut hs);
+            nonlinear_effects(&general, &mut dg, &q, &v, &mut hg);
+            let scale = hg.iter().fold(1.0_f64, |a, x| a.max(x.abs()));
+            for (a, b) in hs.iter().zip(&hg) {
+                assert!(
+                    (a - b).abs() < 1e-13 * scale,
+                    "C q̇ + g at {q:?}: {hs:?} against {hg:?}"
+                );
+            }
+        }
     }
 }

@@ -105,10 +105,29 @@ pub struct LinkInfo {
 }
 
 /// Kind of motion of a body's joint.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Motion1 {
+    /// About a general axis (Rodrigues' formula).
     Revolute,
+    /// About the joint frame's axis `k` (0, 1, 2 for `x`, `y`, `z`), positive or negative
+    /// (`sign` ±1): the joint rotation mixes the two other columns (cyclic after `k`) of the placement.
+    RevoluteAxis {
+        k: usize,
+        sign: f64,
+    },
     Prismatic,
+}
+
+/// [`Motion1::RevoluteAxis`] for an axis along `±x`, `±y` or `±z` of the joint frame (exactly:
+/// the other two components zero), else [`Motion1::Revolute`]. `axis` is a unit vector.
+fn revolute_kind(axis: &Vector3<f64>) -> Motion1 {
+    for k in 0..3 {
+        let a = axis[k];
+        if (a == 1.0 || a == -1.0) && axis[(k + 1) % 3] == 0.0 && axis[(k + 2) % 3] == 0.0 {
+            return Motion1::RevoluteAxis { k, sign: a };
+        }
+    }
+    Motion1::Revolute
 }
 
 /// A moving body: the links rigidly attached (through fixed joints) to the child of one moving joint.
@@ -139,6 +158,9 @@ pub(crate) struct LinkFrame {
     pub body: Option<usize>,
     pub rot: Matrix3<f64>,
     pub trans: Vector3<f64>,
+    /// The link's frame is its body's (`rot = 1`, `trans = 0`, e.g. the child link of a moving
+    /// joint): its world pose is the body's, without a product.
+    pub is_body_frame: bool,
 }
 
 /// An immutable fixed-base manipulator model (kinematic tree) built from a URDF.
@@ -596,7 +618,7 @@ impl RobotModel {
                         kind: if j.joint_type == JointType::Prismatic {
                             Motion1::Prismatic
                         } else {
-                            Motion1::Revolute
+                            revolute_kind(&j.axis)
                         },
                         rot_pl,
                         trans_pl: pl.translation.vector,
@@ -627,7 +649,13 @@ impl RobotModel {
             };
             let rot = *x.rotation.to_rotation_matrix().matrix();
             let trans = x.translation.vector;
-            link_frames[link] = Some(LinkFrame { body, rot, trans });
+            let is_body_frame = rot == Matrix3::identity() && trans == Vector3::zeros();
+            link_frames[link] = Some(LinkFrame {
+                body,
+                rot,
+                trans,
+                is_body_frame,
+            });
             if let Some(b) = body {
                 let li = &links[link];
                 if li.mass > 0.0 {

@@ -93,29 +93,27 @@ fn forward<const VEL: bool, const ACC: bool>(
         if VEL {
             f = f.add(&vi.cross_force(&y.apply(&vi)));
         }
-        data.v[i] = vi;
+        // (a body's velocity is read by its children only, and is zero without `VEL`)
+        if VEL {
+            data.v[i] = vi;
+        }
         data.a[i] = ai;
         data.f[i] = f;
     }
 }
 
 /// Forward pass at rest (`q̇ = q̈ = 0`): every body has the base acceleration `a0 = (0, a_v)`,
-/// so `f_i = Y_i a0 = (h_i × a_v, m_i a_v)`.
+/// so `f_i = Y_i a0 = (h_i × a_v, m_i a_v)` (no velocities or accelerations are stored: nothing
+/// reads them after the pass).
 #[inline]
 fn forward_static(model: &RobotModel, data: &mut RobotData, a0: &Motion) {
     let n = model.dof();
     let av = a0.v;
-    for ((y, f), (v, a)) in data.y[..n]
-        .iter()
-        .zip(&mut data.f[..n])
-        .zip(data.v[..n].iter_mut().zip(&mut data.a[..n]))
-    {
+    for (y, f) in data.y[..n].iter().zip(&mut data.f[..n]) {
         *f = Force {
             n: y.h.cross(&av),
             f: av * y.m,
         };
-        *v = Motion::ZERO;
-        *a = *a0;
     }
 }
 
@@ -173,6 +171,15 @@ pub fn coriolis_times_velocity(
     out: &mut [f64],
 ) {
     rnea_impl(model, data, q, Some(v), None, false, out);
+}
+
+/// `M(q) v` without forming `M(q)`: the RNEA with acceleration `v`, zero velocity and no
+/// gravity, `O(n)` (the composite-rigid-body algorithm forms `M` in `O(n²)`).
+///
+/// # Panics
+/// If a slice length differs from the model's dof.
+pub fn mass_times(model: &RobotModel, data: &mut RobotData, q: &[f64], v: &[f64], out: &mut [f64]) {
+    rnea_impl(model, data, q, None, Some(v), false, out);
 }
 
 /// Gravity torque `g(q)` (RNEA with zero velocity and acceleration), written into `out`.

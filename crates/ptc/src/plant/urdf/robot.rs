@@ -14,6 +14,7 @@ use super::data::RobotData;
 use super::model::RobotModel;
 use super::{coriolis, crba, kinematics, rnea};
 use crate::error::{Error, Result};
+use crate::plant::kinematics::PointForce;
 use crate::plant::EulerLagrange;
 
 /// A URDF manipulator ready for evaluation: an immutable model shared by [`Arc`] and a private
@@ -112,6 +113,12 @@ impl Robot {
         kinematics::add_point_force(&self.model, &mut self.data, q, link, point, f, out);
     }
 
+    /// Adds `Σ J_kᵀ f_k` to `out` for several world-frame point forces at once (one pass over the
+    /// tree; see [`Kinematics::add_point_forces`](crate::plant::Kinematics::add_point_forces)).
+    pub fn add_point_forces(&mut self, q: &[f64], forces: &[PointForce], out: &mut [f64]) {
+        kinematics::add_point_forces(&self.model, &mut self.data, q, forces, out);
+    }
+
     /// Index of a link by name, as an error naming it if it does not exist.
     pub fn link(&self, name: &str) -> Result<usize> {
         self.model
@@ -143,6 +150,11 @@ impl EulerLagrange for Robot {
 
     fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
         rnea::nonlinear_effects(&self.model, &mut self.data, q, qd, out);
+    }
+
+    fn mass_times(&mut self, q: &[f64], v: &[f64], out: &mut [f64]) -> bool {
+        rnea::mass_times(&self.model, &mut self.data, q, v, out);
+        true
     }
 
     fn name(&self) -> &str {

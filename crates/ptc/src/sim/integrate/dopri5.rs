@@ -128,7 +128,18 @@ impl Dopri5 {
     /// One attempt of size `h` from `(t, y)` ending at `t_new`; fills `ynew`, `k[1..7]` and
     /// returns the error norm (non-finite if a stage was).
     fn stages(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
-        let (t, n) = (self.ctl.t, self.n);
+        match self.n {
+            4 => self.stages_n::<4>(sys, h, t_new),
+            _ => self.stages_n::<0>(sys, h, t_new),
+        }
+    }
+
+    /// [`Self::stages`] for dimension `N` known at compile time (`0`: the dimension `n` given at
+    /// run time), so that for the two-link loops (4 states) the stage combinations are unrolled
+    /// without bounds checks; the same operations in the same order either way.
+    #[inline(always)]
+    fn stages_n<const N: usize>(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+        let (t, n) = (self.ctl.t, if N == 0 { self.n } else { N });
         // The buffers re-sliced to `n` so that the loops over `0..n` need no bounds checks.
         macro_rules! stage {
             ($dst:expr, $c:expr, $($a:expr => $j:expr),+) => {{
@@ -242,8 +253,20 @@ impl AdaptiveMethod for Dopri5 {
     }
 
     fn commit(&mut self, h: f64, h_next: f64) -> f64 {
-        // Dense output of the step (DOPRI5's CONTD5 coefficients).
-        let n = self.n;
+        match self.n {
+            4 => self.commit_n::<4>(h),
+            _ => self.commit_n::<0>(h),
+        }
+        h_next
+    }
+}
+
+impl Dopri5 {
+    /// The dense output of the step (DOPRI5's CONTD5 coefficients) and the hand-over of `y` and
+    /// `k7`, for dimension `N` known at compile time as in [`Self::stages_n`].
+    #[inline(always)]
+    fn commit_n<const N: usize>(&mut self, h: f64) {
+        let n = if N == 0 { self.n } else { N };
         let k: [&[f64]; 7] = std::array::from_fn(|j| &self.k[j][..n]);
         let (y, ynew) = (&self.y[..n], &self.ynew[..n]);
         let [r1, r2, r3, r4, r5] = &mut self.rcont;
@@ -272,7 +295,25 @@ impl AdaptiveMethod for Dopri5 {
         }
         std::mem::swap(&mut self.y, &mut self.ynew);
         self.k.swap(0, 6);
-        h_next
+    }
+
+    /// [`Stepper::interpolate`] for dimension `N` known at compile time as in [`Self::stages_n`].
+    #[inline(always)]
+    fn interpolate_n<const N: usize>(&self, s: f64, out: &mut [f64]) {
+        let n = if N == 0 { self.n } else { N };
+        let s1 = 1.0 - s;
+        let [r1, r2, r3, r4, r5] = &self.rcont;
+        let (r1, r2, r3, r4, r5, out) = (
+            &r1[..n],
+            &r2[..n],
+            &r3[..n],
+            &r4[..n],
+            &r5[..n],
+            &mut out[..n],
+        );
+        for i in 0..n {
+            out[i] = r1[i] + s * (r2[i] + s1 * (r3[i] + s * (r4[i] + s1 * r5[i])));
+        }
     }
 }
 
@@ -313,10 +354,9 @@ impl Stepper for Dopri5 {
             return;
         }
         let s = (t - self.ctl.t_prev) / span;
-        let s1 = 1.0 - s;
-        let [r1, r2, r3, r4, r5] = &self.rcont;
-        for i in 0..self.n {
-            out[i] = r1[i] + s * (r2[i] + s1 * (r3[i] + s * (r4[i] + s1 * r5[i])));
+        match self.n {
+            4 => self.interpolate_n::<4>(s, out),
+            _ => self.interpolate_n::<0>(s, out),
         }
     }
 
