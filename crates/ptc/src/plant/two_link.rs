@@ -25,14 +25,13 @@ pub struct TwoLinkTrig {
 }
 
 impl TwoLinkTrig {
-    /// The values at `(q1, q2)`: two `sin_cos` calls, `q2`'s from the angle-difference
-    /// identities.
+    /// The values at `(q1, q2)`: `sin`/`cos` of `q1` and `q1 + q2` at once ([`sin_cos2`]),
+    /// `q2`'s from the angle-difference identities.
     #[inline]
     #[must_use]
     pub fn new(q1: f64, q2: f64) -> Self {
-        let (s1, c1) = q1.sin_cos();
-        let (s12, c12) = (q1 + q2).sin_cos();
-        // q2 = (q1 + q2) − q1 by the angle-difference identities: two sin_cos calls, not three
+        let ([s1, s12], [c1, c12]) = sin_cos2([q1, q1 + q2]);
+        // q2 = (q1 + q2) − q1 by the angle-difference identities: two angles, not three
         Self {
             s1,
             c1,
@@ -41,6 +40,25 @@ impl TwoLinkTrig {
             s12,
             c12,
         }
+    }
+}
+
+/// Beyond this `|x|` [`sin_cos2`] takes the library `sin_cos` (a Cody–Waite reduction by `π/2`
+/// in three parts stays accurate well past it).
+const SIN_COS2_MAX: f64 = 1e6;
+
+/// `sin` and `cos` of two angles at once, on two SIMD lanes (`wide::f64x2`, Agner Fog's
+/// vector-class-library polynomials; within 2 ulp of the correctly rounded values, as a test
+/// checks), or through the library `sin_cos` where an angle is non-finite or `|x| ≥ 10⁶`.
+#[inline(always)]
+#[must_use]
+pub(crate) fn sin_cos2(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
+    if x[0].abs() < SIN_COS2_MAX && x[1].abs() < SIN_COS2_MAX {
+        let (s, c) = wide::f64x2::new(x).sin_cos();
+        (s.to_array(), c.to_array())
+    } else {
+        let ((s0, c0), (s1, c1)) = (x[0].sin_cos(), x[1].sin_cos());
+        ([s0, s1], [c0, c1])
     }
 }
 
@@ -219,3 +237,87 @@ macro_rules! two_link_mass_into {
     };
 }
 pub(super) use two_link_mass_into;
+
+#[cfg(test)]
+mod tests {
+    use super::{sin_cos2, SIN_COS2_MAX};
+
+    /// Distance in units in the last place (same sign assumed; 0 for equal bits).
+    fn ulps(a: f64, b: f64) -> u64 {
+        (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
+    }
+
+    /// Within 2 ulp of the library `sin_cos` (glibc's, within 1 ulp of the exact values, mostly
+    /// correctly rounded) over `[−50, 50]`, each lane on its own.
+    #[test]
+    fn sin_cos2_is_within_two_ulp_of_the_library() {
+        let n = 400_000;
+        let (mut worst, mut differ) = (0, 0);
+        for i in 0..n {
+            let a = -50.0 + 100.0 * (i as f64 + 0.37) / n as f64;
+            let b = 0.731 - 0.5 * a;
+            let (s, c) = sin_cos2([a, b]);
+            for (x, s, c) in [(a, s[0], c[0]), (b, s[1], c[1])] {
+                let (s0, c0) = x.sin_cos();
+                let d = if s0.abs() < 1e-300 || c0.abs() < 1e-300 {
+                    0
+                } else {
+                    ulps(s, s0).max(ulps(c, c0))
+                };
+                differ += usize::from(d > 0);
+                worst = worst.max(d);
+            }
+            // a lane does not depend on the other one
+            assert_eq!(sin_cos2([a, 0.25]).0[0].to_bits(), s[0].to_bits());
+        }
+        assert!(worst <= 2, "worst {worst} ulp");
+        assert!(differ < n, "{differ} of {} values differ", 2 * n);
+    }
+
+    /// Next to the zeros of `sin` and `cos` (multiples of `π/2`, where the relative error of a
+    /// reduced argument is largest) the absolute error stays at the rounding of the argument.
+    #[test]
+    fn sin_cos2_near_multiples_of_half_pi() {
+        for k in -40i64..=40 {
+            let x0 = k as f64 * core::f64::consts::FRAC_PI_2;
+            let mut x = x0.next_down().next_down().next_down();
+            for _ in 0..7 {
+                x = x.next_up();
+                let (s, c) = sin_cos2([x, -x]);
+                let (s0, c0) = x.sin_cos();
+                for (got, want) in [(s[0], s0), (c[0], c0), (s[1], -s0), (c[1], c0)] {
+                    assert!(
+                        (got - want).abs() <= 4.5e-16,
+                        "x = {x:e}: {got:e} vs {want:e}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Non-finite and huge angles take the library's `sin_cos`, bit for bit; zeros keep their
+    /// sign.
+    #[test]
+    fn sin_cos2_edge_cases() {
+        for x in [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            SIN_COS2_MAX,
+            -3e9,
+            1e300,
+        ] {
+            let (s, c) = sin_cos2([x, 0.5]);
+            let (s0, c0) = x.sin_cos();
+            assert_eq!(
+                (s[0].to_bits(), c[0].to_bits()),
+                (s0.to_bits(), c0.to_bits()),
+                "{x}"
+            );
+            assert_eq!(s[1].to_bits(), 0.5f64.sin().to_bits());
+        }
+        let (s, c) = sin_cos2([-0.0, 0.0]);
+        assert!(s[0] == 0.0 && s[0].is_sign_negative() && s[1].is_sign_positive());
+        assert_eq!(c, [1.0, 1.0]);
+    }
+}

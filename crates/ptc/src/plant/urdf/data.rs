@@ -37,6 +37,8 @@ pub struct RobotData {
     pub(crate) wrench: Vec<Force>,
     /// Configuration at which `rot`, `pos`, `s` (and `y` when `y_valid`) were computed.
     pub(crate) kin_q: Vec<f64>,
+    /// `sin qᵢ`, `cos qᵢ` of every joint at `kin_q` (computed two at a time).
+    pub(crate) sin_cos: Vec<(f64, f64)>,
     pub(crate) kin_valid: bool,
     /// `y` is current for `kin_q`.
     pub(crate) y_valid: bool,
@@ -71,6 +73,7 @@ impl RobotData {
             dfdv: vec![Force::ZERO; n],
             wrench: vec![Force::ZERO; n],
             kin_q: vec![0.0; n],
+            sin_cos: vec![(0.0, 1.0); n],
             kin_valid: false,
             y_valid: false,
             g: vec![0.0; n],

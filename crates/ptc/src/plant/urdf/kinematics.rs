@@ -11,6 +11,7 @@ use super::data::RobotData;
 use super::model::{Motion1, RobotModel};
 use super::spatial::{Force, Motion, SpatialInertia};
 use crate::plant::kinematics::PointForce;
+use crate::plant::two_link::sin_cos2;
 
 #[inline]
 fn check_len(what: &str, got: usize, n: usize) {
@@ -43,14 +44,25 @@ pub(crate) fn update_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f
 fn compute_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f64]) {
     data.g_valid = false;
     data.epoch += 1;
-    for (i, (body, &qi)) in model.bodies.iter().zip(q).enumerate() {
+    // every joint's `sin`/`cos`, two lanes at a time (a prismatic joint's go unused)
+    let mut pairs = q.chunks_exact(2);
+    let mut out = data.sin_cos.chunks_exact_mut(2);
+    for (qq, o) in (&mut pairs).zip(&mut out) {
+        let (s, c) = sin_cos2([qq[0], qq[1]]);
+        o[0] = (s[0], c[0]);
+        o[1] = (s[1], c[1]);
+    }
+    if let ([qi], [o]) = (pairs.remainder(), out.into_remainder()) {
+        let (s, c) = sin_cos2([*qi, 0.0]);
+        *o = (s[0], c[0]);
+    }
+    for (i, ((body, &qi), &(sn, cs))) in model.bodies.iter().zip(q).zip(&data.sin_cos).enumerate() {
         let (rp, pp) = match body.parent {
             Some(p) => (data.rot[p], data.pos[p]),
             None => (Matrix3::identity(), Vector3::zeros()),
         };
         let (rot, pos, s) = match body.kind {
             Motion1::Revolute => {
-                let (sn, cs) = qi.sin_cos();
                 let local = body.rot_pl + body.rk * sn + body.rk2 * (1.0 - cs);
                 let pos = pp + rp * body.trans_pl;
                 let w = rp * body.axis_parent;
@@ -64,7 +76,6 @@ fn compute_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f64]) {
                 )
             }
             Motion1::RevoluteAxis { k, sign } => {
-                let (sn, cs) = qi.sin_cos();
                 let local = match k {
                     0 => axis_rotation::<0>(&body.rot_pl, sign * sn, cs),
                     1 => axis_rotation::<1>(&body.rot_pl, sign * sn, cs),
