@@ -81,8 +81,9 @@ pub struct Dopri5 {
     n: usize,
     ctl: StepControl,
     y: Vec<f64>,
-    /// Stages `k1..k7`; `k[0] = F(t, y)` when `k1_valid`.
-    k: [Vec<f64>; 7],
+    /// Stages `k1..k7`, one after the other (`n` values each, see [`rows`]); `k1 = F(t, y)` when
+    /// `k1_valid`.
+    k: Vec<f64>,
     k1_valid: bool,
     ynew: Vec<f64>,
     ytmp: Vec<f64>,
@@ -105,7 +106,7 @@ impl Dopri5 {
             n: dim,
             ctl: StepControl::new(tol),
             y: v(),
-            k: [v(), v(), v(), v(), v(), v(), v()],
+            k: vec![0.0; 7 * dim],
             k1_valid: false,
             ynew: v(),
             ytmp: v(),
@@ -120,9 +121,11 @@ impl Dopri5 {
     #[inline]
     fn eval(&mut self, sys: &mut dyn OdeSystem, t: f64, dst: usize, from_ynew: bool) -> bool {
         let src = if from_ynew { &self.ynew } else { &self.ytmp };
-        sys.rhs(t, src, &mut self.k[dst]);
+        let n = self.n;
+        let k = &mut self.k[dst * n..(dst + 1) * n];
+        sys.rhs(t, src, k);
         self.ctl.stats.rhs_evaluations += 1;
-        all_finite(&self.k[dst])
+        all_finite(k)
     }
 
     /// One attempt of size `h` from `(t, y)` ending at `t_new`; fills `ynew`, `k[1..7]` and
@@ -144,7 +147,7 @@ impl Dopri5 {
         macro_rules! stage {
             ($dst:expr, $c:expr, $($a:expr => $j:expr),+) => {{
                 {
-                    let k: [&[f64]; 7] = std::array::from_fn(|j| &self.k[j][..n]);
+                    let k = rows::<N>(&self.k, n);
                     let (y, ytmp) = (&self.y[..n], &mut self.ytmp[..n]);
                     for i in 0..n {
                         ytmp[i] = y[i] + h * (0.0 $(+ $a * k[$j][i])+);
@@ -161,7 +164,7 @@ impl Dopri5 {
         stage!(4, C5, A51 => 0, A52 => 1, A53 => 2, A54 => 3);
         // Stage 6 is evaluated at t + h; written as `t_new` so that it is exactly `t_limit`.
         {
-            let k: [&[f64]; 7] = std::array::from_fn(|j| &self.k[j][..n]);
+            let k = rows::<N>(&self.k, n);
             let (y, ytmp) = (&self.y[..n], &mut self.ytmp[..n]);
             for i in 0..n {
                 ytmp[i] = y[i]
@@ -176,7 +179,7 @@ impl Dopri5 {
             return f64::NAN;
         }
         {
-            let k: [&[f64]; 7] = std::array::from_fn(|j| &self.k[j][..n]);
+            let k = rows::<N>(&self.k, n);
             let (y, ynew) = (&self.y[..n], &mut self.ynew[..n]);
             for i in 0..n {
                 ynew[i] = y[i]
@@ -190,7 +193,7 @@ impl Dopri5 {
         if !self.eval(sys, t_new, 6, true) {
             return f64::NAN;
         }
-        let k: [&[f64]; 7] = std::array::from_fn(|j| &self.k[j][..n]);
+        let k = rows::<N>(&self.k, n);
         err_norm(n, &self.ctl.tol, &self.y, &self.ynew, |i| {
             h * (E1 * k[0][i]
                 + E3 * k[2][i]
@@ -210,9 +213,10 @@ impl AdaptiveMethod for Dopri5 {
     fn prepare(&mut self, sys: &mut dyn OdeSystem, _t_limit: f64) -> Result<(), StepError> {
         if !self.k1_valid {
             let t = self.ctl.t;
-            sys.rhs(t, &self.y, &mut self.k[0]);
+            let k1 = &mut self.k[..self.n];
+            sys.rhs(t, &self.y, k1);
             self.ctl.stats.rhs_evaluations += 1;
-            if !all_finite(&self.k[0]) {
+            if !all_finite(k1) {
                 return Err(StepError::NonFinite { t });
             }
             self.k1_valid = true;
@@ -221,7 +225,9 @@ impl AdaptiveMethod for Dopri5 {
     }
 
     fn initial_step(&mut self, sys: &mut dyn OdeSystem, h_max: f64) -> f64 {
-        let [k1, _, _, _, _, _, f1] = &mut self.k;
+        let n = self.n;
+        let (k1, rest) = self.k.split_at_mut(n);
+        let f1 = &mut rest[5 * n..6 * n];
         hinit(
             sys,
             self.ctl.t,
@@ -261,13 +267,23 @@ impl AdaptiveMethod for Dopri5 {
     }
 }
 
+/// The seven stage rows of `k` (`m` values each: `N`, or `n` when `N = 0`). For `N > 0` one
+/// bounds check covers all rows, and their length is known at compile time.
+#[inline(always)]
+fn rows<const N: usize>(k: &[f64], n: usize) -> [&[f64]; 7] {
+    let m = if N == 0 { n } else { N };
+    let k = &k[..7 * m];
+    let r = |j: usize| &k[j * m..(j + 1) * m];
+    [r(0), r(1), r(2), r(3), r(4), r(5), r(6)]
+}
+
 impl Dopri5 {
     /// The dense output of the step (DOPRI5's CONTD5 coefficients) and the hand-over of `y` and
     /// `k7`, for dimension `N` known at compile time as in [`Self::stages_n`].
     #[inline(always)]
     fn commit_n<const N: usize>(&mut self, h: f64) {
         let n = if N == 0 { self.n } else { N };
-        let k: [&[f64]; 7] = std::array::from_fn(|j| &self.k[j][..n]);
+        let k = rows::<N>(&self.k, n);
         let (y, ynew) = (&self.y[..n], &self.ynew[..n]);
         let [r1, r2, r3, r4, r5] = &mut self.rcont;
         let (r1, r2, r3, r4, r5) = (
@@ -294,7 +310,8 @@ impl Dopri5 {
                     + D7 * k[6][i]);
         }
         std::mem::swap(&mut self.y, &mut self.ynew);
-        self.k.swap(0, 6);
+        // k7 = F(t_new, y_new) is the next step's k1 (the old k1 is not needed again)
+        self.k.copy_within(6 * n..7 * n, 0);
     }
 
     /// [`Stepper::interpolate`] for dimension `N` known at compile time as in [`Self::stages_n`].
