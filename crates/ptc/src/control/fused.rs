@@ -88,7 +88,7 @@ impl FusedItc {
     }
 
     /// `f(v, q)` of the nominal model `model` with `sin`/`cos` values `t` and `g = g(q)`.
-    #[inline]
+    #[inline(always)]
     fn torque(
         &self,
         model: &TwoLinkConstants,
@@ -180,7 +180,7 @@ impl FusedLaw {
     /// The torque in the branch `gains` at `(q, q̇)`, from the `sin`/`cos` values `t` of `q`:
     /// eq. 19, `κ̇² f(q̇/κ̇, q) + (κ̈/κ̇) M(q) q̇ + (1 − κ̇²) g(q)`, or `f(q̇, q)` itself; the same
     /// bits as the controller's [`super::Simulated::torque_frozen`].
-    #[inline]
+    #[inline(always)]
     #[must_use]
     pub fn torque(
         &self,

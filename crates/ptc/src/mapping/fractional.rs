@@ -147,7 +147,12 @@ impl TimeScale for FractionalPolynomial {
         }
         if let [(a, b, c)] = *self.terms {
             if b == c {
-                let r = (s / a).powf(1.0 / b);
+                // `x^1 = x` exactly: the paper's example needs no `powf`
+                let r = if b == 1.0 {
+                    s / a
+                } else {
+                    (s / a).powf(1.0 / b)
+                };
                 return if r <= 1.0 {
                     self.tau * r / (1.0 + r)
                 } else {

@@ -149,8 +149,12 @@ impl Dopri5 {
                 {
                     let k = rows::<N>(&self.k, n);
                     let (y, ytmp) = (&self.y[..n], &mut self.ytmp[..n]);
-                    for i in 0..n {
-                        ytmp[i] = y[i] + h * (0.0 $(+ $a * k[$j][i])+);
+                    if N == 4 {
+                        combine4::<true, _>(ytmp, y, h, [$(($a, k[$j])),+]);
+                    } else {
+                        for i in 0..n {
+                            ytmp[i] = y[i] + h * (0.0 $(+ $a * k[$j][i])+);
+                        }
                     }
                 }
                 if !self.eval(sys, t + $c * h, $dst, false) {
@@ -166,13 +170,24 @@ impl Dopri5 {
         {
             let k = rows::<N>(&self.k, n);
             let (y, ytmp) = (&self.y[..n], &mut self.ytmp[..n]);
-            for i in 0..n {
-                ytmp[i] = y[i]
-                    + h * (A61 * k[0][i]
-                        + A62 * k[1][i]
-                        + A63 * k[2][i]
-                        + A64 * k[3][i]
-                        + A65 * k[4][i]);
+            if N == 4 {
+                let terms = [
+                    (A61, k[0]),
+                    (A62, k[1]),
+                    (A63, k[2]),
+                    (A64, k[3]),
+                    (A65, k[4]),
+                ];
+                combine4::<false, _>(ytmp, y, h, terms);
+            } else {
+                for i in 0..n {
+                    ytmp[i] = y[i]
+                        + h * (A61 * k[0][i]
+                            + A62 * k[1][i]
+                            + A63 * k[2][i]
+                            + A64 * k[3][i]
+                            + A65 * k[4][i]);
+                }
             }
         }
         if !self.eval(sys, t_new, 5, false) {
@@ -181,13 +196,24 @@ impl Dopri5 {
         {
             let k = rows::<N>(&self.k, n);
             let (y, ynew) = (&self.y[..n], &mut self.ynew[..n]);
-            for i in 0..n {
-                ynew[i] = y[i]
-                    + h * (A71 * k[0][i]
-                        + A73 * k[2][i]
-                        + A74 * k[3][i]
-                        + A75 * k[4][i]
-                        + A76 * k[5][i]);
+            if N == 4 {
+                let terms = [
+                    (A71, k[0]),
+                    (A73, k[2]),
+                    (A74, k[3]),
+                    (A75, k[4]),
+                    (A76, k[5]),
+                ];
+                combine4::<false, _>(ynew, y, h, terms);
+            } else {
+                for i in 0..n {
+                    ynew[i] = y[i]
+                        + h * (A71 * k[0][i]
+                            + A73 * k[2][i]
+                            + A74 * k[3][i]
+                            + A75 * k[4][i]
+                            + A76 * k[5][i]);
+                }
             }
         }
         if !self.eval(sys, t_new, 6, true) {
@@ -264,6 +290,39 @@ impl AdaptiveMethod for Dopri5 {
             _ => self.commit_n::<0>(h),
         }
         h_next
+    }
+}
+
+/// `out = y + h·Σ aⱼ kⱼ` for 4 states, two at a time on SIMD lanes (`wide::f64x2`), the sum
+/// taken left to right from `0.0` when `ZERO` (as the scalar loops write it): each lane does the
+/// scalar loop's operations in its order, so the results are the same bits. The state is stored
+/// 16 bytes at a time, the width at which the two-link right-hand side loads it (scalar stores
+/// followed by a wider load would stall the load until they retire).
+#[inline(always)]
+fn combine4<const ZERO: bool, const M: usize>(
+    out: &mut [f64],
+    y: &[f64],
+    h: f64,
+    terms: [(f64, &[f64]); M],
+) {
+    use wide::f64x2;
+    let (Ok(out), Ok(y)) = (<&mut [f64; 4]>::try_from(out), <&[f64; 4]>::try_from(y)) else {
+        unreachable!("combine4 is called with slices of 4 values")
+    };
+    let lanes = |v: &[f64], p: usize| f64x2::new([v[2 * p], v[2 * p + 1]]);
+    let hv = f64x2::splat(h);
+    for p in 0..2 {
+        let mut acc = if ZERO {
+            f64x2::splat(0.0) + f64x2::splat(terms[0].0) * lanes(terms[0].1, p)
+        } else {
+            f64x2::splat(terms[0].0) * lanes(terms[0].1, p)
+        };
+        for &(a, k) in &terms[1..] {
+            acc += f64x2::splat(a) * lanes(k, p);
+        }
+        let r = (lanes(y, p) + hv * acc).to_array();
+        out[2 * p] = r[0];
+        out[2 * p + 1] = r[1];
     }
 }
 

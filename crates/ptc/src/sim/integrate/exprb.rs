@@ -273,6 +273,9 @@ impl Exprb32 {
     /// returns the error norm (NaN if the stage is non-finite).
     fn stages(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
         let n = self.n;
+        if n == 4 {
+            return self.stages4(sys, h, t_new);
+        }
         let [_, phi1, phi2, phi3] = &self.phi.phi[..] else {
             unreachable!("PhiFunctions::new(dim, 3) stores four matrices")
         };
@@ -334,6 +337,77 @@ impl Exprb32 {
         let e = &self.e;
         err_norm(n, &self.ctl.tol, &self.y, &self.ynew, |i| e[i])
     }
+}
+
+impl Exprb32 {
+    /// [`Self::stages`] for 4 states (the two-link loops), two components at a time on SIMD
+    /// lanes ([`mat_vec4`]): each lane does the general loops' operations in their order (the
+    /// same bits), and the stage and the new point are stored 16 bytes at a time, the width at
+    /// which the two-link right-hand side loads its state.
+    fn stages4(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+        use wide::f64x2;
+        let [_, phi1, phi2, phi3] = &self.phi.phi[..] else {
+            unreachable!("PhiFunctions::new(dim, 3) stores four matrices")
+        };
+        let (Ok(phi1), Ok(phi2), Ok(phi3), Ok(jac)) = (
+            <&[f64; 16]>::try_from(phi1.as_slice()),
+            <&[f64; 16]>::try_from(phi2.as_slice()),
+            <&[f64; 16]>::try_from(phi3.as_slice()),
+            <&[f64; 16]>::try_from(self.jac.as_slice()),
+        ) else {
+            return f64::NAN;
+        };
+        let four = |v: &[f64]| <[f64; 4]>::try_from(v).unwrap_or([f64::NAN; 4]);
+        let pairs = |v: [f64; 4]| [f64x2::new([v[0], v[1]]), f64x2::new([v[2], v[3]])];
+        let store = |dst: &mut [f64], v: [f64x2; 2]| {
+            let ([a, b], [c, d]) = (v[0].to_array(), v[1].to_array());
+            dst.copy_from_slice(&[a, b, c, d]);
+        };
+        let (f, v, y) = (four(&self.f), four(&self.v), four(&self.y));
+        let hv = f64x2::splat(h);
+        // w = h·φ₁·F + h²·φ₂·v
+        let (s1, s2) = (mat_vec4(phi1, &f), mat_vec4(phi2, &v));
+        let (yp, vp, fp) = (pairs(y), pairs(v), pairs(f));
+        let w = [0, 1].map(|p| hv * (s1[p] + hv * s2[p]));
+        let u = [0, 1].map(|p| yp[p] + w[p]);
+        store(&mut self.w, w);
+        store(&mut self.u, u);
+        sys.rhs(t_new, &self.u, &mut self.fu);
+        self.ctl.stats.rhs_evaluations += 1;
+        if !all_finite(&self.fu) {
+            return f64::NAN;
+        }
+        // D = F(t+h, U) − F − J·w − h·v
+        let jw = mat_vec4(jac, &four(&self.w));
+        let fu = pairs(four(&self.fu));
+        let d = [0, 1].map(|p| fu[p] - fp[p] - jw[p] - hv * vp[p]);
+        store(&mut self.d, d);
+        let s3 = mat_vec4(phi3, &four(&self.d));
+        let e = [0, 1].map(|p| f64x2::splat(2.0 * h) * s3[p]);
+        store(&mut self.e, e);
+        store(&mut self.ynew, [0, 1].map(|p| u[p] + e[p]));
+        if !all_finite(&self.ynew) {
+            return f64::NAN;
+        }
+        let e = &self.e;
+        err_norm(4, &self.ctl.tol, &self.y, &self.ynew, |i| e[i])
+    }
+}
+
+/// `Σⱼ a[4j + i]·x[j]` for `i = 0..4`, `a` a column-major `4 × 4` matrix, as two SIMD lanes of
+/// rows `0, 1` and `2, 3`: each sum starts from `0.0` and adds the terms in the order of `j`, as
+/// the general loops do.
+#[inline(always)]
+fn mat_vec4(a: &[f64; 16], x: &[f64; 4]) -> [wide::f64x2; 2] {
+    use wide::f64x2;
+    let mut s = [f64x2::splat(0.0); 2];
+    for (j, &xj) in x.iter().enumerate() {
+        let xv = f64x2::splat(xj);
+        for (p, sp) in s.iter_mut().enumerate() {
+            *sp += f64x2::new([a[4 * j + 2 * p], a[4 * j + 2 * p + 1]]) * xv;
+        }
+    }
+    s
 }
 
 impl AdaptiveMethod for Exprb32 {
