@@ -6,29 +6,11 @@ use ptc::control::*;
 use ptc::mapping::FractionalPolynomial;
 use ptc::plant::TwoLinkPaper;
 
-const DEG: f64 = std::f64::consts::PI / 180.0;
+mod fixtures;
+use fixtures::{paper_ptc, DEG};
 
 fn bench(c: &mut Criterion) {
-    let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &[90.0 * DEG, 0.0], true).unwrap();
-    let jl = JointLimits::new(
-        2,
-        vec![JointLimit {
-            joint: 1,
-            q_min: -3.0 * DEG,
-            q_max: 3.0 * DEG,
-            rho: 0.5 * DEG,
-            eta: 1e-9,
-        }],
-    )
-    .unwrap();
-    let mut ptc = PrescribedTime::new(
-        TwoLinkPaper::default(),
-        pd.plus(jl),
-        FractionalPolynomial::paper_example(),
-        0.0,
-        Switching::time(1.0),
-    )
-    .unwrap();
+    let mut ptc = paper_ptc();
     let mut u = [0.0; 2];
     let mut t = 0.0;
     // the state moves at every call, as in a control loop: no cache of the last configuration

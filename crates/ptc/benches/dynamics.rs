@@ -2,30 +2,22 @@
 //! RNEA, the per-step cost of a model-based controller.
 
 use std::hint::black_box;
-use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::DMatrix;
-use ptc::plant::urdf::Robot;
 use ptc::plant::EulerLagrange;
 
-fn panda() -> Robot {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../reference/panda.urdf");
-    Robot::from_urdf_file(path).expect("panda.urdf")
-}
+mod fixtures;
+use fixtures::{panda9, PANDA9_Q, PANDA9_V};
 
 fn bench(c: &mut Criterion) {
-    let mut robot = panda();
+    let mut robot = panda9();
     let n = robot.dof();
     let mut m = DMatrix::zeros(n, n);
     let mut cm = DMatrix::zeros(n, n);
     let mut nle = vec![0.0; n];
-    // Two configurations used alternately, so every iteration recomputes the kinematics.
-    let qs = [
-        [0.1, -0.4, 0.3, -2.0, 0.2, 1.4, 0.5, 0.01, 0.02],
-        [-0.3, 0.6, -0.2, -1.1, -0.5, 2.1, -0.4, 0.03, 0.015],
-    ];
-    let v = [0.5, -1.0, 0.7, 0.2, -0.3, 1.1, -0.8, 0.05, -0.02];
+    // two configurations used alternately: every iteration recomputes the kinematics
+    let (qs, v) = (PANDA9_Q, PANDA9_V);
     let mut k = 0usize;
     c.bench_function("panda9/M+nle", |b| {
         b.iter(|| {

@@ -5,35 +5,17 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use ptc::control::*;
-use ptc::mapping::FractionalPolynomial;
 use ptc::plant::TwoLinkPaper;
 use ptc::sim::disturbance::*;
 use ptc::sim::integrate::OdeSystem;
 use ptc::sim::*;
 
-const DEG: f64 = std::f64::consts::PI / 180.0;
-
-fn itc() -> ItcSum<PdGravity, JointLimits> {
-    let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &[90.0 * DEG, 0.0], true).unwrap();
-    let jl = JointLimits::new(
-        2,
-        vec![JointLimit {
-            joint: 1,
-            q_min: -3.0 * DEG,
-            q_max: 3.0 * DEG,
-            rho: 0.5 * DEG,
-            eta: 1e-9,
-        }],
-    )
-    .unwrap();
-    pd.plus(jl)
-}
+mod fixtures;
+use fixtures::{paper_disturbance, paper_itc, paper_ptc, RhsSweep};
 
 fn one_run(ptc: bool, seed: Option<u64>) -> Solution {
     let d: Box<dyn Disturbance> = match seed {
-        Some(s) => Box::new(
-            integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 50.0, s).unwrap(),
-        ),
+        Some(s) => Box::new(paper_disturbance(s)),
         None => Box::new(NoDisturbance { n: 2 }),
     };
     let mut plant = TwoLinkPaper::default();
@@ -45,47 +27,25 @@ fn one_run(ptc: bool, seed: Option<u64>) -> Solution {
     let mut c: Box<dyn Simulated> = if ptc {
         Box::new(paper_ptc())
     } else {
-        Box::new(ItcController::new(TwoLinkPaper::default(), itc()).unwrap())
+        Box::new(ItcController::new(TwoLinkPaper::default(), paper_itc()).unwrap())
     };
     simulate(&mut plant, &mut c, &d, &[0.0, 0.0], &[0.0, 0.0], &opts).unwrap()
-}
-
-fn paper_ptc() -> PrescribedTime<TwoLinkPaper, ItcSum<PdGravity, JointLimits>, FractionalPolynomial>
-{
-    PrescribedTime::new(
-        TwoLinkPaper::default(),
-        itc(),
-        FractionalPolynomial::paper_example(),
-        0.0,
-        Switching::time(1.0),
-    )
-    .unwrap()
 }
 
 /// One evaluation of `F(t, y)` at states along a sweep of `t` over the gain schedule; the
 /// state moves a little at every call, as in an integration, so that no cache of the last
 /// configuration's `sin`/`cos` is hit.
 fn bench_rhs(c: &mut Criterion) {
-    let d = integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 50.0, 1).unwrap();
+    let d = paper_disturbance(1);
     let mut plant = TwoLinkPaper::default();
     let mut ctrl = paper_ptc();
     let mut sys = ClosedLoop::new(&mut plant, &mut ctrl, &d).unwrap();
     let mut dy = [0.0; 4];
-    let mut t = 0.0;
-    let mut q1 = 0.7;
+    let mut sweep = RhsSweep::default();
     c.bench_function("closed_loop_rhs_paper_fig2", |b| {
         b.iter(|| {
-            t += 1.234e-4;
-            q1 += 1e-9;
-            if t > 25.0 {
-                t = 0.0;
-                q1 = 0.7;
-            }
-            sys.rhs(
-                black_box(t),
-                black_box(&[q1, 2.7 * DEG, 0.3, -0.01]),
-                &mut dy,
-            );
+            let (t, y) = sweep.next_state();
+            sys.rhs(black_box(t), black_box(&y), &mut dy);
             black_box(dy);
         })
     });

@@ -7,12 +7,12 @@
 //! built from the scenario file as `ptc run` builds it, timed only).
 
 use ptc::control::*;
-use ptc::mapping::FractionalPolynomial;
 use ptc::plant::TwoLinkPaper;
-use ptc::sim::disturbance::*;
 use ptc::sim::*;
 
-const DEG: f64 = std::f64::consts::PI / 180.0;
+#[path = "../benches/fixtures/mod.rs"]
+mod fixtures;
+use fixtures::{paper_disturbance, paper_itc, paper_ptc};
 
 fn run(keep_steps: bool) -> Solution {
     run_with(keep_steps, None)
@@ -20,19 +20,7 @@ fn run(keep_steps: bool) -> Solution {
 
 /// [`run`] with another method and tolerances (`(method, rtol, atol)`).
 fn run_with(keep_steps: bool, method: Option<(Method, f64, f64)>) -> Solution {
-    let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &[90.0 * DEG, 0.0], true).unwrap();
-    let jl = JointLimits::new(
-        2,
-        vec![JointLimit {
-            joint: 1,
-            q_min: -3.0 * DEG,
-            q_max: 3.0 * DEG,
-            rho: 0.5 * DEG,
-            eta: 1e-9,
-        }],
-    )
-    .unwrap();
-    let d = integrated_noise(NoiseModel::SampledIntegrated, 2, 0.1, 0.01, 0.0, 50.0, 1).unwrap();
+    let d = paper_disturbance(1);
     let mut plant = TwoLinkPaper::default();
     let mut opts = SimOptions {
         t_end: 50.0,
@@ -55,17 +43,10 @@ fn run_with(keep_steps: bool, method: Option<(Method, f64, f64)>) -> Solution {
     }
     if std::env::var_os("PTC_ITC").is_some() {
         // the ITC alone (`PTC_ITC=1 ... steps`: its steps per sample)
-        let mut c = ItcController::new(TwoLinkPaper::default(), pd.plus(jl)).unwrap();
+        let mut c = ItcController::new(TwoLinkPaper::default(), paper_itc()).unwrap();
         return simulate(&mut plant, &mut c, &d, &[0.0, 0.0], &[0.0, 0.0], &opts).unwrap();
     }
-    let mut c = PrescribedTime::new(
-        TwoLinkPaper::default(),
-        pd.plus(jl),
-        FractionalPolynomial::paper_example(),
-        0.0,
-        Switching::time(1.0),
-    )
-    .unwrap();
+    let mut c = paper_ptc();
     simulate(&mut plant, &mut c, &d, &[0.0, 0.0], &[0.0, 0.0], &opts).unwrap()
 }
 

@@ -343,7 +343,12 @@ where
                     sel.outputs_inside += 1;
                 }
             }
-            self.stepper.interpolate(tg, &mut self.y_work);
+            if tg.to_bits() == self.stepper.t().to_bits() {
+                // the step's end itself (the state there, not the dense output's value of it)
+                self.y_work.copy_from_slice(self.stepper.y());
+            } else {
+                self.stepper.interpolate(tg, &mut self.y_work);
+            }
             out.sample(&mut self.sys, tg, &self.y_work);
             out.next += 1;
         }

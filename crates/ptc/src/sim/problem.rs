@@ -74,7 +74,12 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
 
     /// Evaluates `u` and `d` at `(t, y)` into the internal buffers and returns them.
     pub fn inputs(&mut self, t: f64, y: &[f64]) -> (&[f64], &[f64]) {
-        if t.to_bits() != self.last_t.to_bits() || y != &self.last_y[..] {
+        // the last evaluation's point, bit for bit
+        let same_y = y.len() == self.last_y.len()
+            && y.iter()
+                .zip(&self.last_y)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        if t.to_bits() != self.last_t.to_bits() || !same_y {
             let n = self.n();
             self.controller
                 .torque_frozen(t, &y[..n], &y[n..], &mut self.u);

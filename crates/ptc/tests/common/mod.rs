@@ -8,9 +8,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use ptc::control::{
-    Compose, ItcSum, JointLimit, JointLimits, PdGravity, PrescribedTime, Switching,
-};
+use ptc::control::{ItcSum, JointLimits, PdGravity, PrescribedTime, Switching};
 use ptc::mapping::FractionalPolynomial;
 use ptc::plant::TwoLinkPaper;
 
@@ -61,29 +59,13 @@ pub fn count<F: FnMut()>(mut f: F) -> usize {
 
 // ---------------------------------------------------------------- the paper's example
 
-/// One degree, in rad.
-pub const DEG: f64 = std::f64::consts::PI / 180.0;
+// The cases of the benches and the profiling examples, the paper's ITC among them.
+#[path = "../../benches/fixtures/mod.rs"]
+mod fixtures;
+pub use fixtures::{paper_itc, DEG};
 
 /// The paper's goal `q_d = [90°, 0]`.
 pub const GOAL: [f64; 2] = [90.0 * DEG, 0.0];
-
-/// The paper's ITC, eq. 36 with eq. 37: `P = −0.1 I`, `D = −I`, gravity compensation, joint 2
-/// limited to `[−3°, 3°]` with influence `0.5°` and `η = 1e−9`.
-pub fn paper_itc() -> ItcSum<PdGravity, JointLimits> {
-    let pd = PdGravity::diagonal(&[-0.1, -0.1], &[-1.0, -1.0], &GOAL, true).unwrap();
-    let jl = JointLimits::new(
-        2,
-        vec![JointLimit {
-            joint: 1,
-            q_min: -3.0 * DEG,
-            q_max: 3.0 * DEG,
-            rho: 0.5 * DEG,
-            eta: 1e-9,
-        }],
-    )
-    .unwrap();
-    pd.plus(jl)
-}
 
 /// The paper's PTC: eq. 19 on the printed model (eqs. 33–35) with [`paper_itc`] and the eq. 29
 /// map `κ(t) = 20t/(20 − t)`, `t0 = 0`, with the switching rule `sw`.
