@@ -292,7 +292,8 @@ pub(crate) fn h_min(t: f64) -> f64 {
 /// `true` if every entry is finite.
 #[inline]
 pub(crate) fn all_finite(v: &[f64]) -> bool {
-    v.iter().all(|x| x.is_finite())
+    // every entry looked at, without a branch per entry
+    v.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
 /// Hairer's weighted RMS norm `sqrt(1/n Σ (eᵢ / (atol + rtol·max(|y0ᵢ|, |y1ᵢ|)))²)` of the error

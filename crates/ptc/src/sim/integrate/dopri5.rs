@@ -13,6 +13,7 @@ use super::common::{
     Attempt, StepControl,
 };
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
+use wide::f64x2;
 
 const C2: f64 = 0.2;
 const C3: f64 = 0.3;
@@ -220,6 +221,21 @@ impl Dopri5 {
             return f64::NAN;
         }
         let k = rows::<N>(&self.k, n);
+        if N == 4 {
+            // the estimate on two lanes, the norm's sum in the scalar order
+            let terms = [
+                (E1, k[0]),
+                (E3, k[2]),
+                (E4, k[3]),
+                (E5, k[4]),
+                (E6, k[5]),
+                (E7, k[6]),
+            ];
+            let acc = sum4::<false, 6>(terms);
+            let mut e = [0.0; 4];
+            store4(&mut e, acc.map(|a| f64x2::splat(h) * a));
+            return err_norm(4, &self.ctl.tol, &self.y, &self.ynew, |i| e[i]);
+        }
         err_norm(n, &self.ctl.tol, &self.y, &self.ynew, |i| {
             h * (E1 * k[0][i]
                 + E3 * k[2][i]
@@ -305,24 +321,47 @@ fn combine4<const ZERO: bool, const M: usize>(
     h: f64,
     terms: [(f64, &[f64]); M],
 ) {
-    use wide::f64x2;
-    let (Ok(out), Ok(y)) = (<&mut [f64; 4]>::try_from(out), <&[f64; 4]>::try_from(y)) else {
-        unreachable!("combine4 is called with slices of 4 values")
-    };
-    let lanes = |v: &[f64], p: usize| f64x2::new([v[2 * p], v[2 * p + 1]]);
+    let acc = sum4::<ZERO, M>(terms);
     let hv = f64x2::splat(h);
-    for p in 0..2 {
-        let mut acc = if ZERO {
-            f64x2::splat(0.0) + f64x2::splat(terms[0].0) * lanes(terms[0].1, p)
-        } else {
-            f64x2::splat(terms[0].0) * lanes(terms[0].1, p)
-        };
-        for &(a, k) in &terms[1..] {
-            acc += f64x2::splat(a) * lanes(k, p);
+    let y = pairs4(y);
+    store4(out, [0, 1].map(|p| y[p] + hv * acc[p]));
+}
+
+/// `Σ aⱼ kⱼ` for 4 states on two SIMD lanes, left to right (from `0.0` when `ZERO`), as the
+/// scalar loops take it.
+#[inline(always)]
+fn sum4<const ZERO: bool, const M: usize>(terms: [(f64, &[f64]); M]) -> [f64x2; 2] {
+    let first = |p: usize| f64x2::splat(terms[0].0) * pairs4(terms[0].1)[p];
+    let mut acc = if ZERO {
+        [0, 1].map(|p| f64x2::splat(0.0) + first(p))
+    } else {
+        [0, 1].map(first)
+    };
+    for &(a, k) in &terms[1..] {
+        let k = pairs4(k);
+        for p in 0..2 {
+            acc[p] += f64x2::splat(a) * k[p];
         }
-        let r = (lanes(y, p) + hv * acc).to_array();
-        out[2 * p] = r[0];
-        out[2 * p + 1] = r[1];
+    }
+    acc
+}
+
+/// The 4 values of `v` (the first 4 if longer; NaN if shorter, which the callers' slices of
+/// 4 values never are) as two SIMD pairs.
+#[inline(always)]
+fn pairs4(v: &[f64]) -> [f64x2; 2] {
+    match v {
+        [a, b, c, d, ..] => [f64x2::new([*a, *b]), f64x2::new([*c, *d])],
+        _ => [f64x2::splat(f64::NAN); 2],
+    }
+}
+
+/// Stores two SIMD pairs into the first 4 values of `out` (nothing if it is shorter).
+#[inline(always)]
+fn store4(out: &mut [f64], v: [f64x2; 2]) {
+    if let [a, b, c, d, ..] = out {
+        [*a, *b] = v[0].to_array();
+        [*c, *d] = v[1].to_array();
     }
 }
 
@@ -343,6 +382,31 @@ impl Dopri5 {
     fn commit_n<const N: usize>(&mut self, h: f64) {
         let n = if N == 0 { self.n } else { N };
         let k = rows::<N>(&self.k, n);
+        if N == 4 {
+            // the scalar loop below on two lanes, value for value
+            let hv = f64x2::splat(h);
+            let (y0, y1) = (pairs4(&self.y), pairs4(&self.ynew));
+            let (k1, k7) = (pairs4(k[0]), pairs4(k[6]));
+            let ydiff = [0, 1].map(|p| y1[p] - y0[p]);
+            let bspl = [0, 1].map(|p| hv * k1[p] - ydiff[p]);
+            let d = sum4::<false, 6>([
+                (D1, k[0]),
+                (D3, k[2]),
+                (D4, k[3]),
+                (D5, k[4]),
+                (D6, k[5]),
+                (D7, k[6]),
+            ]);
+            let [r1, r2, r3, r4, r5] = &mut self.rcont;
+            store4(r1, y0);
+            store4(r2, ydiff);
+            store4(r3, bspl);
+            store4(r4, [0, 1].map(|p| ydiff[p] - hv * k7[p] - bspl[p]));
+            store4(r5, d.map(|a| hv * a));
+            std::mem::swap(&mut self.y, &mut self.ynew);
+            self.k.copy_within(6 * n..7 * n, 0);
+            return;
+        }
         let (y, ynew) = (&self.y[..n], &self.ynew[..n]);
         let [r1, r2, r3, r4, r5] = &mut self.rcont;
         let (r1, r2, r3, r4, r5) = (
