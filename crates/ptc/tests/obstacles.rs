@@ -2,12 +2,10 @@
 //! (Theorem 1, item 5): kinematics, gradients, parameter errors, no allocation per call, and the
 //! two scenarios of the command line (`planar-obstacle`, `panda-obstacle`, same parameters).
 
-use std::path::PathBuf;
-
 use nalgebra::{DMatrix, Point3, Vector3};
 use ptc::control::*;
 use ptc::mapping::{FractionalPolynomial, TimeScale};
-use ptc::plant::urdf::{Robot, RobotModel};
+use ptc::plant::urdf::Robot;
 use ptc::plant::{EulerLagrange, Kinematics, TwoLinkPlanar};
 use ptc::sim::disturbance::NoDisturbance;
 use ptc::sim::integrate::Tolerances;
@@ -26,27 +24,7 @@ static A: common::CountingAlloc = common::CountingAlloc;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
-fn panda() -> Robot {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../reference/panda.urdf");
-    let m = RobotModel::from_urdf_file(path)
-        .unwrap()
-        .lock_joints(&[("panda_finger_joint1", 0.02), ("panda_finger_joint2", 0.02)])
-        .unwrap();
-    Robot::new(m)
-}
-
-/// The capsules of `scenarios/panda-obstacle.toml`.
-fn panda_segments<K: Kinematics>(r: &K) -> Vec<LinkSegment> {
-    let l = |n: &str| r.link_index(n).unwrap();
-    vec![
-        LinkSegment::new(l("panda_link2"), [0.0; 3], [0.0, -0.316, 0.0], 0.07),
-        LinkSegment::new(l("panda_link4"), [0.0; 3], [-0.0825, 0.384, 0.0], 0.07),
-        LinkSegment::new(l("panda_link6"), [0.0; 3], [0.088, 0.0, 0.0], 0.06),
-        LinkSegment::new(l("panda_link7"), [0.0; 3], [0.0, 0.0, 0.107], 0.05),
-        LinkSegment::new(l("panda_hand"), [0.0, -0.09, 0.03], [0.0, 0.09, 0.03], 0.03),
-        LinkSegment::new(l("panda_hand"), [0.0, 0.0, 0.03], [0.0, 0.0, 0.1034], 0.03),
-    ]
-}
+use common::fixtures::{panda7 as panda, panda_segments};
 
 fn planar_segments() -> Vec<LinkSegment> {
     vec![

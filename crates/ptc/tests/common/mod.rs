@@ -8,10 +8,6 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use ptc::control::{ItcSum, JointLimits, PdGravity, PrescribedTime, Switching};
-use ptc::mapping::FractionalPolynomial;
-use ptc::plant::TwoLinkPaper;
-
 // ---------------------------------------------------------------- allocation counting
 
 /// The system allocator, counting allocations (and reallocations) per thread, so that tests
@@ -59,25 +55,12 @@ pub fn count<F: FnMut()>(mut f: F) -> usize {
 
 // ---------------------------------------------------------------- the paper's example
 
-// The cases of the benches and the profiling examples, the paper's ITC among them.
+// The cases of the benches and the profiling examples, the paper's ITC and PTC among them.
 #[path = "../../benches/fixtures/mod.rs"]
-mod fixtures;
-pub use fixtures::{paper_itc, DEG};
+pub mod fixtures;
+// (not every test file uses all of them)
+#[allow(unused_imports)]
+pub use fixtures::{paper_itc, paper_ptc_with as paper_ptc, DEG};
 
 /// The paper's goal `q_d = [90°, 0]`.
 pub const GOAL: [f64; 2] = [90.0 * DEG, 0.0];
-
-/// The paper's PTC: eq. 19 on the printed model (eqs. 33–35) with [`paper_itc`] and the eq. 29
-/// map `κ(t) = 20t/(20 − t)`, `t0 = 0`, with the switching rule `sw`.
-pub fn paper_ptc(
-    sw: Switching,
-) -> PrescribedTime<TwoLinkPaper, ItcSum<PdGravity, JointLimits>, FractionalPolynomial> {
-    PrescribedTime::new(
-        TwoLinkPaper::default(),
-        paper_itc(),
-        FractionalPolynomial::paper_example(),
-        0.0,
-        sw,
-    )
-    .unwrap()
-}
