@@ -1,5 +1,5 @@
 //! Whole-input checks: the functions the fuzz targets (`fuzz/fuzz_targets/*.rs`) call, and the
-//! test that replays their corpora (`tests/fuzz_corpus.rs`) calls too.
+//! test that replays their corpora (`tests/suite/fuzz_corpus.rs`) calls too.
 //!
 //! Each takes arbitrary bytes, feeds them through one reader of user input and what follows it,
 //! and returns normally whatever the input — an error is a fine outcome. It panics only on a

@@ -2,18 +2,15 @@
 //! values and the library's own closed forms, their (absence of) allocation per call, and the
 //! `custom_robot` example (a user pendulum reaches its goal at τ under the PTC, not under the ITC).
 
-mod common;
+use crate::common;
 
 #[allow(dead_code)]
-#[path = "../examples/custom_robot.rs"]
+#[path = "../../examples/custom_robot.rs"]
 mod custom_robot;
 
 use common::count;
 use nalgebra::DMatrix;
 use ptc::plant::{EulerLagrange, TwoLinkPlanar};
-
-#[global_allocator]
-static A: common::CountingAlloc = common::CountingAlloc;
 
 /// The textbook planar two-link arm with the paper's parameters (`a = 2.16`, `b = m2 l1 lc2 = 0.5`,
 /// `d = m2 lc2² + I2 = 0.58`, `g0 = 9.81`), written as a user would: only the four required methods.

@@ -10,7 +10,7 @@ use ptc::sim::*;
 const DEG: f64 = std::f64::consts::PI / 180.0;
 const GOAL: [f64; 2] = [90.0 * DEG, 0.0];
 
-mod common;
+use crate::common;
 use common::paper_itc;
 
 fn paper_ptc() -> impl Simulated {

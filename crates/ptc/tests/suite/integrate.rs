@@ -12,11 +12,8 @@ use ptc::Error;
 // ---------------------------------------------------------------------------------------------
 // Allocation counter (per thread, so that tests running in parallel do not disturb each other).
 
-mod common;
+use crate::common;
 use common::allocations;
-
-#[global_allocator]
-static GLOBAL: common::CountingAlloc = common::CountingAlloc;
 
 // ---------------------------------------------------------------------------------------------
 // Test systems.

@@ -1,8 +1,7 @@
 //! Shared test fixtures: a counting global allocator and the paper's example (Section IV-B).
 //!
-//! Every file under `tests/` is its own crate and includes this module with `mod common;`. The
-//! allocator only counts in a binary that installs it, with
-//! `#[global_allocator] static A: common::CountingAlloc = common::CountingAlloc;`.
+//! The counting allocator is the test binary's global allocator (`main.rs`); it counts per thread,
+//! so tests running in parallel do not disturb each other's counts.
 #![allow(dead_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -56,7 +55,7 @@ pub fn count<F: FnMut()>(mut f: F) -> usize {
 // ---------------------------------------------------------------- the paper's example
 
 // The cases of the benches and the profiling examples, the paper's ITC and PTC among them.
-#[path = "../../benches/fixtures/mod.rs"]
+#[path = "../../../benches/fixtures/mod.rs"]
 pub mod fixtures;
 // (not every test file uses all of them)
 #[allow(unused_imports)]

@@ -1,14 +1,11 @@
 //! The control law and the dynamics do not allocate per call (counted with a global allocator).
 
-mod common;
+use crate::common;
 
 use common::{count, paper_ptc};
 use ptc::control::*;
 use ptc::mapping::FractionalPolynomial;
 use ptc::plant::{EulerLagrange, ForwardDynamics, TwoLinkPaper, TwoLinkPlanar};
-
-#[global_allocator]
-static A: common::CountingAlloc = common::CountingAlloc;
 
 #[test]
 fn control_laws_and_dynamics_do_not_allocate() {

@@ -2,7 +2,7 @@
 //! scenario's `PrescribedTime` before and after switching, and neither building nor evaluating
 //! it allocates.
 
-mod common;
+use crate::common;
 
 use common::count;
 use ptc::control::fixed::{FixedItc, FixedModel, FixedPd, FixedPrescribedTime};
@@ -10,9 +10,6 @@ use ptc::control::{Controller, JointLimit, Switching};
 use ptc::mapping::{FractionalPolynomial, TimeScale};
 use ptc::plant::{EulerLagrange, TwoLinkPaper, TwoLinkPlanar};
 use ptc::scenario::{GainSpec, PlantSpec, Scenario};
-
-#[global_allocator]
-static A: common::CountingAlloc = common::CountingAlloc;
 
 fn diag(g: &GainSpec) -> [f64; 2] {
     let m = g.matrix("p", 2).unwrap();

@@ -12,11 +12,8 @@ use serde::Deserialize;
 
 // ---------------------------------------------------------------- allocation counting
 
-mod common;
+use crate::common;
 use common::allocations as allocations_on_this_thread;
-
-#[global_allocator]
-static GLOBAL: common::CountingAlloc = common::CountingAlloc;
 
 // ---------------------------------------------------------------- reference data
 

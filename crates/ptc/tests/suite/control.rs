@@ -9,7 +9,7 @@ use ptc::plant::{EulerLagrange, TwoLinkPaper, TwoLinkPlanar};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
-mod common;
+use crate::common;
 use common::{paper_itc, paper_ptc};
 
 fn rel(a: &[f64], b: &[f64]) -> f64 {

@@ -14,11 +14,8 @@ use ptc::Error;
 
 // ---------------------------------------------------------------- allocation counting (per thread)
 
-mod common;
+use crate::common;
 use common::count;
-
-#[global_allocator]
-static A: common::CountingAlloc = common::CountingAlloc;
 
 // ---------------------------------------------------------------- fixtures
 
