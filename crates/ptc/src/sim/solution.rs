@@ -52,6 +52,19 @@ pub struct Trajectory {
     pub d: Vec<f64>,
 }
 
+/// `v.extend_from_slice(s)` with the length known at compile time for one to three values (one
+/// or two degrees of freedom are the common case, and a `memcpy` call for 16 bytes costs more
+/// than the copy).
+#[inline(always)]
+fn extend_small(v: &mut Vec<f64>, s: &[f64]) {
+    match *s {
+        [a] => v.extend_from_slice(&[a]),
+        [a, b] => v.extend_from_slice(&[a, b]),
+        [a, b, c] => v.extend_from_slice(&[a, b, c]),
+        _ => v.extend_from_slice(s),
+    }
+}
+
 impl Trajectory {
     /// An empty trajectory of `n` degrees of freedom.
     pub(crate) fn new(n: usize) -> Self {
@@ -70,10 +83,10 @@ impl Trajectory {
     /// Appends the sample `(t, y = [q; q̇], u, d)`.
     pub(crate) fn push(&mut self, t: f64, y: &[f64], u: &[f64], d: &[f64]) {
         self.t.push(t);
-        self.q.extend_from_slice(&y[..self.n]);
-        self.qd.extend_from_slice(&y[self.n..]);
-        self.u.extend_from_slice(u);
-        self.d.extend_from_slice(d);
+        extend_small(&mut self.q, &y[..self.n]);
+        extend_small(&mut self.qd, &y[self.n..]);
+        extend_small(&mut self.u, u);
+        extend_small(&mut self.d, d);
     }
     /// Number of samples.
     #[must_use]

@@ -84,6 +84,16 @@ pub(crate) trait AdaptiveMethod {
     /// The step-size controller after an accepted attempt of size `h` with error `err ≤ 1`: the
     /// size of the next step before the limits.
     fn accepted(&mut self, err: f64, h: f64) -> f64;
+    /// An upper bound of the proposal [`Self::accepted`] would make for `(err, h)`, cheaper to
+    /// compute than the proposal itself, or `None` (the default). Where the bound shows that the
+    /// proposal cannot exceed the size the step-size rule keeps anyway (after a step shortened by
+    /// a stop, see [`adaptive_step`]), [`Self::accepted_unproposed`] is called instead.
+    fn accepted_bound(&self, _err: f64, _h: f64) -> Option<f64> {
+        None
+    }
+    /// What [`Self::accepted`] does for an error `err` apart from its proposal (the controller's
+    /// memory of past errors), where [`Self::accepted_bound`] made the proposal unnecessary.
+    fn accepted_unproposed(&mut self, _err: f64) {}
     /// The step-size controller after a rejected attempt of size `h` with error `err > 1`: the
     /// size of the retry.
     fn rejected(&mut self, sys: &mut dyn OdeSystem, err: f64, h: f64) -> Result<f64, StepError>;
@@ -166,14 +176,23 @@ pub(crate) fn adaptive_step<M: AdaptiveMethod>(
         }
         last_was_nonfinite = false;
         if err <= 1.0 {
-            let mut h_next = m.accepted(err, hs).min(h_max);
-            if reject {
-                h_next = h_next.min(hs);
-            }
-            if clipped && hs < h {
-                // A stop shortened this step: do not let it shrink the following ones.
-                h_next = h_next.max(h);
-            }
+            // A stop shortened this step: the following ones are not shrunk by it, so they keep
+            // `h` whenever the proposal is at most `h` (`h ≤ h_max`), whatever its exact value;
+            // a bound that shows it spares the method's proposal (a `powf` or two).
+            let shortened = clipped && hs < h;
+            let h_next = if shortened && m.accepted_bound(err, hs).is_some_and(|b| b <= h) {
+                m.accepted_unproposed(err);
+                h
+            } else {
+                let mut h_next = m.accepted(err, hs).min(h_max);
+                if reject {
+                    h_next = h_next.min(hs);
+                }
+                if shortened {
+                    h_next = h_next.max(h);
+                }
+                h_next
+            };
             let h_next = m.commit(hs, h_next);
             let c = m.control();
             c.t_prev = t;
@@ -186,6 +205,41 @@ pub(crate) fn adaptive_step<M: AdaptiveMethod>(
         m.control().stats.rejected += 1;
         h = m.rejected(sys, err, hs)?;
     }
+}
+
+/// A lower bound of `x^p` for `0 ≤ x ≤ 1` and `0 < p < 1` from the bits of `x` and no library
+/// call (for step-size controllers, [`AdaptiveMethod::accepted_bound`]); within 3 % of `x^p` for
+/// `p ≤ 0.2`, within 8 % for any `p < 1`. `log₂ x ≥ e + m` for `x = 2^e (1 + m)`, `0 ≤ m < 1`
+/// (`log₂(1 + m) ≥ m` by concavity), and `2^f ≥ 2^a (1 + (f − a) ln 2)` for the fraction `f`
+/// of `p (e + m)` (a tangent of a convex function, at `a = ¼` or `¾`), less `10⁻¹²` for the
+/// rounding of these few operations (the constants `2^a` are rounded down). `0` for `x` below
+/// the smallest normal number (and for a NaN).
+#[inline]
+pub(crate) fn pow_lower_bound(x: f64, p: f64) -> f64 {
+    // (a NaN fails the comparison too)
+    if x.is_nan() || x < f64::MIN_POSITIVE {
+        return 0.0;
+    }
+    let bits = x.to_bits();
+    let e = ((bits >> 52) & 0x7ff) as i32 - 1023;
+    let m = f64::from_bits((bits & ((1u64 << 52) - 1)) | 1f64.to_bits()) - 1.0;
+    let y = p * (f64::from(e) + m);
+    let k = y.floor();
+    let f = y - k;
+    // 2^f from below by its tangent at a = ¼ or ¾ (2^a from the two constants below)
+    let (a, two_a) = if f < 0.5 {
+        (0.25, 1.189_207_115_002_721)
+    } else {
+        (0.75, 1.681_792_830_507_429)
+    };
+    let two_f = two_a * (1.0 + (f - a) * core::f64::consts::LN_2);
+    // 2^k exactly: `y > −1022` for a normal `x ≤ 1` and `p < 1`, so `k ≥ −1022`
+    let scale = if (-1022.0..=1023.0).contains(&k) {
+        f64::from_bits(((k as i64 + 1023) as u64) << 52)
+    } else {
+        0.0
+    };
+    two_f * scale * (1.0 - 1e-12)
 }
 
 /// The cubic Hermite interpolant of `(t0, y0, f0)` and `(t1, y1, f1)` (`f = ẏ`) at `t`, written
@@ -527,5 +581,29 @@ mod tests {
         }
         let mut s = [1.0, 2.0, 2.0, 4.0];
         assert!(!lu_factor(2, &mut s, &mut piv[..2]));
+    }
+
+    /// `pow_lower_bound` is below the library's `powf` (rounded) and within 3 % (8 %) of it, over the
+    /// whole normal range of `(0, 1]` and the exponents the controllers use; `0` below it.
+    #[test]
+    fn pow_lower_bound_is_a_tight_lower_bound() {
+        for p in [0.17, 0.04, 0.2, 0.25, 1.0 / 3.0, 0.5, 0.9] {
+            for e in 0..1022 {
+                for j in 0..64 {
+                    let x = (1.0 + f64::from(j) / 64.0) * 2f64.powi(-e - 1);
+                    let (lb, exact) = (pow_lower_bound(x, p), x.powf(p));
+                    assert!(lb <= exact, "x = {x:e}, p = {p}: {lb:e} > {exact:e}");
+                    let within = if p <= 0.2 { 0.97 } else { 0.92 };
+                    assert!(
+                        lb >= within * exact,
+                        "x = {x:e}, p = {p}: {lb:e} ≪ {exact:e}"
+                    );
+                }
+            }
+            assert!(pow_lower_bound(1.0, p) <= 1.0 && pow_lower_bound(1.0, p) > 0.9);
+            for x in [0.0, f64::MIN_POSITIVE / 2.0, f64::NAN, -1.0] {
+                assert_eq!(pow_lower_bound(x, p), 0.0, "x = {x:e}");
+            }
+        }
     }
 }

@@ -9,8 +9,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::common::{
-    adaptive_step, all_finite, err_norm, hinit, step_size_options, validate, AdaptiveMethod,
-    Attempt, StepControl,
+    adaptive_step, all_finite, err_norm, hinit, pow_lower_bound, step_size_options, validate,
+    AdaptiveMethod, Attempt, StepControl,
 };
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 use wide::f64x2;
@@ -92,6 +92,11 @@ pub struct Dopri5 {
     rcont: [Vec<f64>; 5],
     /// The previous accepted error (`DOPRI5`'s `FACOLD`), for the PI controller.
     facold: f64,
+    /// `facold^β` for the `facold` in [`Self::facold_pow_of`] (it stays `1e−4` while the errors
+    /// are that small, so one `powf` serves many steps).
+    facold_pow: f64,
+    /// The `facold` of [`Self::facold_pow`] (NaN: none yet).
+    facold_pow_of: f64,
 }
 
 impl Dopri5 {
@@ -113,6 +118,8 @@ impl Dopri5 {
             ytmp: v(),
             rcont: [v(), v(), v(), v(), v()],
             facold: 1e-4,
+            facold_pow: f64::NAN,
+            facold_pow_of: f64::NAN,
         })
     }
 
@@ -291,9 +298,33 @@ impl AdaptiveMethod for Dopri5 {
     /// `DOPRI5`'s PI controller: `h·SAFE/(err^EXPO1 / facold^β)`, the ratio within `[0.2, 10]`.
     fn accepted(&mut self, err: f64, h: f64) -> f64 {
         let fac11 = err.powf(EXPO1);
-        let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+        if self.facold_pow_of.to_bits() != self.facold.to_bits() {
+            self.facold_pow = self.facold.powf(BETA);
+            self.facold_pow_of = self.facold;
+        }
+        let fac = (fac11 / self.facold_pow / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
         self.facold = err.max(1e-4);
         h / fac
+    }
+
+    /// [`Self::accepted`]'s `h / fac` with `err^EXPO1` bounded from below
+    /// ([`pow_lower_bound`]) and `facold^β` from above (its cached value, else `1`, as
+    /// `facold ≤ 1`): every operation is monotone, so the bound holds for the rounded values.
+    #[inline]
+    fn accepted_bound(&self, err: f64, h: f64) -> Option<f64> {
+        let fac11 = pow_lower_bound(err, EXPO1);
+        let facold_pow = if self.facold_pow_of.to_bits() == self.facold.to_bits() {
+            self.facold_pow
+        } else {
+            1.0
+        };
+        let fac = (fac11 / facold_pow / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+        Some(h / fac)
+    }
+
+    #[inline]
+    fn accepted_unproposed(&mut self, err: f64) {
+        self.facold = err.max(1e-4);
     }
 
     fn rejected(&mut self, _sys: &mut dyn OdeSystem, err: f64, h: f64) -> Result<f64, StepError> {
@@ -502,5 +533,56 @@ impl Stepper for Dopri5 {
 
     fn stats(&self) -> SolverStats {
         self.ctl.stats
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::common::AdaptiveMethod;
+    use super::*;
+
+    /// The cheap bound of the PI controller's proposal is at least the proposal (what lets the
+    /// step loop skip it bit for bit) and not far above it, with and without `facold^β` cached,
+    /// over errors from 1 down to below the smallest normal number.
+    #[test]
+    fn proposal_bound_is_above_the_proposal() {
+        let tol = Tolerances {
+            rtol: 1e-8,
+            atol: 1e-10,
+        };
+        let base = Dopri5::new(4, tol).unwrap();
+        let mut errs = vec![1.0, 0.0, 1e-310];
+        let mut x = 0.5f64;
+        for _ in 0..4000 {
+            // a spread of errors over 300 decades
+            x = (x * 3.7 + 0.123).fract();
+            errs.push(10f64.powf(-300.0 * x * x));
+        }
+        for facold in [1e-4, 0.3, 1.0] {
+            for cached in [false, true] {
+                for &err in &errs {
+                    let mut m = base.clone();
+                    m.facold = facold;
+                    if cached {
+                        m.facold_pow = facold.powf(BETA);
+                        m.facold_pow_of = facold;
+                    }
+                    let h = 0.01;
+                    let bound = m.accepted_bound(err, h).unwrap();
+                    let exact = m.clone().accepted(err, h);
+                    assert!(bound >= exact, "err = {err:e}: {bound:e} < {exact:e}");
+                    let slack = if cached { 1.1 } else { 1.1 / facold.powf(BETA) };
+                    assert!(
+                        bound <= slack * exact,
+                        "err = {err:e}: {bound:e} ≫ {exact:e}"
+                    );
+                    // the state the skipped proposal leaves is the exact one's
+                    let (mut a, mut b) = (m.clone(), m.clone());
+                    a.accepted(err, h);
+                    b.accepted_unproposed(err);
+                    assert_eq!(a.facold.to_bits(), b.facold.to_bits());
+                }
+            }
+        }
     }
 }
