@@ -140,6 +140,39 @@ pub struct PiecewiseLinear {
     d: Vec<f64>,
     /// `(t_0, 1/h)` for uniform spacing `h`, if the samples are uniform (fast lookup).
     uniform: Option<(f64, f64)>,
+    /// The segment found last ([`Self::segment`]).
+    hint: SegmentHint,
+}
+
+/// The segment a table lookup found last: an integrator evaluates the disturbance many times
+/// within one segment (its steps end at the kinks), so the next lookup checks it first. A cache,
+/// not part of the value: clones start from it, and it takes no part in comparisons. Atomic
+/// (with relaxed loads and stores, plain moves) so that a table can be shared between threads;
+/// any value it holds is checked before it is used, so the lookups do not depend on it.
+#[derive(Debug, Default)]
+struct SegmentHint(core::sync::atomic::AtomicUsize);
+
+impl SegmentHint {
+    #[inline]
+    fn get(&self) -> usize {
+        self.0.load(core::sync::atomic::Ordering::Relaxed)
+    }
+    #[inline]
+    fn set(&self, k: usize) {
+        self.0.store(k, core::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+impl Clone for SegmentHint {
+    fn clone(&self) -> Self {
+        Self(core::sync::atomic::AtomicUsize::new(self.get()))
+    }
+}
+
+impl PartialEq for SegmentHint {
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
 }
 
 impl PiecewiseLinear {
@@ -177,7 +210,13 @@ impl PiecewiseLinear {
         } else {
             None
         };
-        Ok(Self { n, t, d, uniform })
+        Ok(Self {
+            n,
+            t,
+            d,
+            uniform,
+            hint: SegmentHint::default(),
+        })
     }
 
     /// Parses CSV text `t,d1,...,dn` (an optional first line without numbers is a header and
@@ -245,10 +284,30 @@ impl PiecewiseLinear {
     }
 
     /// Index `k` with `t_k ≤ t < t_{k+1}` (clamped to the table).
-    #[inline]
+    #[inline(always)]
     fn segment(&self, t: f64) -> usize {
         // no underflow: `new` refuses an empty table. `k <= last` throughout, and `k + 1` is
         // read only when `k < last`.
+        let last = self.t.len() - 1;
+        let hint = self.hint.get();
+        if hint < last && self.t[hint] <= t {
+            if t < self.t[hint + 1] {
+                return hint;
+            }
+            // the next segment, where a step that ended on a kink goes on
+            if hint + 1 < last && t < self.t[hint + 2] {
+                self.hint.set(hint + 1);
+                return hint + 1;
+            }
+        }
+        let k = self.find_segment(t);
+        self.hint.set(k);
+        k
+    }
+
+    /// [`Self::segment`] without the hint.
+    #[inline(never)]
+    fn find_segment(&self, t: f64) -> usize {
         let last = self.t.len() - 1;
         if let Some((t0, inv_h)) = self.uniform {
             // `as usize` truncates (= floor for x ≥ 0) and saturates; no libm call. The guards
@@ -424,5 +483,63 @@ impl<T: Disturbance + ?Sized> Disturbance for Box<T> {
     }
     fn rate(&self, t: f64, out: &mut [f64]) -> bool {
         (**self).rate(t, out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lookup with the last segment as a hint finds what a search from scratch finds, in the
+    /// order an integrator asks (stages within a step, the step's end on the next kink), in
+    /// random order, outside the table and at the sample instants themselves, on a uniform and
+    /// a non-uniform table.
+    #[test]
+    fn hinted_segment_equals_the_search() {
+        let uniform: Vec<f64> = (0..200).map(|k| 0.01 * f64::from(k)).collect();
+        let mut x = 0.3f64;
+        let mut next = || {
+            x = (x * 5.77 + 0.311).fract();
+            x
+        };
+        let mut uneven = vec![0.0];
+        for _ in 1..200 {
+            let last = *uneven.last().unwrap();
+            uneven.push(last + 0.001 + 0.02 * next());
+        }
+        for times in [uniform, uneven] {
+            let n = times.len();
+            let values = times.iter().map(|t| (37.0 * t).sin()).collect();
+            let table = PiecewiseLinear::new(1, times.clone(), values).unwrap();
+            let span = times[n - 1] - times[0];
+            let mut queries = Vec::new();
+            for w in times.windows(2) {
+                for c in [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0] {
+                    queries.push(w[0] + c * (w[1] - w[0]));
+                }
+            }
+            for _ in 0..2000 {
+                queries.push(times[0] - 0.1 * span + 1.2 * span * next());
+            }
+            queries.extend([f64::NAN, -1.0, times[n - 1], times[n - 1] + 1.0]);
+            for &t in &queries {
+                let expect = table.find_segment(t);
+                assert_eq!(table.segment(t), expect, "t = {t}");
+                let by_search = times.partition_point(|&tk| tk <= t).saturating_sub(1);
+                if !t.is_nan() {
+                    assert_eq!(expect, by_search.min(n - 1), "t = {t}");
+                }
+            }
+            // a clone (its hint included) equals the table, and gives the same values
+            let copy = table.clone();
+            assert_eq!(copy, table);
+            let (mut a, mut b) = ([0.0], [0.0]);
+            for &t in &queries {
+                table.eval(t, &mut a);
+                copy.eval(t, &mut b);
+                assert_eq!(a[0].to_bits(), b[0].to_bits());
+                assert_eq!(table.next_kink(t), copy.next_kink(t));
+            }
+        }
     }
 }

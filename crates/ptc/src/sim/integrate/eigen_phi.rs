@@ -50,6 +50,12 @@ pub(crate) fn phi_scalars(z: C64) -> [C64; 4] {
     out
 }
 
+/// `a` is `conj(b)` bit for bit, and not real.
+#[inline]
+fn is_conjugate(a: C64, b: C64) -> bool {
+    a.im != 0.0 && a.re.to_bits() == b.re.to_bits() && a.im.to_bits() == (-b.im).to_bits()
+}
+
 /// The eigendecomposition of a 4 × 4 Jacobian and the scalar `φ_k` of one step size.
 #[derive(Debug, Clone)]
 pub(crate) struct EigenPhi4 {
@@ -125,8 +131,19 @@ impl EigenPhi4 {
     pub(crate) fn set_step(&mut self, h: f64) {
         for i in 0..4 {
             let z = self.lambda[i] * h;
-            let f = phi_scalars(z);
-            let g = phi_scalars(z * 0.5);
+            // The conjugate of the previous eigenvalue (a complex pair, as a real matrix has)
+            // has the conjugate values: the same operations with the imaginary parts negated,
+            // so the same bits (`phi_of_conjugate_is_conjugate_of_phi`).
+            let (f, g): ([C64; 4], [C64; 2]) =
+                if i > 0 && is_conjugate(self.lambda[i], self.lambda[i - 1]) {
+                    (
+                        self.full.map(|row| row[i - 1].conj()),
+                        self.half.map(|row| row[i - 1].conj()),
+                    )
+                } else {
+                    let g = phi_scalars(z * 0.5);
+                    (phi_scalars(z), [g[0], g[1]])
+                };
             for (row, fk) in self.full.iter_mut().zip(f) {
                 row[i] = fk;
             }
@@ -173,6 +190,47 @@ mod tests {
     use super::*;
     use crate::sim::integrate::phi::PhiFunctions;
     use nalgebra::DMatrix;
+
+    /// `φ_k(z̄)` is `conj(φ_k(z))` bit for bit on both branches for non-real `z` (what lets
+    /// [`EigenPhi4::set_step`] take a complex pair's second member from its first).
+    #[test]
+    fn phi_of_conjugate_is_conjugate_of_phi() {
+        let mut x = 0.37f64;
+        for _ in 0..20_000 {
+            x = (x * 7.31 + 0.219).fract();
+            let re = -40.0 * x + 2.0;
+            x = (x * 7.31 + 0.219).fract();
+            let im = 30.0 * (x - 0.5) * x;
+            for z in [C64::new(re, im), C64::new(re * 0.01, im * 0.02)] {
+                let (a, b) = (phi_scalars(z.conj()), phi_scalars(z));
+                for k in 0..4 {
+                    assert_eq!(a[k].re.to_bits(), b[k].re.to_bits(), "z = {z}, k = {k}");
+                    assert_eq!(a[k].im.to_bits(), (-b[k].im).to_bits(), "z = {z}, k = {k}");
+                }
+            }
+        }
+        // and the step's values with a pair reused equal those computed one by one
+        let mut e = EigenPhi4::new();
+        e.lambda = [
+            C64::new(-3.0, 20.0),
+            C64::new(-3.0, -20.0),
+            C64::new(-0.2, 0.0),
+            C64::new(-0.1, 0.0),
+        ];
+        e.set_step(0.037);
+        for i in 0..4 {
+            let (f, g) = (
+                phi_scalars(e.lambda[i] * 0.037),
+                phi_scalars(e.lambda[i] * 0.0185),
+            );
+            for (row, fk) in e.full.iter().zip(f) {
+                assert_eq!(row[i], fk);
+            }
+            for (row, gk) in e.half.iter().zip(g) {
+                assert_eq!(row[i], gk);
+            }
+        }
+    }
 
     #[test]
     fn scalar_phis_match_their_series_on_both_sides_of_the_switch() {
