@@ -332,6 +332,8 @@ impl Disturbance for PiecewiseLinear {
     fn dof(&self) -> usize {
         self.n
     }
+    // inlined into the closed loop's right-hand side, which calls it once per evaluation
+    #[inline(always)]
     fn eval(&self, t: f64, out: &mut [f64]) {
         let n = self.n;
         // Indices: `new` refuses an empty table and makes `d` hold `n` values per time, so
