@@ -30,6 +30,31 @@ pub struct FractionalPolynomial {
 }
 
 impl FractionalPolynomial {
+    /// [`TimeScale::eval`] inside `[0, τ)` as the sum over the terms (eq. 29).
+    #[inline(never)]
+    fn eval_sum(&self, t: f64) -> KappaEval {
+        let h = self.tau - t;
+        let (mut k, mut kd) = (0.0, 0.0);
+        let mut kdd = KddAcc::new();
+        for &(a, b, c) in self.terms.iter() {
+            let g = pw(h, -c);
+            let gp = c * g / h;
+            let gpp = (c + 1.0) * gp / h;
+            let tb1 = pw(t, b - 1.0);
+            k += a * pw(t, b) * g;
+            kd += a * tb1 * (b * g + t * gp);
+            kdd.add(a * tb1 * (2.0 * b * gp + t * gpp));
+            if b != 1.0 {
+                kdd.add_singular(b, a * b * (b - 1.0) * g, pw(t, b - 2.0));
+            }
+        }
+        KappaEval {
+            k,
+            kd,
+            kdd: kdd.value(),
+        }
+    }
+
     /// Builds eq. 29 from `τ > 0` and the terms `(a_i, b_i, c_i)`, each `> 0` and finite, at least
     /// one term. Errors name the field, e.g. `terms[0].a`.
     pub fn new(tau: f64, terms: &[(f64, f64, f64)]) -> Result<Self> {
@@ -103,15 +128,17 @@ impl TimeScale for FractionalPolynomial {
 
     /// `κ, κ̇, κ̈` of eq. 29 in closed form: with `g = (τ−t)^{−c}`,
     /// `κ̇_i = a t^{b−1}(b g + t g')`, `κ̈_i = a [b(b−1) t^{b−2} g + t^{b−1}(2b g' + t g'')]`.
+    // inlined where the closed loop evaluates it (once per right-hand side), the sums of several
+    // terms out of line
+    #[inline]
     fn eval(&self, t: f64) -> KappaEval {
         if let Some(e) = KappaEval::outside(t, self.tau) {
             return e;
         }
-        let h = self.tau - t;
         if let [(a, b, c)] = *self.terms {
             if b == 1.0 && c == 1.0 {
                 // the paper's example: κ = a t/(τ − t), κ̇ = a τ/(τ − t)², κ̈ = 2 a τ/(τ − t)³
-                let ih = 1.0 / h;
+                let ih = 1.0 / (self.tau - t);
                 let kd = a * self.tau * ih * ih;
                 return KappaEval {
                     k: a * t * ih,
@@ -120,25 +147,7 @@ impl TimeScale for FractionalPolynomial {
                 };
             }
         }
-        let (mut k, mut kd) = (0.0, 0.0);
-        let mut kdd = KddAcc::new();
-        for &(a, b, c) in self.terms.iter() {
-            let g = pw(h, -c);
-            let gp = c * g / h;
-            let gpp = (c + 1.0) * gp / h;
-            let tb1 = pw(t, b - 1.0);
-            k += a * pw(t, b) * g;
-            kd += a * tb1 * (b * g + t * gp);
-            kdd.add(a * tb1 * (2.0 * b * gp + t * gpp));
-            if b != 1.0 {
-                kdd.add_singular(b, a * b * (b - 1.0) * g, pw(t, b - 2.0));
-            }
-        }
-        KappaEval {
-            k,
-            kd,
-            kdd: kdd.value(),
-        }
+        self.eval_sum(t)
     }
 
     fn mu(&self, s: f64) -> f64 {
