@@ -287,6 +287,7 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Simulated for PrescribedTime<P, 
     fn fused_two_link(&self) -> Option<FusedLaw> {
         fused_law(&self.model, self.fused_itc)
     }
+    #[inline]
     fn fused_gains(&mut self, t: f64) -> Option<FusedGains> {
         let phase = self.clock.phase(t);
         Some(self.gains(phase))
