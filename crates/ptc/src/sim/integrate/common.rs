@@ -345,8 +345,14 @@ pub(crate) fn h_min(t: f64) -> f64 {
 
 /// `true` if every entry is finite.
 #[inline]
+#[allow(clippy::eq_op)] // `x − x` is the point: NaN exactly for a non-finite `x`
 pub(crate) fn all_finite(v: &[f64]) -> bool {
-    // every entry looked at, without a branch per entry
+    // every entry looked at, without a branch per entry; `x − x` is `0` for a finite `x` and NaN
+    // for an infinite or NaN one, so the sum is `0` exactly when all are finite (for the two-link
+    // loops' 4 states: three additions and a comparison, no loop)
+    if let [a, b, c, d] = *v {
+        return (a - a) + (b - b) + (c - c) + (d - d) == 0.0;
+    }
     v.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
@@ -603,6 +609,34 @@ mod tests {
             assert!(pow_lower_bound(1.0, p) <= 1.0 && pow_lower_bound(1.0, p) > 0.9);
             for x in [0.0, f64::MIN_POSITIVE / 2.0, f64::NAN, -1.0] {
                 assert_eq!(pow_lower_bound(x, p), 0.0, "x = {x:e}");
+            }
+        }
+    }
+
+    /// The 4-state fast path of `all_finite` agrees with `is_finite` entry by entry.
+    #[test]
+    fn all_finite_of_four_states() {
+        let values = [
+            0.0,
+            -0.0,
+            1.5,
+            -1e308,
+            f64::MAX,
+            f64::MIN_POSITIVE / 4.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for &a in &values {
+            for &b in &values {
+                for pos in 0..4 {
+                    let mut v = [0.25, -3.0, 7e300, 1e-300];
+                    v[pos] = a;
+                    v[(pos + 1) % 4] = b;
+                    let expect = v.iter().all(|x| x.is_finite());
+                    assert_eq!(all_finite(&v), expect, "{v:?}");
+                    assert_eq!(all_finite(&v[..3]), v[..3].iter().all(|x| x.is_finite()));
+                }
             }
         }
     }
