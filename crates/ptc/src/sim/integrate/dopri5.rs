@@ -125,6 +125,12 @@ impl Dopri5 {
 
     step_size_options!(Dopri5, 5);
 
+    /// `facold^β` if cached for the current `facold`.
+    #[inline]
+    fn cached_facold_pow(&self) -> Option<f64> {
+        (self.facold_pow_of.to_bits() == self.facold.to_bits()).then_some(self.facold_pow)
+    }
+
     /// Evaluates `F(t, y)` into `k[dst]`; `y` is `ytmp` (or `ynew` for the last stage).
     #[inline]
     fn eval(&mut self, sys: &mut dyn OdeSystem, t: f64, dst: usize, from_ynew: bool) -> bool {
@@ -298,12 +304,13 @@ impl AdaptiveMethod for Dopri5 {
     /// `DOPRI5`'s PI controller: `h·SAFE/(err^EXPO1 / facold^β)`, the ratio within `[0.2, 10]`.
     fn accepted(&mut self, err: f64, h: f64) -> f64 {
         let fac11 = err.powf(EXPO1);
-        if self.facold_pow_of.to_bits() != self.facold.to_bits() {
+        let facold_pow = self.cached_facold_pow().unwrap_or_else(|| {
             self.facold_pow = self.facold.powf(BETA);
             self.facold_pow_of = self.facold;
-        }
-        let fac = (fac11 / self.facold_pow / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-        self.facold = err.max(1e-4);
+            self.facold_pow
+        });
+        let fac = (fac11 / facold_pow / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+        self.accepted_unproposed(err);
         h / fac
     }
 
@@ -313,11 +320,7 @@ impl AdaptiveMethod for Dopri5 {
     #[inline]
     fn accepted_bound(&self, err: f64, h: f64) -> Option<f64> {
         let fac11 = pow_lower_bound(err, EXPO1);
-        let facold_pow = if self.facold_pow_of.to_bits() == self.facold.to_bits() {
-            self.facold_pow
-        } else {
-            1.0
-        };
+        let facold_pow = self.cached_facold_pow().unwrap_or(1.0);
         let fac = (fac11 / facold_pow / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
         Some(h / fac)
     }

@@ -130,7 +130,6 @@ impl EigenPhi4 {
     /// The scalar `φ_k` for the step size `h`.
     pub(crate) fn set_step(&mut self, h: f64) {
         for i in 0..4 {
-            let z = self.lambda[i] * h;
             // The conjugate of the previous eigenvalue (a complex pair, as a real matrix has)
             // has the conjugate values: the same operations with the imaginary parts negated,
             // so the same bits (`phi_of_conjugate_is_conjugate_of_phi`).
@@ -141,6 +140,7 @@ impl EigenPhi4 {
                         self.half.map(|row| row[i - 1].conj()),
                     )
                 } else {
+                    let z = self.lambda[i] * h;
                     let g = phi_scalars(z * 0.5);
                     (phi_scalars(z), [g[0], g[1]])
                 };
