@@ -112,16 +112,17 @@ pub fn fig2(cases: &[Fig2Case], tau: f64, t_switch: Option<f64>) -> Figure {
                     .iter()
                     .filter(|c| c.controller_is_ptc == ptc && c.disturbed == disturbed)
                 {
-                    let y: Vec<f64> = get(c).iter().map(|v| v[joint] * scale).collect();
+                    let mut y: Vec<f64> = get(c).iter().map(|v| v[joint] * scale).collect();
                     let n = y.len().min(c.t.len());
+                    y.truncate(n);
                     if disturbed {
-                        disturbed_y.extend_from_slice(&y[..n]);
+                        disturbed_y.extend_from_slice(&y);
                     } else {
-                        nominal_y.extend_from_slice(&y[..n]);
+                        nominal_y.extend_from_slice(&y);
                     }
                     series.push(Series {
                         t: c.t[..n].to_vec(),
-                        y: y[..n].to_vec(),
+                        y,
                         style: style_of(ptc, disturbed),
                     });
                 }

@@ -45,17 +45,19 @@ pub fn quantile(values: &[f64], p: f64) -> Option<f64> {
     if v.is_empty() {
         return None;
     }
-    v.sort_by(|a, b| a.total_cmp(b));
     let p = if p.is_finite() {
         p.clamp(0.0, 1.0)
     } else {
         0.5
     };
     let pos = p * (v.len() - 1) as f64;
-    let i = pos.floor() as usize;
-    let j = (i + 1).min(v.len() - 1);
+    let i = (pos.floor() as usize).min(v.len() - 1);
     let f = pos - i as f64;
-    Some(v[i] + (v[j] - v[i]) * f)
+    // the `i`-th and `(i + 1)`-th smallest values, as a sort would place them, found in
+    // linear time: a selection puts the `i`-th in place and the larger ones after it
+    let (_, &mut lo, above) = v.select_nth_unstable_by(i, f64::total_cmp);
+    let hi = above.iter().copied().min_by(f64::total_cmp).unwrap_or(lo);
+    Some(lo + (hi - lo) * f)
 }
 
 /// Widens `(lo, hi)` by `frac` of its span on each side; a degenerate range
@@ -155,6 +157,14 @@ pub fn clip_polyline(x: &[f64], y: &[f64], r: &Rect) -> Vec<Vec<(f64, f64)>> {
                 if inside(p) {
                     cur.push(p);
                 }
+            }
+            // a segment with both ends inside is itself (what `clip_segment` returns for it),
+            // without its four divisions
+            Some(a) if inside(a) && inside(p) => {
+                if cur.is_empty() {
+                    cur.push(a);
+                }
+                cur.push(p);
             }
             Some(a) => match clip_segment(a, p, r) {
                 None => flush(&mut cur, &mut out),
@@ -302,6 +312,124 @@ mod tests {
         );
         assert!(clip_polyline(&[], &[], &R).is_empty());
         assert!(clip_polyline(&[20.0, 30.0], &[0.0, 0.0], &R).is_empty());
+    }
+
+    /// A small deterministic generator for the comparisons below.
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// The selection gives the values of a full sort, bit for bit: with ties, both zeros,
+    /// non-finite values and every quantile from 0 to 1, including the ends.
+    #[test]
+    fn quantile_equals_the_sorted_definition() {
+        fn sorted_quantile(values: &[f64], p: f64) -> Option<f64> {
+            let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+            if v.is_empty() {
+                return None;
+            }
+            v.sort_by(f64::total_cmp);
+            let pos = p.clamp(0.0, 1.0) * (v.len() - 1) as f64;
+            let i = pos.floor() as usize;
+            let j = (i + 1).min(v.len() - 1);
+            Some(v[i] + (v[j] - v[i]) * (pos - i as f64))
+        }
+        let mut seed = 3;
+        for len in [1usize, 2, 3, 7, 100, 1001] {
+            for round in 0..20 {
+                let v: Vec<f64> = (0..len)
+                    .map(|k| match (k + round) % 9 {
+                        0 => 0.0,
+                        1 => -0.0,
+                        2 => f64::NAN,
+                        3 => 1.5,
+                        4 => f64::INFINITY,
+                        _ => (lcg(&mut seed) - 0.5) * 1e3,
+                    })
+                    .collect();
+                for p in [0.0, 0.005, 0.25, 0.5, 0.7, 0.995, 1.0, lcg(&mut seed)] {
+                    let (a, b) = (quantile(&v, p), sorted_quantile(&v, p));
+                    assert_eq!(
+                        a.map(f64::to_bits),
+                        b.map(f64::to_bits),
+                        "{len} values, p = {p}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Skipping the clipping arithmetic for segments inside the rectangle changes nothing: the
+    /// pieces equal those of clipping every segment, for random walks that leave and re-enter
+    /// the rectangle, touch its edges exactly and have gaps.
+    #[test]
+    fn inside_segments_need_no_clipping() {
+        fn clip_every_segment(x: &[f64], y: &[f64], r: &Rect) -> Vec<Vec<(f64, f64)>> {
+            let inside = |p: (f64, f64)| p.0 >= r.x0 && p.0 <= r.x1 && p.1 >= r.y0 && p.1 <= r.y1;
+            let flush = |cur: &mut Vec<(f64, f64)>, out: &mut Vec<Vec<(f64, f64)>>| {
+                if !cur.is_empty() {
+                    out.push(std::mem::take(cur));
+                }
+            };
+            let (mut out, mut cur, mut prev) = (Vec::new(), Vec::new(), None);
+            for (&px, &py) in x.iter().zip(y) {
+                let p = (px, py);
+                if !(p.0.is_finite() && p.1.is_finite()) {
+                    flush(&mut cur, &mut out);
+                    prev = None;
+                    continue;
+                }
+                match prev {
+                    None if inside(p) => cur.push(p),
+                    None => {}
+                    Some(a) => match clip_segment(a, p, r) {
+                        None => flush(&mut cur, &mut out),
+                        Some((ca, cb, moved_a, moved_b)) => {
+                            if moved_a || cur.is_empty() {
+                                flush(&mut cur, &mut out);
+                                cur.push(ca);
+                            }
+                            cur.push(cb);
+                            if moved_b {
+                                flush(&mut cur, &mut out);
+                            }
+                        }
+                    },
+                }
+                prev = Some(p);
+            }
+            flush(&mut cur, &mut out);
+            out
+        }
+        let mut pieces = 0;
+        let mut seed = 11;
+        for round in 0..300 {
+            let n = 1 + round % 60;
+            let (mut x, mut y) = (Vec::new(), Vec::new());
+            let (mut px, mut py) = (5.0, 0.0);
+            for k in 0..n {
+                px += (lcg(&mut seed) - 0.3) * 3.0;
+                py += (lcg(&mut seed) - 0.5) * 1.5;
+                let snap = lcg(&mut seed);
+                let yy = if snap < 0.1 {
+                    R.y1
+                } else if snap < 0.15 {
+                    f64::NAN
+                } else {
+                    py
+                };
+                x.push(if k % 13 == 5 { R.x0 } else { px });
+                y.push(yy);
+            }
+            let clipped = clip_polyline(&x, &y, &R);
+            assert_eq!(clipped, clip_every_segment(&x, &y, &R), "{x:?} {y:?}");
+            pieces += clipped.len();
+        }
+        // the walks do leave the rectangle and come back: more pieces than walks
+        assert!(pieces > 600, "{pieces} pieces");
     }
 
     #[test]

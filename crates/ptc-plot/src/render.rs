@@ -152,12 +152,18 @@ where
     let n = cells.len().min(fig.panels.len());
     // One y-label width per column, so that the axes of a column line up.
     let mut col_area = vec![0u32; fig.cols];
-    for (i, panel) in fig.panels[..n].iter().enumerate() {
-        let w = y_label_area(root, panel_ranges(panel).1, s)?;
+    let ranges: Vec<_> = fig.panels[..n].iter().map(panel_ranges).collect();
+    for (i, r) in ranges.iter().enumerate() {
+        let w = y_label_area(root, r.1, s)?;
         col_area[i % fig.cols] = col_area[i % fig.cols].max(w);
     }
-    for (i, (panel, cell)) in fig.panels[..n].iter().zip(cells.iter()).enumerate() {
-        draw_panel(cell, panel, col_area[i % fig.cols], s)?;
+    for (i, ((panel, cell), &r)) in fig.panels[..n]
+        .iter()
+        .zip(cells.iter())
+        .zip(&ranges)
+        .enumerate()
+    {
+        draw_panel(cell, panel, r, col_area[i % fig.cols], s)?;
     }
     Ok(())
 }
@@ -354,16 +360,21 @@ where
 
 /// The panel's ranges before any equal-aspect widening.
 fn panel_ranges(p: &Panel) -> ((f64, f64), (f64, f64)) {
-    let (ax, ay) = auto_ranges(p);
-    (
-        valid_range(p.x_range).unwrap_or(ax),
-        valid_range(p.y_range).unwrap_or(ay),
-    )
+    match (valid_range(p.x_range), valid_range(p.y_range)) {
+        (Some(x), Some(y)) => (x, y),
+        // the data's ranges only where the panel gives none (they read every point)
+        (x, y) => {
+            let (ax, ay) = auto_ranges(p);
+            (x.unwrap_or(ax), y.unwrap_or(ay))
+        }
+    }
 }
 
+/// Draws panel `p` into `cell` over `ranges` (its [`panel_ranges`]).
 fn draw_panel<DB>(
     cell: &DrawingArea<DB, Shift>,
     p: &Panel,
+    ranges: ((f64, f64), (f64, f64)),
     y_area: u32,
     s: f64,
 ) -> anyhow::Result<()>
@@ -376,7 +387,7 @@ where
     } else {
         cell.titled(&p.title, (FAMILY, px(22.0, s)).into_font().color(&BLACK))?
     };
-    let (mut xr, mut yr) = panel_ranges(p);
+    let (mut xr, mut yr) = ranges;
     let mut chart = build_chart(&area, xr, yr, y_area, s)?;
     if p.equal_aspect {
         let (pw, ph) = chart.plotting_area().dim_in_pixel();
