@@ -83,7 +83,10 @@ fn compute_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f64]) {
                 };
                 let rot = rp * local;
                 let pos = pp + rp * body.trans_pl;
-                let w = rp * body.axis_parent;
+                // the joint axis is column `k` of the joint frame, which the rotation about it
+                // leaves alone: `rp (rot_pl e_k sign)` is `(rot e_k) sign` (the same products
+                // and sums; a product by ±1 is exact)
+                let w = rot.column(k) * sign;
                 (
                     rot,
                     pos,
