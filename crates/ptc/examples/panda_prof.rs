@@ -1,8 +1,9 @@
 //! Profiling helper for URDF models (`valgrind --tool=callgrind`): on the Panda, `n` evaluations
-//! of `M(q)` plus `C(q̇,q)q̇ + g(q)` (9 joints, `dynamics`), of the obstacle term (`obstacle`) or of
+//! of `M(q)` plus `C(q̇,q)q̇ + g(q)` (9 joints, `dynamics`; one of the two alone: `mass`, `nle`),
+//! of the obstacle term (`obstacle`) or of
 //! one PTC torque with obstacle avoidance, joint limits and PD + g (`torque`; 7 joints, fingers
 //! locked), with the parameters of the `dynamics` and `obstacles` benches:
-//! `cargo run --release -p ptc --example panda_prof -- [n] [dynamics|obstacle|torque]`.
+//! `cargo run --release -p ptc --example panda_prof -- [n] [dynamics|mass|nle|obstacle|torque]`.
 
 use std::hint::black_box;
 
@@ -35,6 +36,21 @@ fn main() {
             }
             m.sum() + nle.iter().sum::<f64>()
         }
+        "mass" | "nle" => {
+            let mut robot = panda9();
+            let n = robot.dof();
+            let (mut m, mut nle) = (DMatrix::zeros(n, n), vec![0.0; n]);
+            for k in 0..n_iter {
+                let q = &q9[k & 1];
+                if mode == "mass" {
+                    robot.mass_matrix(black_box(q), &mut m);
+                } else {
+                    robot.nonlinear_effects(black_box(q), black_box(&v9), &mut nle);
+                }
+                black_box((&m, &nle));
+            }
+            m.sum() + nle.iter().sum::<f64>()
+        }
         "obstacle" => {
             let mut r = panda7();
             let mut av = panda_avoidance(&r);
@@ -61,7 +77,7 @@ fn main() {
             }
             u.iter().sum()
         }
-        other => panic!("unknown mode {other:?} (dynamics, obstacle, torque)"),
+        other => panic!("unknown mode {other:?} (dynamics, mass, nle, obstacle, torque)"),
     };
     println!(
         "{mode}: {:.1} ns per evaluation (check sum {check:.17e})",
