@@ -1,20 +1,21 @@
 //! Profiling helper for URDF models (`valgrind --tool=callgrind`): on the Panda, `n` evaluations
 //! of `M(q)` plus `C(q̇,q)q̇ + g(q)` (9 joints, `dynamics`; one of the two alone: `mass`, `nle`),
-//! of the obstacle term (`obstacle`) or of
-//! one PTC torque with obstacle avoidance, joint limits and PD + g (`torque`; 7 joints, fingers
-//! locked), with the parameters of the `dynamics` and `obstacles` benches:
-//! `cargo run --release -p ptc --example panda_prof -- [n] [dynamics|mass|nle|obstacle|torque]`.
+//! of the obstacle term (`obstacle`), of the ITC's torque (`itc`: obstacle avoidance, joint limits
+//! and PD + g) or of one PTC torque on that ITC (`torque`; 7 joints, fingers locked), with the
+//! parameters of the `dynamics` and `obstacles` benches:
+//! `cargo run --release -p ptc --example panda_prof -- [n] [dynamics|mass|nle|obstacle|itc|torque]`.
 
 use std::hint::black_box;
 
 use nalgebra::DMatrix;
-use ptc::control::Simulated;
+use ptc::control::{Itc, Simulated};
 use ptc::plant::EulerLagrange;
 
 #[path = "../benches/fixtures/mod.rs"]
 mod fixtures;
 use fixtures::{
-    panda7, panda9, panda_avoidance, panda_ptc, PANDA7_NEAR, PANDA7_V, PANDA9_Q, PANDA9_V,
+    panda7, panda9, panda_avoidance, panda_itc, panda_ptc, PANDA7_NEAR, PANDA7_V, PANDA9_Q,
+    PANDA9_V,
 };
 
 fn main() {
@@ -62,6 +63,16 @@ fn main() {
             }
             tau.iter().sum()
         }
+        "itc" => {
+            let mut r = panda7();
+            let mut itc = panda_itc(&r);
+            let mut u = [0.0; 7];
+            for k in 0..n_iter {
+                itc.torque(&mut r, black_box(&q7[k & 1]), black_box(&v7), &mut u);
+                black_box(&u);
+            }
+            u.iter().sum()
+        }
         "torque" => {
             let r = panda7();
             let mut p = panda_ptc(&r);
@@ -77,7 +88,7 @@ fn main() {
             }
             u.iter().sum()
         }
-        other => panic!("unknown mode {other:?} (dynamics, mass, nle, obstacle, torque)"),
+        other => panic!("unknown mode {other:?} (dynamics, mass, nle, obstacle, itc, torque)"),
     };
     println!(
         "{mode}: {:.1} ns per evaluation (check sum {check:.17e})",

@@ -23,6 +23,9 @@ pub struct RobotData {
     pub(crate) s: Vec<Motion>,
     /// Body spatial inertia in the world frame.
     pub(crate) y: Vec<SpatialInertia>,
+    /// World position of each body's centre of mass, written with the first moments by the
+    /// gravity torque's pass and read when the whole inertias follow it at the same `q`.
+    pub(crate) com: Vec<Vector3<f64>>,
     /// Composite (subtree) inertia.
     pub(crate) ycrb: Vec<SpatialInertia>,
     /// Spatial velocities, accelerations and forces.
@@ -42,6 +45,9 @@ pub struct RobotData {
     pub(crate) kin_valid: bool,
     /// `y` is current for `kin_q`.
     pub(crate) y_valid: bool,
+    /// The masses and first moments of `y` (`m`, `h`, not `i`) are current for `kin_q`: what the
+    /// gravity torque needs.
+    pub(crate) h_valid: bool,
     /// Gravity torque `g(q)` at `kin_q`, valid while `g_valid` (reset when the kinematics change).
     pub(crate) g: Vec<f64>,
     pub(crate) g_valid: bool,
@@ -64,6 +70,7 @@ impl RobotData {
             pos: vec![Vector3::zeros(); n],
             s: vec![Motion::ZERO; n],
             y: vec![SpatialInertia::ZERO; n],
+            com: vec![Vector3::zeros(); n],
             ycrb: vec![SpatialInertia::ZERO; n],
             v: vec![Motion::ZERO; n],
             a: vec![Motion::ZERO; n],
@@ -76,6 +83,7 @@ impl RobotData {
             sin_cos: vec![(0.0, 1.0); n],
             kin_valid: false,
             y_valid: false,
+            h_valid: false,
             g: vec![0.0; n],
             g_valid: false,
             epoch: 0,

@@ -116,6 +116,7 @@ fn compute_kinematics(model: &RobotModel, data: &mut RobotData, q: &[f64]) {
     data.kin_q.copy_from_slice(q);
     data.kin_valid = true;
     data.y_valid = false;
+    data.h_valid = false;
 }
 
 /// [`update_kinematics`] and the world inertias of all bodies (needed by the dynamics, not by
@@ -131,13 +132,48 @@ pub(crate) fn update_dynamics(model: &RobotModel, data: &mut RobotData, q: &[f64
 /// The world inertias of [`update_dynamics`] (out of line, as [`compute_kinematics`]).
 #[inline(never)]
 fn compute_inertias(model: &RobotModel, data: &mut RobotData) {
+    if data.h_valid {
+        // the rest of `SpatialInertia::from_com`, from the centres of mass and first moments of
+        // `compute_first_moments`
+        for (i, body) in model.bodies.iter().enumerate() {
+            let ic = rotate_symmetric(&data.rot[i], &body.inertia_com);
+            data.y[i].i = SpatialInertia::about_origin(&data.com[i], &data.y[i].h, &ic);
+        }
+    } else {
+        for (i, body) in model.bodies.iter().enumerate() {
+            let (rot, pos) = (&data.rot[i], &data.pos[i]);
+            let c = pos + rot * body.com;
+            data.y[i] =
+                SpatialInertia::from_com(body.mass, &c, &rotate_symmetric(rot, &body.inertia_com));
+        }
+        data.h_valid = true;
+    }
+    data.y_valid = true;
+}
+
+/// [`update_kinematics`] and the masses and first moments of the world inertias (`m`, `h`), all
+/// that the gravity torque needs: the rotated inertias `R I Rᵀ`, most of the inertias' work, are
+/// left to [`update_dynamics`], which computes `h` by the same operations (the same bits).
+#[inline]
+pub(crate) fn update_first_moments(model: &RobotModel, data: &mut RobotData, q: &[f64]) {
+    update_kinematics(model, data, q);
+    if !data.h_valid {
+        compute_first_moments(model, data);
+    }
+}
+
+/// The work of [`update_first_moments`] (out of line, as [`compute_kinematics`]).
+#[inline(never)]
+fn compute_first_moments(model: &RobotModel, data: &mut RobotData) {
     for (i, body) in model.bodies.iter().enumerate() {
         let (rot, pos) = (&data.rot[i], &data.pos[i]);
         let c = pos + rot * body.com;
-        data.y[i] =
-            SpatialInertia::from_com(body.mass, &c, &rotate_symmetric(rot, &body.inertia_com));
+        // `SpatialInertia::from_com`'s `m` and `h`; `i` stays stale until `compute_inertias`
+        data.com[i] = c;
+        data.y[i].m = body.mass;
+        data.y[i].h = c * body.mass;
     }
-    data.y_valid = true;
+    data.h_valid = true;
 }
 
 /// `P R_K(θ)` for the rotation `R_K` by `θ` (`sn = sin θ`, `cs = cos θ`) about axis `K` of the

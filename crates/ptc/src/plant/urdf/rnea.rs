@@ -5,7 +5,7 @@
 use crate::prelude::*;
 
 use super::data::RobotData;
-use super::kinematics::update_dynamics;
+use super::kinematics::{update_dynamics, update_first_moments};
 use super::model::RobotModel;
 use super::spatial::{Force, Motion};
 use nalgebra::Vector3;
@@ -41,7 +41,12 @@ pub(crate) fn rnea_impl(
             a.len()
         );
     }
-    update_dynamics(model, data, q);
+    if v.is_none() && a.is_none() {
+        // at rest only the masses and first moments enter (`forward_static`)
+        update_first_moments(model, data, q);
+    } else {
+        update_dynamics(model, data, q);
+    }
     let a0 = Motion {
         w: Vector3::zeros(),
         v: if with_gravity {
@@ -195,7 +200,7 @@ pub fn gravity(model: &RobotModel, data: &mut RobotData, q: &[f64], out: &mut [f
         "`out` has length {}, the model has {n} dof",
         out.len()
     );
-    update_dynamics(model, data, q);
+    update_first_moments(model, data, q);
     if !data.g_valid {
         let mut g = core::mem::take(&mut data.g);
         rnea_impl(model, data, q, None, None, true, &mut g);
@@ -240,6 +245,55 @@ mod tests {
             assert_eq!(g, rest);
             gravity(&model, &mut data, q, &mut g);
             assert_eq!(g, fresh);
+        }
+    }
+
+    /// The gravity torque computes only the masses and first moments of the world inertias; an
+    /// algorithm that needs the whole inertias at the same configuration afterwards computes the
+    /// rest and gives what a fresh workspace gives, bit for bit (and the gravity torque after it
+    /// too).
+    #[test]
+    fn first_moments_then_whole_inertias_equal_a_fresh_evaluation() {
+        use crate::plant::urdf::{coriolis::coriolis_matrix, crba::crba};
+        use nalgebra::DMatrix;
+        let model = RobotModel::builtin("panda").expect("panda");
+        let n = model.dof();
+        let mut data = RobotData::new(&model);
+        let v: Vec<f64> = (0..n).map(|i| 0.3 - 0.1 * i as f64).collect();
+        let (mut m, mut m0) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+        let (mut c, mut c0) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+        let mut out = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        let mut fresh = out.clone();
+        for k in 0..4 {
+            let q: Vec<f64> = (0..n).map(|i| 0.4 * k as f64 - 0.15 * i as f64).collect();
+            gravity(&model, &mut data, &q, &mut out[0]);
+            match k {
+                0 => crba(&model, &mut data, &q, &mut m),
+                1 => nonlinear_effects(&model, &mut data, &q, &v, &mut out[1]),
+                2 => mass_times(&model, &mut data, &q, &v, &mut out[2]),
+                _ => coriolis_matrix(&model, &mut data, &q, &v, &mut c),
+            }
+            crba(&model, &mut data, &q, &mut m);
+            nonlinear_effects(&model, &mut data, &q, &v, &mut out[1]);
+            mass_times(&model, &mut data, &q, &v, &mut out[2]);
+            coriolis_matrix(&model, &mut data, &q, &v, &mut c);
+            gravity(&model, &mut data, &q, &mut out[3]);
+            let mut d0 = RobotData::new(&model);
+            crba(&model, &mut d0, &q, &mut m0);
+            let mut d0 = RobotData::new(&model);
+            nonlinear_effects(&model, &mut d0, &q, &v, &mut fresh[1]);
+            let mut d0 = RobotData::new(&model);
+            mass_times(&model, &mut d0, &q, &v, &mut fresh[2]);
+            let mut d0 = RobotData::new(&model);
+            coriolis_matrix(&model, &mut d0, &q, &v, &mut c0);
+            // a whole-inertia evaluation first, then the gravity torque
+            let mut d0 = RobotData::new(&model);
+            crba(&model, &mut d0, &q, &mut DMatrix::zeros(n, n));
+            gravity(&model, &mut d0, &q, &mut fresh[0]);
+            fresh[3] = fresh[0].clone();
+            assert_eq!(m, m0, "M after g at {q:?}");
+            assert_eq!(c, c0, "C after g at {q:?}");
+            assert_eq!(out, fresh, "g, nle, M v, g at {q:?}");
         }
     }
 }

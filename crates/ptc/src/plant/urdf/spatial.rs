@@ -165,9 +165,23 @@ impl SpatialInertia {
     #[inline]
     pub(crate) fn from_com(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Self {
         let h = c * m;
-        // I_O = I_c + m (|c|² 1 − c cᵀ) = I_c + (c·h) 1 − c hᵀ
-        let i = ic + Matrix3::from_diagonal_element(c.dot(&h)) - c * h.transpose();
-        SpatialInertia { m, h, i }
+        SpatialInertia {
+            m,
+            h,
+            i: Self::about_origin(c, &h, ic),
+        }
+    }
+
+    /// The rotational inertia about the origin of a body with centre of mass `c`, first moment
+    /// `h = m c` and inertia `ic` about the centre of mass: `I_c + m (|c|² 1 − c cᵀ)`, computed
+    /// as `I_c + (c·h) 1 − c hᵀ` (the rotational part of [`Self::from_com`]).
+    #[inline]
+    pub(crate) fn about_origin(
+        c: &Vector3<f64>,
+        h: &Vector3<f64>,
+        ic: &Matrix3<f64>,
+    ) -> Matrix3<f64> {
+        ic + Matrix3::from_diagonal_element(c.dot(h)) - c * h.transpose()
     }
 
     /// Momentum `Y v`.
