@@ -135,6 +135,16 @@ pub fn clip_segment(a: (f64, f64), b: (f64, f64), r: &Rect) -> Option<ClippedSeg
 /// (a gap, not a bridge). A visible point with no visible neighbour comes
 /// back as a one-point piece, so that callers can draw it as a dot.
 pub fn clip_polyline(x: &[f64], y: &[f64], r: &Rect) -> Vec<Vec<(f64, f64)>> {
+    clip_polyline_with::<true>(x, y, r)
+}
+
+/// [`clip_polyline`]; `INSIDE_SHORTCUT` false clips every segment with [`clip_segment`] (the
+/// test's reference for the shortcut).
+fn clip_polyline_with<const INSIDE_SHORTCUT: bool>(
+    x: &[f64],
+    y: &[f64],
+    r: &Rect,
+) -> Vec<Vec<(f64, f64)>> {
     let n = x.len().min(y.len());
     let inside = |p: (f64, f64)| p.0 >= r.x0 && p.0 <= r.x1 && p.1 >= r.y0 && p.1 <= r.y1;
     let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
@@ -160,7 +170,7 @@ pub fn clip_polyline(x: &[f64], y: &[f64], r: &Rect) -> Vec<Vec<(f64, f64)>> {
             }
             // a segment with both ends inside is itself (what `clip_segment` returns for it),
             // without its four divisions
-            Some(a) if inside(a) && inside(p) => {
+            Some(a) if INSIDE_SHORTCUT && inside(a) && inside(p) => {
                 if cur.is_empty() {
                     cur.push(a);
                 }
@@ -367,43 +377,6 @@ mod tests {
     /// the rectangle, touch its edges exactly and have gaps.
     #[test]
     fn inside_segments_need_no_clipping() {
-        fn clip_every_segment(x: &[f64], y: &[f64], r: &Rect) -> Vec<Vec<(f64, f64)>> {
-            let inside = |p: (f64, f64)| p.0 >= r.x0 && p.0 <= r.x1 && p.1 >= r.y0 && p.1 <= r.y1;
-            let flush = |cur: &mut Vec<(f64, f64)>, out: &mut Vec<Vec<(f64, f64)>>| {
-                if !cur.is_empty() {
-                    out.push(std::mem::take(cur));
-                }
-            };
-            let (mut out, mut cur, mut prev) = (Vec::new(), Vec::new(), None);
-            for (&px, &py) in x.iter().zip(y) {
-                let p = (px, py);
-                if !(p.0.is_finite() && p.1.is_finite()) {
-                    flush(&mut cur, &mut out);
-                    prev = None;
-                    continue;
-                }
-                match prev {
-                    None if inside(p) => cur.push(p),
-                    None => {}
-                    Some(a) => match clip_segment(a, p, r) {
-                        None => flush(&mut cur, &mut out),
-                        Some((ca, cb, moved_a, moved_b)) => {
-                            if moved_a || cur.is_empty() {
-                                flush(&mut cur, &mut out);
-                                cur.push(ca);
-                            }
-                            cur.push(cb);
-                            if moved_b {
-                                flush(&mut cur, &mut out);
-                            }
-                        }
-                    },
-                }
-                prev = Some(p);
-            }
-            flush(&mut cur, &mut out);
-            out
-        }
         let mut pieces = 0;
         let mut seed = 11;
         for round in 0..300 {
@@ -425,7 +398,11 @@ mod tests {
                 y.push(yy);
             }
             let clipped = clip_polyline(&x, &y, &R);
-            assert_eq!(clipped, clip_every_segment(&x, &y, &R), "{x:?} {y:?}");
+            assert_eq!(
+                clipped,
+                clip_polyline_with::<false>(&x, &y, &R),
+                "{x:?} {y:?}"
+            );
             pieces += clipped.len();
         }
         // the walks do leave the rectangle and come back: more pieces than walks

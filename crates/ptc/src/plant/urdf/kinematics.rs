@@ -140,6 +140,8 @@ fn compute_inertias(model: &RobotModel, data: &mut RobotData) {
             data.y[i].i = SpatialInertia::about_origin(&data.com[i], &data.y[i].h, &ic);
         }
     } else {
+        // all of it in one pass (`compute_first_moments` and the rest would store and reload
+        // the centres of mass and first moments)
         for (i, body) in model.bodies.iter().enumerate() {
             let (rot, pos) = (&data.rot[i], &data.pos[i]);
             let c = pos + rot * body.com;
