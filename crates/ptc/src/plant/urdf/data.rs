@@ -23,8 +23,9 @@ pub struct RobotData {
     pub(crate) s: Vec<Motion>,
     /// Body spatial inertia in the world frame.
     pub(crate) y: Vec<SpatialInertia>,
-    /// World position of each body's centre of mass, written with the first moments by the
-    /// gravity torque's pass and read when the whole inertias follow it at the same `q`.
+    /// World position of each body's centre of mass, current with the first moments
+    /// (`h_valid`): read when the whole inertias follow the gravity torque's pass at the same `q`,
+    /// and by `M(q) v`.
     pub(crate) com: Vec<Vector3<f64>>,
     /// Composite (subtree) inertia.
     pub(crate) ycrb: Vec<SpatialInertia>,

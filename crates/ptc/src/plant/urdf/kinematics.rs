@@ -142,11 +142,13 @@ fn compute_inertias(model: &RobotModel, data: &mut RobotData) {
     } else {
         // all of it in one pass (`compute_first_moments` and the rest would store and reload
         // the centres of mass and first moments)
-        for (i, body) in model.bodies.iter().enumerate() {
-            let (rot, pos) = (&data.rot[i], &data.pos[i]);
+        let n = model.dof();
+        let frames = data.rot[..n].iter().zip(&data.pos[..n]);
+        let outs = data.y[..n].iter_mut().zip(&mut data.com[..n]);
+        for ((body, (rot, pos)), (y, com)) in model.bodies.iter().zip(frames).zip(outs) {
             let c = pos + rot * body.com;
-            data.y[i] =
-                SpatialInertia::from_com(body.mass, &c, &rotate_symmetric(rot, &body.inertia_com));
+            *com = c;
+            *y = SpatialInertia::from_com(body.mass, &c, &rotate_symmetric(rot, &body.inertia_com));
         }
         data.h_valid = true;
     }

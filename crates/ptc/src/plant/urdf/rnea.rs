@@ -41,8 +41,9 @@ pub(crate) fn rnea_impl(
             a.len()
         );
     }
-    if v.is_none() && a.is_none() {
-        // at rest only the masses and first moments enter (`forward_static`)
+    if v.is_none() {
+        // at rest only the masses and first moments enter (`forward_static`), and without
+        // velocities the centres of mass and the body-frame inertias do (`forward_acc`)
         update_first_moments(model, data, q);
     } else {
         update_dynamics(model, data, q);
@@ -58,19 +59,19 @@ pub(crate) fn rnea_impl(
     // One monomorphised forward pass per case, so that the per-body loop has no branches on
     // what is zero.
     match (v, a) {
-        (Some(v), Some(a)) => forward::<true, true>(model, data, v, a, &a0),
-        (Some(v), None) => forward::<true, false>(model, data, v, &[], &a0),
-        (None, Some(a)) => forward::<false, true>(model, data, &[], a, &a0),
+        (Some(v), Some(a)) => forward::<true>(model, data, v, a, &a0),
+        (Some(v), None) => forward::<false>(model, data, v, &[], &a0),
+        (None, Some(a)) => forward_acc(model, data, a, &a0),
         (None, None) => forward_static(model, data, &a0),
     }
     backward(model, data, tau);
 }
 
-/// Forward pass: body velocities `v_i = v_λ + S_i q̇_i`, accelerations
+/// Forward pass with velocities: body velocities `v_i = v_λ + S_i q̇_i`, accelerations
 /// `a_i = a_λ + v_i × S_i q̇_i + S_i q̈_i` (from `a0` at the base) and forces
-/// `f_i = Y_i a_i + v_i ×* Y_i v_i`. `VEL`/`ACC` false: `qd`/`qdd` are zero (and not read).
+/// `f_i = Y_i a_i + v_i ×* Y_i v_i`. `ACC` false: `qdd` is zero (and not read).
 #[inline]
-fn forward<const VEL: bool, const ACC: bool>(
+fn forward<const ACC: bool>(
     model: &RobotModel,
     data: &mut RobotData,
     qd: &[f64],
@@ -83,27 +84,41 @@ fn forward<const VEL: bool, const ACC: bool>(
             None => (Motion::ZERO, *a0),
         };
         let s = data.s[i];
-        let (vi, mut ai) = if VEL {
-            let sq = s.scale(qd[i]);
-            let vi = vp.add(&sq);
-            (vi, ap.add(&vi.cross_motion(&sq)))
-        } else {
-            (Motion::ZERO, ap)
-        };
+        let sq = s.scale(qd[i]);
+        let vi = vp.add(&sq);
+        let mut ai = ap.add(&vi.cross_motion(&sq));
         if ACC {
             ai = ai.add(&s.scale(qdd[i]));
         }
         let y = &data.y[i];
-        let mut f = y.apply(&ai);
-        if VEL {
-            f = f.add(&vi.cross_force(&y.apply(&vi)));
-        }
-        // (a body's velocity is read by its children only, and is zero without `VEL`)
-        if VEL {
-            data.v[i] = vi;
-        }
+        let f = y.apply(&ai).add(&vi.cross_force(&y.apply(&vi)));
+        data.v[i] = vi;
         data.a[i] = ai;
         data.f[i] = f;
+    }
+}
+
+/// Forward pass without velocities (`q̇ = 0`): accelerations `a_i = a_λ + S_i q̈_i` and forces
+/// `f_i = Y_i a_i`, the world inertia `Y_i` applied without forming its rotational part: with
+/// `a_i = (ω̇, v̇)` at the world origin, the body's centre of mass `c` and first moment `h = m c`,
+/// `f = m v̇ − h × ω̇` and `n = R I_c Rᵀ ω̇ + c × f` (`I_c` the inertia about the centre of mass in
+/// the body frame, `R` the body's rotation), the moment `I_o ω̇ + h × v̇` about the origin of
+/// [`super::spatial::SpatialInertia::apply`] by the parallel-axis theorem. Only the masses,
+/// centres of mass and first moments need be current (`update_first_moments`): `M(q) v` at the
+/// configuration of the gravity torque, as eq. 19's `M(q) q̇` is, adds no whole inertias.
+#[inline]
+fn forward_acc(model: &RobotModel, data: &mut RobotData, qdd: &[f64], a0: &Motion) {
+    for (i, body) in model.bodies.iter().enumerate() {
+        let ap = match body.parent {
+            Some(p) => data.a[p],
+            None => *a0,
+        };
+        let ai = ap.add(&data.s[i].scale(qdd[i]));
+        let (y, rot, c) = (&data.y[i], &data.rot[i], &data.com[i]);
+        let f = ai.v * y.m + ai.w.cross(&y.h);
+        let n = rot * (body.inertia_com * rot.tr_mul(&ai.w)) + c.cross(&f);
+        data.a[i] = ai;
+        data.f[i] = Force { n, f };
     }
 }
 
@@ -179,7 +194,9 @@ pub fn coriolis_times_velocity(
 }
 
 /// `M(q) v` without forming `M(q)`: the RNEA with acceleration `v`, zero velocity and no
-/// gravity, `O(n)` (the composite-rigid-body algorithm forms `M` in `O(n²)`).
+/// gravity, `O(n)` (the composite-rigid-body algorithm forms `M` in `O(n²)`), each body's
+/// inertia applied in its own frame (the world inertias' rotated part is not formed). Equal to
+/// `M(q)` times `v` to rounding, not bit for bit.
 ///
 /// # Panics
 /// If a slice length differs from the model's dof.
@@ -251,7 +268,7 @@ mod tests {
     /// The gravity torque computes only the masses and first moments of the world inertias; an
     /// algorithm that needs the whole inertias at the same configuration afterwards computes the
     /// rest and gives what a fresh workspace gives, bit for bit (and the gravity torque after it
-    /// too).
+    /// too); `M v`, which reads the centres of mass, gives the same after either.
     #[test]
     fn first_moments_then_whole_inertias_equal_a_fresh_evaluation() {
         use crate::plant::urdf::{coriolis::coriolis_matrix, crba::crba};
@@ -291,6 +308,13 @@ mod tests {
             crba(&model, &mut d0, &q, &mut DMatrix::zeros(n, n));
             gravity(&model, &mut d0, &q, &mut fresh[0]);
             fresh[3] = fresh[0].clone();
+            // `M v` after the whole inertias in one pass (which stores the centres of mass
+            // that `M v` reads)
+            let mut d0 = RobotData::new(&model);
+            let mut mv = vec![0.0; n];
+            crba(&model, &mut d0, &q, &mut DMatrix::zeros(n, n));
+            mass_times(&model, &mut d0, &q, &v, &mut mv);
+            assert_eq!(mv, fresh[2], "M v after M at {q:?}");
             assert_eq!(m, m0, "M after g at {q:?}");
             assert_eq!(c, c0, "C after g at {q:?}");
             assert_eq!(out, fresh, "g, nle, M v, g at {q:?}");
