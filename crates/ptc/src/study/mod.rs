@@ -4,7 +4,8 @@
 //! A study runs the [`Case`]s of a [`BuiltScenario`]: for each controller of `[cases]`, the nominal
 //! case and the disturbed runs `0..runs` (run 0 is "the" disturbed case that is written and
 //! drawn). Run `i` draws its disturbance from [`run_seed`]`(seed, i)`, and every run builds its own
-//! plant, controller and disturbance, so the results are bit-identical whatever the number of
+//! plant and controller (the controllers of one disturbed run share its disturbance, generated
+//! once: it depends on the seed alone), so the results are bit-identical whatever the number of
 //! threads. The metrics ([`metrics`], [`obstacles`]) are plain functions of the solutions.
 
 pub mod assess;
@@ -24,6 +25,7 @@ pub use table::{RunRow, RunTable, Shard};
 use crate::control::Simulated;
 use crate::error::Result;
 use crate::scenario::{BuiltScenario, ControllerKind, Scenario};
+use crate::sim::disturbance::Disturbance;
 use crate::sim::{run_seed, simulate, simulate_sampled, CancelFlag, Failure, Solution, Status};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -202,15 +204,40 @@ pub fn run_case_cancellable(
     full_output: bool,
     cancel: Option<&CancelFlag>,
 ) -> Result<CaseRun> {
+    run_case_sharing(built, case, full_output, cancel, &mut None)
+}
+
+/// A disturbance generated for one seed, kept for the other cases of the same disturbed run.
+type SharedDisturbance = Option<(u64, Box<dyn Disturbance>)>;
+
+/// [`run_case_cancellable`] with the disturbance of `shared` when it was generated for the
+/// case's seed (else generated and kept there).
+fn run_case_sharing(
+    built: &BuiltScenario,
+    case: &Case,
+    full_output: bool,
+    cancel: Option<&CancelFlag>,
+    shared: &mut SharedDisturbance,
+) -> Result<CaseRun> {
     // The controller as its concrete type, so that the simulation of each kind is monomorphised
     // (no trait object in the right-hand side).
     match case.controller {
-        ControllerKind::Itc => {
-            run_case_with(built, case, full_output, cancel, built.itc_controller()?)
-        }
-        ControllerKind::Ptc => {
-            run_case_with(built, case, full_output, cancel, built.ptc_controller()?)
-        }
+        ControllerKind::Itc => run_case_with(
+            built,
+            case,
+            full_output,
+            cancel,
+            shared,
+            built.itc_controller()?,
+        ),
+        ControllerKind::Ptc => run_case_with(
+            built,
+            case,
+            full_output,
+            cancel,
+            shared,
+            built.ptc_controller()?,
+        ),
     }
 }
 
@@ -220,6 +247,7 @@ fn run_case_with<C: Simulated>(
     case: &Case,
     full_output: bool,
     cancel: Option<&CancelFlag>,
+    shared: &mut SharedDisturbance,
     mut ctrl: C,
 ) -> Result<CaseRun> {
     let mut plant = built.plant().clone();
@@ -229,10 +257,16 @@ fn run_case_with<C: Simulated>(
         opts.output_dt = opts.t_end - opts.t0;
     }
     let start = Instant::now();
-    let d: Box<dyn crate::sim::disturbance::Disturbance> = if case.disturbed {
-        built.disturbance(case.seed.unwrap_or(0))?
+    let none: Box<dyn Disturbance>;
+    let d = if case.disturbed {
+        let seed = case.seed.unwrap_or(0);
+        match shared {
+            Some((s, d)) if *s == seed => d,
+            _ => &shared.insert((seed, built.disturbance(seed)?)).1,
+        }
     } else {
-        Box::new(built.no_disturbance())
+        none = Box::new(built.no_disturbance());
+        &none
     };
     // a sampled loop draws its sensor noise and jitter from the run's seed (the study's seed for
     // the nominal cases)
@@ -240,16 +274,8 @@ fn run_case_with<C: Simulated>(
         .seed
         .unwrap_or_else(|| run_seed(built.spec().monte_carlo.seed, u64::MAX));
     let solution = match built.sampling(sampling_seed) {
-        None => simulate(&mut plant, &mut ctrl, &d, built.q0(), built.dq0(), &opts)?,
-        Some(s) => simulate_sampled(
-            &mut plant,
-            &mut ctrl,
-            &d,
-            built.q0(),
-            built.dq0(),
-            &opts,
-            &s,
-        )?,
+        None => simulate(&mut plant, &mut ctrl, d, built.q0(), built.dq0(), &opts)?,
+        Some(s) => simulate_sampled(&mut plant, &mut ctrl, d, built.q0(), built.dq0(), &opts, &s)?,
     };
     Ok(CaseRun {
         case: *case,
@@ -266,28 +292,40 @@ pub fn run(built: &BuiltScenario, opts: &StudyOptions) -> Result<StudyResult> {
         .unwrap_or(built.spec().monte_carlo.figure_runs.max(1));
     let jobs = cases(built);
     let cancelled = || opts.cancel.is_some_and(CancelFlag::is_cancelled);
-    let results: Vec<Option<Result<CaseRun>>> = jobs
+    // the controllers of one disturbed run, one after the other on one thread, generate its
+    // disturbance once
+    let groups: Vec<&[Case]> = jobs
+        .chunk_by(|a, b| a.disturbed && b.disturbed && a.index == b.index)
+        .collect();
+    let run_one = |c: &Case, shared: &mut SharedDisturbance| {
+        if cancelled() {
+            return None;
+        }
+        let full = c.index.is_none_or(|i| i < keep);
+        let r = run_case_sharing(built, c, full, opts.cancel, shared);
+        // a run stopped by the cancellation did not finish
+        if matches!(&r, Ok(run) if matches!(run.solution.status, Status::Failed(Failure::Cancelled { .. })))
+        {
+            return None;
+        }
+        if let (Ok(run), Some(f)) = (&r, opts.on_written) {
+            if c.is_written() {
+                f(run);
+            }
+        }
+        if let Some(p) = opts.progress {
+            p();
+        }
+        Some(r)
+    };
+    let results: Vec<Option<Result<CaseRun>>> = groups
         .par_iter()
-        .map(|c| {
-            if cancelled() {
-                return None;
-            }
-            let full = c.index.is_none_or(|i| i < keep);
-            let r = run_case_cancellable(built, c, full, opts.cancel);
-            // a run stopped by the cancellation did not finish
-            if matches!(&r, Ok(run) if matches!(run.solution.status, Status::Failed(Failure::Cancelled { .. })))
-            {
-                return None;
-            }
-            if let (Ok(run), Some(f)) = (&r, opts.on_written) {
-                if c.is_written() {
-                    f(run);
-                }
-            }
-            if let Some(p) = opts.progress {
-                p();
-            }
-            Some(r)
+        .flat_map_iter(|group| {
+            let mut shared = None;
+            group
+                .iter()
+                .map(|c| run_one(c, &mut shared))
+                .collect::<Vec<_>>()
         })
         .collect();
     let interrupted = results.iter().any(Option::is_none);

@@ -346,6 +346,50 @@ fn a_study_is_the_same_on_one_and_two_threads() {
     assert!(a.failures().is_empty());
 }
 
+/// A study runs the controllers of one disturbed run on the disturbance it generates once for
+/// them; every case equals the same case run alone, which generates its own (with runs that
+/// record their whole output and runs that do not, and in a sampled loop, whose noise draws
+/// from the same seed).
+#[test]
+fn a_study_s_cases_equal_each_case_run_alone() {
+    for sampled in [false, true] {
+        let mut sc = builtin("paper-fig2");
+        sc.monte_carlo.runs = 3;
+        sc.monte_carlo.figure_runs = 1;
+        sc.simulation.t_end = 22.0;
+        if sampled {
+            sc.sampling = Some(SamplingSpec {
+                period: 0.005,
+                delay: 1,
+                resolution: vec![],
+                velocity: VelocitySpec::Measured,
+                filter: None,
+                position_noise: 1e-4,
+                velocity_noise: 1e-3,
+                jitter: 1e-4,
+            });
+        }
+        let built = sc.build().unwrap();
+        let r = study::run(&built, &StudyOptions::default()).unwrap();
+        assert_eq!(r.cases.len(), 2 + 2 * 3);
+        let mut seeds = std::collections::BTreeSet::new();
+        for c in &r.cases {
+            let full = c.case.index.is_none_or(|i| i < 1);
+            let alone = study::run_case(&built, &c.case, full).unwrap();
+            assert_eq!(
+                c.solution.trajectory, alone.solution.trajectory,
+                "{:?}",
+                c.case
+            );
+            assert_eq!(c.solution.stats, alone.solution.stats, "{:?}", c.case);
+            assert_eq!(c.solution.max_abs_torque, alone.solution.max_abs_torque);
+            seeds.extend(c.case.seed);
+        }
+        // three disturbances, each shared by an ITC and a PTC run
+        assert_eq!(seeds.len(), 3);
+    }
+}
+
 #[test]
 fn runs_that_are_not_drawn_record_only_what_the_summary_needs() {
     let mut sc = builtin("textbook-fl");
