@@ -169,13 +169,15 @@ pub(crate) fn update_first_moments(model: &RobotModel, data: &mut RobotData, q: 
 /// The work of [`update_first_moments`] (out of line, as [`compute_kinematics`]).
 #[inline(never)]
 fn compute_first_moments(model: &RobotModel, data: &mut RobotData) {
-    for (i, body) in model.bodies.iter().enumerate() {
-        let (rot, pos) = (&data.rot[i], &data.pos[i]);
+    let n = model.dof();
+    let frames = data.rot[..n].iter().zip(&data.pos[..n]);
+    let outs = data.y[..n].iter_mut().zip(&mut data.com[..n]);
+    for ((body, (rot, pos)), (y, com)) in model.bodies.iter().zip(frames).zip(outs) {
         let c = pos + rot * body.com;
         // `SpatialInertia::from_com`'s `m` and `h`; `i` stays stale until `compute_inertias`
-        data.com[i] = c;
-        data.y[i].m = body.mass;
-        data.y[i].h = c * body.mass;
+        *com = c;
+        y.m = body.mass;
+        y.h = c * body.mass;
     }
     data.h_valid = true;
 }
