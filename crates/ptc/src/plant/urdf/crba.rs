@@ -26,22 +26,24 @@ pub fn crba(model: &RobotModel, data: &mut RobotData, q: &[f64], m: &mut DMatrix
     // Column-major storage: entry (i, k) at i + k n.
     let ms = m.as_mut_slice();
     ms.fill(0.0);
-    data.ycrb.copy_from_slice(&data.y);
+    // the per-body slices re-sliced to `n`, so that `i < n` needs no check
+    let (s, bodies, ycrb) = (&data.s[..n], &model.bodies[..n], &mut data.ycrb[..n]);
+    ycrb.copy_from_slice(&data.y[..n]);
     for i in (0..n).rev() {
-        let si = data.s[i];
-        let f = data.ycrb[i].apply(&si);
+        let si = s[i];
+        let f = ycrb[i].apply(&si);
         ms[i * (n + 1)] = si.dot(&f);
-        let parent = model.bodies[i].parent;
+        let parent = bodies[i].parent;
         let mut j = parent;
         while let Some(k) = j {
-            let mij = data.s[k].dot(&f);
+            let mij = s[k].dot(&f);
             ms[i + k * n] = mij;
             ms[k + i * n] = mij;
-            j = model.bodies[k].parent;
+            j = bodies[k].parent;
         }
         if let Some(p) = parent {
-            let yi = data.ycrb[i];
-            data.ycrb[p].add_assign(&yi);
+            let yi = ycrb[i];
+            ycrb[p].add_assign(&yi);
         }
     }
 }

@@ -78,23 +78,24 @@ fn forward<const ACC: bool>(
     qdd: &[f64],
     a0: &Motion,
 ) {
-    for (i, body) in model.bodies.iter().enumerate() {
+    // every per-body slice re-sliced to `n`, so that only the parents' indices are checked
+    let n = model.dof();
+    let (v, a, f) = (&mut data.v[..n], &mut data.a[..n], &mut data.f[..n]);
+    let ins = data.s[..n].iter().zip(&data.y[..n]).zip(&qd[..n]);
+    for (i, (body, ((s, y), &qdi))) in model.bodies[..n].iter().zip(ins).enumerate() {
         let (vp, ap) = match body.parent {
-            Some(p) => (data.v[p], data.a[p]),
+            Some(p) => (v[p], a[p]),
             None => (Motion::ZERO, *a0),
         };
-        let s = data.s[i];
-        let sq = s.scale(qd[i]);
+        let sq = s.scale(qdi);
         let vi = vp.add(&sq);
         let mut ai = ap.add(&vi.cross_motion(&sq));
         if ACC {
             ai = ai.add(&s.scale(qdd[i]));
         }
-        let y = &data.y[i];
-        let f = y.apply(&ai).add(&vi.cross_force(&y.apply(&vi)));
-        data.v[i] = vi;
-        data.a[i] = ai;
-        data.f[i] = f;
+        f[i] = y.apply(&ai).add(&vi.cross_force(&y.apply(&vi)));
+        v[i] = vi;
+        a[i] = ai;
     }
 }
 
@@ -108,17 +109,25 @@ fn forward<const ACC: bool>(
 /// configuration of the gravity torque, as eq. 19's `M(q) q̇` is, adds no whole inertias.
 #[inline]
 fn forward_acc(model: &RobotModel, data: &mut RobotData, qdd: &[f64], a0: &Motion) {
-    for (i, body) in model.bodies.iter().enumerate() {
+    // every per-body slice re-sliced to `n`, so that only the parents' indices are checked
+    let n = model.dof();
+    let (a, out) = (&mut data.a[..n], &mut data.f[..n]);
+    let frames = data.rot[..n].iter().zip(&data.com[..n]);
+    let ins = data.s[..n]
+        .iter()
+        .zip(&data.y[..n])
+        .zip(frames)
+        .zip(&qdd[..n]);
+    for (i, (body, (((s, y), (rot, c)), &qddi))) in model.bodies[..n].iter().zip(ins).enumerate() {
         let ap = match body.parent {
-            Some(p) => data.a[p],
+            Some(p) => a[p],
             None => *a0,
         };
-        let ai = ap.add(&data.s[i].scale(qdd[i]));
-        let (y, rot, c) = (&data.y[i], &data.rot[i], &data.com[i]);
+        let ai = ap.add(&s.scale(qddi));
         let f = ai.v * y.m + ai.w.cross(&y.h);
         let n = rot * (body.inertia_com * rot.tr_mul(&ai.w)) + c.cross(&f);
-        data.a[i] = ai;
-        data.f[i] = Force { n, f };
+        a[i] = ai;
+        out[i] = Force { n, f };
     }
 }
 
@@ -141,11 +150,17 @@ fn forward_static(model: &RobotModel, data: &mut RobotData, a0: &Motion) {
 #[inline]
 fn backward(model: &RobotModel, data: &mut RobotData, tau: &mut [f64]) {
     let n = model.dof();
+    let (f, s, bodies, tau) = (
+        &mut data.f[..n],
+        &data.s[..n],
+        &model.bodies[..n],
+        &mut tau[..n],
+    );
     for i in (0..n).rev() {
-        let fi: Force = data.f[i];
-        tau[i] = data.s[i].dot(&fi);
-        if let Some(p) = model.bodies[i].parent {
-            data.f[p] = data.f[p].add(&fi);
+        let fi: Force = f[i];
+        tau[i] = s[i].dot(&fi);
+        if let Some(p) = bodies[i].parent {
+            f[p] = f[p].add(&fi);
         }
     }
 }
