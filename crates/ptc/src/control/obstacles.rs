@@ -260,6 +260,8 @@ pub struct ObstacleAvoidance {
     /// The ends of each segment, `a` then `b`, segment after segment: first in the frames of their
     /// links, then (from index `2 × segments`) in the world at the last evaluated configuration.
     points: Vec<Vector3<f64>>,
+    /// The link of each point of `points`' first half (each segment's, twice).
+    point_links: Vec<usize>,
     jac: DMatrix<f64>,
     /// The repulsive forces of the pairs within their obstacle's influence (capacity: every pair).
     forces: Vec<PointForce>,
@@ -345,9 +347,11 @@ impl ObstacleAvoidance {
         }
         let mut points: Vec<Vector3<f64>> = segments.iter().flat_map(|s| [s.a, s.b]).collect();
         points.resize(4 * segments.len(), Vector3::zeros());
+        let point_links = segments.iter().flat_map(|s| [s.link, s.link]).collect();
         Ok(Self {
             n,
             points,
+            point_links,
             obstacles,
             segments,
             forces: Vec::with_capacity(pairs.len()),
@@ -421,24 +425,9 @@ impl ObstacleAvoidance {
     }
 
     fn update_world<K: Kinematics + ?Sized>(&mut self, model: &mut K, q: &[f64]) {
-        // One link pose per run of consecutive segments on the same link.
         let m = self.segments.len();
         let (local, world) = self.points.split_at_mut(2 * m);
-        let mut first = 0;
-        while first < m {
-            let link = self.segments[first].link;
-            let mut end = first + 1;
-            while end < m && self.segments[end].link == link {
-                end += 1;
-            }
-            model.link_points(
-                q,
-                link,
-                &local[2 * first..2 * end],
-                &mut world[2 * first..2 * end],
-            );
-            first = end;
-        }
+        model.points_on_links(q, &self.point_links, local, world);
     }
 
     /// Clearance and direction of pair `(k, j)`; world segments must be up to date.

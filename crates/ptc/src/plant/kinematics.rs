@@ -78,6 +78,32 @@ pub trait Kinematics {
             *w = (pose * Point3::from(*l)).coords;
         }
     }
+    /// Writes the world positions of points on several links at `q` into `world`: `local[k]`, in
+    /// the frame of link `links[k]` (the three slices of one length). By default one
+    /// [`Kinematics::link_points`] per run of consecutive points on the same link; a URDF model
+    /// checks its kinematics once for all of them (the same positions, bit for bit).
+    fn points_on_links(
+        &mut self,
+        q: &[f64],
+        links: &[usize],
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        assert!(
+            links.len() == local.len() && local.len() == world.len(),
+            "`links` has {} entries, `local` {} points, `world` {}",
+            links.len(),
+            local.len(),
+            world.len()
+        );
+        let mut first = 0;
+        while first < links.len() {
+            let link = links[first];
+            let end = first + links[first..].iter().take_while(|&&l| l == link).count();
+            self.link_points(q, link, &local[first..end], &mut world[first..end]);
+            first = end;
+        }
+    }
     /// Adds `Jᵀ f` to `out`: the joint torques of the world-frame force `f` acting at `point` (in
     /// the frame of `link`), `J` the Jacobian of [`Kinematics::point_jacobian`]. `jac` (`3 × dof`)
     /// is scratch space for models that form `J`; `out` has one entry per degree of freedom.
@@ -251,6 +277,15 @@ impl Kinematics for Robot {
     ) {
         Robot::link_points(self, q, link, local, world);
     }
+    fn points_on_links(
+        &mut self,
+        q: &[f64],
+        links: &[usize],
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        Robot::points_on_links(self, q, links, local, world);
+    }
     fn add_point_force(
         &mut self,
         q: &[f64],
@@ -336,6 +371,19 @@ impl Kinematics for AnyPlant {
             AnyPlant::Robot(p) => Robot::link_points(p, q, link, local, world),
         }
     }
+    fn points_on_links(
+        &mut self,
+        q: &[f64],
+        links: &[usize],
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        match self {
+            AnyPlant::Paper(p) => p.points_on_links(q, links, local, world),
+            AnyPlant::Planar(p) => p.points_on_links(q, links, local, world),
+            AnyPlant::Robot(p) => Robot::points_on_links(p, q, links, local, world),
+        }
+    }
     fn add_point_force(
         &mut self,
         q: &[f64],
@@ -403,6 +451,15 @@ impl<T: Kinematics + ?Sized> Kinematics for Box<T> {
         world: &mut [Vector3<f64>],
     ) {
         (**self).link_points(q, link, local, world);
+    }
+    fn points_on_links(
+        &mut self,
+        q: &[f64],
+        links: &[usize],
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        (**self).points_on_links(q, links, local, world);
     }
     fn add_point_force(
         &mut self,

@@ -133,6 +133,37 @@ fn robot_point_jacobian_matches_finite_differences() {
 
 // ---------------------------------------------------------------- geometry and potential
 
+/// Points on several links at once are the points of each link alone, bit for bit, on a URDF
+/// model (one kinematics check for all) and on a two-link arm (the trait's default), with links
+/// repeated out of order and a configuration change in between.
+#[test]
+fn points_on_links_equal_each_link_s_points() {
+    fn check<K: Kinematics>(model: &mut K, links: &[usize], qs: &[Vec<f64>]) {
+        let local: Vec<Vector3<f64>> = (0..links.len())
+            .map(|k| Vector3::new(0.1 * k as f64, -0.05, 0.02 * k as f64 - 0.1))
+            .collect();
+        let mut world = vec![Vector3::zeros(); links.len()];
+        for q in qs {
+            model.points_on_links(q, links, &local, &mut world);
+            for (k, (&link, l)) in links.iter().zip(&local).enumerate() {
+                let mut one = [Vector3::zeros()];
+                model.link_points(q, link, std::slice::from_ref(l), &mut one);
+                assert_eq!(world[k], one[0], "point {k} on link {link} at {q:?}");
+            }
+        }
+    }
+    let mut robot = panda();
+    let n = robot.dof();
+    let last = robot.link_count() - 1;
+    let qs: Vec<Vec<f64>> = (0..3)
+        .map(|k| (0..n).map(|i| 0.3 * k as f64 - 0.2 * i as f64).collect())
+        .collect();
+    check(&mut robot, &[last, last, 2, 5, 5, 2, 0, last], &qs);
+    let mut arm = TwoLinkPlanar::paper();
+    let qs = [vec![0.3, -0.7], vec![1.1, 0.4]];
+    check(&mut arm, &[1, 1, 0, 1, 0, 0], &qs);
+}
+
 #[test]
 fn closest_points_of_segments_match_brute_force() {
     let mut seed = 12345u64;

@@ -333,6 +333,34 @@ pub fn link_points(
     }
 }
 
+/// Writes the world positions of points on several links at `q` into `world`: `local[k]` in the
+/// frame of link `links[k]`, `p + R l` as [`link_points`], with one check of the kinematics for
+/// all of them (each link's pose computed once per configuration, as there).
+///
+/// # Panics
+/// If `q.len() != dof`, a link is out of range or the three slices differ in length.
+pub fn points_on_links(
+    model: &RobotModel,
+    data: &mut RobotData,
+    q: &[f64],
+    links: &[usize],
+    local: &[Vector3<f64>],
+    world: &mut [Vector3<f64>],
+) {
+    assert!(
+        links.len() == local.len() && local.len() == world.len(),
+        "`links` has {} entries, `local` {} points, `world` {}",
+        links.len(),
+        local.len(),
+        world.len()
+    );
+    update_kinematics(model, data, q);
+    for ((w, l), &link) in world.iter_mut().zip(local).zip(links) {
+        let (r, p) = link_rt(model, data, link);
+        *w = p + r * l;
+    }
+}
+
 /// Adds `Jᵀ f` to `out`: the joint torques of the world-frame force `f` at `point` (in the frame of
 /// link `link`), `J` the Jacobian of [`point_jacobian`], without forming `J`: only the joints on
 /// the link's path to the root contribute, `τ_k = (s_v,k + s_ω,k × x) · f`.

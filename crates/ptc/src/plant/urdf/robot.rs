@@ -100,6 +100,22 @@ impl Robot {
         kinematics::link_points(&self.model, &mut self.data, q, link, local, world);
     }
 
+    /// Writes the world positions of points on several links at `q` into `world`: `local[k]` in
+    /// the frame of link `links[k]`, with one check of the kinematics for all of them (see
+    /// [`Kinematics::points_on_links`](crate::plant::Kinematics::points_on_links)).
+    ///
+    /// # Panics
+    /// If `q.len() != dof`, a link is out of range or the three slices differ in length.
+    pub fn points_on_links(
+        &mut self,
+        q: &[f64],
+        links: &[usize],
+        local: &[Vector3<f64>],
+        world: &mut [Vector3<f64>],
+    ) {
+        kinematics::points_on_links(&self.model, &mut self.data, q, links, local, world);
+    }
+
     /// Adds `Jᵀ f` to `out`: the joint torques of the world-frame force `f` at `point` (in the frame
     /// of link number `link`), `J` the point Jacobian of [`Robot::point_jacobian`].
     pub fn add_point_force(
