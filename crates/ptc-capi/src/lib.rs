@@ -59,8 +59,10 @@ pub struct PtcControllerStatus {
     pub t_switch: f64,
 }
 
+/// The law of a handle (the scenario's PTC boxed: it is the largest by far; one indirection per
+/// call).
 enum Law {
-    Ptc(PrescribedTime<AnyPlant, ScenarioItc, Box<dyn TimeScale>>),
+    Ptc(Box<PrescribedTime<AnyPlant, ScenarioItc, Box<dyn TimeScale>>>),
     Itc(ItcController<AnyPlant, ScenarioItc>),
     Pd(PrescribedTime<AnyPlant, PdGravity, FractionalPolynomial>),
 }
@@ -155,7 +157,7 @@ pub unsafe extern "C" fn ptc_controller_from_toml(
     let r = catch_unwind(AssertUnwindSafe(|| -> Result<PtcController, String> {
         let built = scenario_of(text_of(text, len)?)?;
         let law = match law {
-            PTC_LAW_PTC => Law::Ptc(built.ptc_controller().map_err(|e| e.to_string())?),
+            PTC_LAW_PTC => Law::Ptc(Box::new(built.ptc_controller().map_err(|e| e.to_string())?)),
             PTC_LAW_ITC => Law::Itc(built.itc_controller().map_err(|e| e.to_string())?),
             other => {
                 return Err(format!(
@@ -546,7 +548,7 @@ pub unsafe extern "C" fn ptc_controller_ptc(
         let ptc =
             PrescribedTime::new(model, itc, kappa, t0, switching).map_err(|e| e.to_string())?;
         Ok(PtcController {
-            law: Law::Ptc(ptc),
+            law: Law::Ptc(Box::new(ptc)),
             n,
             last_error: Message::None,
         })
