@@ -355,8 +355,17 @@ pub fn points_on_links(
         world.len()
     );
     update_kinematics(model, data, q);
+    // the pose of the previous point's link, kept while the link repeats
+    let mut pose: Option<(usize, (Matrix3<f64>, Vector3<f64>))> = None;
     for ((w, l), &link) in world.iter_mut().zip(local).zip(links) {
-        let (r, p) = link_rt(model, data, link);
+        let (r, p) = match pose {
+            Some((k, rp)) if k == link => rp,
+            _ => {
+                let rp = link_rt(model, data, link);
+                pose = Some((link, rp));
+                rp
+            }
+        };
         *w = p + r * l;
     }
 }
