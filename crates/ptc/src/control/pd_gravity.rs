@@ -152,8 +152,11 @@ impl PdGravity {
         out: &mut [f64],
     ) {
         if let Some((p, d)) = &self.diag {
-            for i in 0..out.len() {
-                out[i] += p[i] * (q[i] - self.q_d[i]) + d[i] * qd[i];
+            // zipped, without a bounds check per entry (the same operations)
+            let gains = p.iter().zip(d.iter());
+            let states = q.iter().zip(&self.q_d).zip(qd);
+            for (o, ((pi, di), ((qi, qdi), vi))) in out.iter_mut().zip(gains.zip(states)) {
+                *o += pi * (qi - qdi) + di * vi;
             }
         } else {
             for ((e, q), qd) in self.e.iter_mut().zip(q).zip(&self.q_d) {
