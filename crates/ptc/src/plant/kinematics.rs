@@ -89,13 +89,7 @@ pub trait Kinematics {
         local: &[Vector3<f64>],
         world: &mut [Vector3<f64>],
     ) {
-        assert!(
-            links.len() == local.len() && local.len() == world.len(),
-            "`links` has {} entries, `local` {} points, `world` {}",
-            links.len(),
-            local.len(),
-            world.len()
-        );
+        check_points_on_links(links, local, world);
         let mut first = 0;
         while first < links.len() {
             let link = links[first];
@@ -141,6 +135,21 @@ pub trait Kinematics {
     /// link when it has one). `None` for a model without links.
     #[must_use]
     fn end_effector_point(&self) -> Option<(usize, Vector3<f64>)>;
+}
+
+/// Panics unless the arguments of [`Kinematics::points_on_links`] have one length.
+pub(crate) fn check_points_on_links(
+    links: &[usize],
+    local: &[Vector3<f64>],
+    world: &[Vector3<f64>],
+) {
+    assert!(
+        links.len() == local.len() && local.len() == world.len(),
+        "`links` has {} entries, `local` {} points, `world` {}",
+        links.len(),
+        local.len(),
+        world.len()
+    );
 }
 
 /// Pose of a frame rotated by `angle` about `z` with its origin at `(x, y, 0)`.

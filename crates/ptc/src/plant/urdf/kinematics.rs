@@ -347,13 +347,7 @@ pub fn points_on_links(
     local: &[Vector3<f64>],
     world: &mut [Vector3<f64>],
 ) {
-    assert!(
-        links.len() == local.len() && local.len() == world.len(),
-        "`links` has {} entries, `local` {} points, `world` {}",
-        links.len(),
-        local.len(),
-        world.len()
-    );
+    crate::plant::kinematics::check_points_on_links(links, local, world);
     update_kinematics(model, data, q);
     // the pose of the previous point's link, kept while the link repeats
     let mut pose: Option<(usize, (Matrix3<f64>, Vector3<f64>))> = None;
