@@ -213,10 +213,13 @@ fn to_iso(rot: &Matrix3<f64>, pos: &Vector3<f64>) -> Isometry3<f64> {
     )
 }
 
+/// A world rotation and position.
+type Pose = (Matrix3<f64>, Vector3<f64>);
+
 /// World rotation and position of link `link` (index into [`RobotModel::links`]); kinematics must
 /// be up to date. Computed once per kinematics update and then read from `data`.
 #[inline]
-fn link_rt(model: &RobotModel, data: &mut RobotData, link: usize) -> (Matrix3<f64>, Vector3<f64>) {
+fn link_rt(model: &RobotModel, data: &mut RobotData, link: usize) -> Pose {
     if data.link_epoch[link] == data.epoch {
         return data.link_rt[link];
     }
@@ -350,7 +353,7 @@ pub fn points_on_links(
     crate::plant::kinematics::check_points_on_links(links, local, world);
     update_kinematics(model, data, q);
     // the pose of the previous point's link, kept while the link repeats
-    let mut pose: Option<(usize, (Matrix3<f64>, Vector3<f64>))> = None;
+    let mut pose: Option<(usize, Pose)> = None;
     for ((w, l), &link) in world.iter_mut().zip(local).zip(links) {
         let (r, p) = match pose {
             Some((k, rp)) if k == link => rp,
