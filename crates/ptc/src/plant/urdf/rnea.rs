@@ -125,9 +125,9 @@ fn forward_acc(model: &RobotModel, data: &mut RobotData, qdd: &[f64], a0: &Motio
         };
         let ai = ap.add(&s.scale(qddi));
         let f = ai.v * y.m + ai.w.cross(&y.h);
-        let n = rot * (body.inertia_com * rot.tr_mul(&ai.w)) + c.cross(&f);
+        let moment = rot * (body.inertia_com * rot.tr_mul(&ai.w)) + c.cross(&f);
         a[i] = ai;
-        out[i] = Force { n, f };
+        out[i] = Force { n: moment, f };
     }
 }
 
