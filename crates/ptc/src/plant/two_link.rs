@@ -54,12 +54,86 @@ const SIN_COS2_MAX: f64 = 1e6;
 #[must_use]
 pub(crate) fn sin_cos2(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
     if x[0].abs() < SIN_COS2_MAX && x[1].abs() < SIN_COS2_MAX {
-        let (s, c) = wide::f64x2::new(x).sin_cos();
+        let (s, c) = sin_cos_lanes(wide::f64x2::new(x));
         (s.to_array(), c.to_array())
     } else {
         let ((s0, c0), (s1, c1)) = (x[0].sin_cos(), x[1].sin_cos());
         ([s0, s1], [c0, c1])
     }
+}
+
+/// `wide::f64x2::sin_cos` for `|x| < 10⁶` ([`SIN_COS2_MAX`]), with the same operations on the
+/// floating-point values in the same order, so the same bits (a test compares them), and less
+/// work on the integers: the quadrant `q` of the reduction `y = round(|x|·2/π)` is read off the
+/// low bits of the sum `|x|·2/π + 2⁵²` that rounds it (`wide` rounds it so, then rounds `y`
+/// again and converts it lane by lane, and checks `q` for overflow, which `|x| < 10⁶` rules out).
+// The constants are `wide`'s literals, digit for digit.
+#[allow(clippy::excessive_precision)]
+#[inline(always)]
+fn sin_cos_lanes(x: wide::f64x2) -> (wide::f64x2, wide::f64x2) {
+    use wide::{f64x2, u64x2};
+    let c = f64x2::splat;
+    let xa = x.abs();
+    // `t`'s bits are those of 2⁵² plus the integer `y` (`0 ≤ y < 2⁵²`)
+    let magic = c(f64::from_bits(0x4330_0000_0000_0000));
+    let t = xa * c(2.0 / core::f64::consts::PI) + magic;
+    let y = t - magic;
+    let r = y.mul_neg_add(
+        c(3.06161699786838294307E-17 * 2.),
+        y.mul_neg_add(
+            c(7.94662735614792836714E-9 * 2.),
+            y.mul_neg_add(c(7.853981554508209228515625E-1 * 2.), xa),
+        ),
+    );
+    let r2 = r * r;
+    // Agner Fog's `polynomial_5` (as `wide` evaluates it) of the sine's and cosine's coefficients
+    #[inline(always)]
+    fn poly(x: wide::f64x2, k: [f64; 6]) -> wide::f64x2 {
+        let c = wide::f64x2::splat;
+        let x2 = x * x;
+        let x4 = x2 * x2;
+        c(k[3]).mul_add(x, c(k[2])).mul_add(
+            x2,
+            c(k[5])
+                .mul_add(x, c(k[4]))
+                .mul_add(x4, c(k[1]).mul_add(x, c(k[0]))),
+        )
+    }
+    let ps = poly(
+        r2,
+        [
+            -1.66666666666666307295E-1,
+            8.33333333332211858878E-3,
+            -1.98412698295895385996E-4,
+            2.75573136213857245213E-6,
+            -2.50507477628578072866E-8,
+            1.58962301576546568060E-10,
+        ],
+    );
+    let pc = poly(
+        r2,
+        [
+            4.16666666666665929218E-2,
+            -1.38888888888730564116E-3,
+            2.48015872888517045348E-5,
+            -2.75573141792967388112E-7,
+            2.08757008419747316778E-9,
+            -1.13585365213876817300E-11,
+        ],
+    );
+    let s = (r * r2).mul_add(ps, r);
+    let co = (r2 * r2).mul_add(pc, r2.mul_neg_add(c(0.5), c(1.0)));
+    let bits = |v: f64x2| -> u64x2 { bytemuck::cast(v) };
+    let q: u64x2 = bits(t);
+    // an odd quadrant swaps the two; bit 1 of `q` (of `q + 1`) is the sign of the sine (cosine)
+    let one = u64x2::splat(1);
+    let swap = u64x2::splat(0) - (q & one);
+    let (sb, cb) = (bits(s), bits(co));
+    let sign = u64x2::splat(1 << 63);
+    let flip = (sb ^ cb) & swap;
+    let sin = (sb ^ flip) ^ (((q << 62) ^ bits(x)) & sign);
+    let cos = (cb ^ flip) ^ (((q + one) & u64x2::splat(2)) << 62);
+    (bytemuck::cast(sin), bytemuck::cast(cos))
 }
 
 /// The constants of a built-in two-link model, enough to evaluate `M(q)`, `g(q)` and
@@ -240,7 +314,68 @@ pub(super) use two_link_mass_into;
 
 #[cfg(test)]
 mod tests {
-    use super::{sin_cos2, SIN_COS2_MAX};
+    use super::{sin_cos2, sin_cos_lanes, SIN_COS2_MAX};
+
+    /// The same bits as `wide`'s `sin_cos` it rewrites, on both lanes: over `(−10⁶, 10⁶)` at
+    /// every scale, next to every multiple of `π/4` up to `|x| = 200` (where the quadrant and
+    /// the rounding of `|x|·2/π` change) and near `10⁶`, for zeros of both signs, subnormal and
+    /// tiny angles.
+    #[test]
+    fn sin_cos_lanes_equals_wide_bit_for_bit() {
+        let check = |a: f64, b: f64| {
+            let x = wide::f64x2::new([a, b]);
+            let (s, c) = sin_cos_lanes(x);
+            let (s0, c0) = x.sin_cos();
+            for (got, want) in [(s, s0), (c, c0)] {
+                for (g, w) in got.to_array().into_iter().zip(want.to_array()) {
+                    assert_eq!(
+                        g.to_bits(),
+                        w.to_bits(),
+                        "x = [{a:e}, {b:e}]: {g:e} vs {w:e}"
+                    );
+                }
+            }
+        };
+        let mut u = 0.123_456_789f64;
+        let mut next = || {
+            u = (u * 9_301.0 + 0.492_7).fract();
+            u
+        };
+        for _ in 0..300_000 {
+            let scale = 10f64.powf(-8.0 + 14.0 * next());
+            let (a, b) = ((next() - 0.5) * 2.0 * scale, (next() - 0.5) * 2.0 * scale);
+            if a.abs() < SIN_COS2_MAX && b.abs() < SIN_COS2_MAX {
+                check(a, b);
+            }
+        }
+        for k in -1_000i64..=1_000 {
+            let x0 = k as f64 * core::f64::consts::FRAC_PI_4;
+            let mut x = x0;
+            for _ in 0..6 {
+                x = x.next_down();
+            }
+            for _ in 0..13 {
+                check(x, -x);
+                x = x.next_up();
+            }
+        }
+        let mut x = SIN_COS2_MAX;
+        for _ in 0..1_000 {
+            x = x.next_down();
+            check(x, -x);
+        }
+        for v in [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            1e-300,
+            -1e-18,
+        ] {
+            check(v, -v);
+        }
+    }
 
     /// Distance in units in the last place (same sign assumed; 0 for equal bits).
     fn ulps(a: f64, b: f64) -> u64 {
