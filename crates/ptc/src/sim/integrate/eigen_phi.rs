@@ -1,8 +1,9 @@
 //! The matrix functions `φ_k(c·hJ)` of a 4 × 4 Jacobian through its eigendecomposition
 //! `J = V·Λ·V⁻¹` ([`EigenPhi4`]): decomposed once per Jacobian, then each step size costs eight
-//! scalar `φ_k` of complex arguments instead of a scaling-and-squaring run, and applying them is
-//! two complex 4 × 4 products per vector. For the closed loop of two degrees of freedom in the
-//! ITC's time, where the Jacobian is kept for many steps but each step has its own size.
+//! scalar `φ_k` of complex arguments instead of a scaling-and-squaring run, and in the
+//! eigenvectors' coordinates (`V⁻¹x`, [`EigenPhi4::modal`]; back by [`EigenPhi4::unmodal`])
+//! each `φ_k` is a diagonal. For the closed loop of two degrees of freedom in the ITC's time,
+//! where the Jacobian is kept for many steps but each step has its own size.
 //!
 //! The eigenvalues come from nalgebra's real Schur decomposition, the eigenvectors from inverse
 //! iteration with a shift of `1e-14·‖J‖`. A Jacobian whose eigenvalues are not distinct, whose
@@ -153,30 +154,44 @@ impl EigenPhi4 {
         }
     }
 
-    /// `out = Σ coef·φ_k(c·hJ)·x` over `terms = (k, half, coef, x)` (`c = 1/2` for `half`), with
-    /// the step size set last: `Re(V·Σ coef·φ_k(c·hΛ)·(V⁻¹x))`, in real arithmetic on the parts.
-    pub(crate) fn combine(&self, terms: &[(usize, bool, f64, &[f64])], out: &mut [f64]) {
-        let (w, v) = (&self.w, &self.v);
-        let mut acc = [C64::new(0.0, 0.0); 4];
-        for &(k, half, coef, x) in terms {
-            let phi = if half {
-                &self.half[k - 1]
-            } else {
-                &self.full[k - 1]
-            };
-            for (i, a) in acc.iter_mut().enumerate() {
-                let (mut re, mut im) = (0.0, 0.0);
-                for (j, xj) in x.iter().enumerate().take(4) {
-                    let wij = w[(i, j)];
-                    re += wij.re * xj;
-                    im += wij.im * xj;
-                }
-                *a += phi[i] * C64::new(re, im) * coef;
-            }
+    /// The eigenvalues `λᵢ` of `J`.
+    pub(crate) fn lambda(&self) -> &[C64; 4] {
+        &self.lambda
+    }
+
+    /// `φ_k(hλᵢ)` (`φ_k(hλᵢ/2)` for `half`, `k ≤ 2`), `k = 1..4`, for the step size set last.
+    pub(crate) fn phi(&self, k: usize, half: bool) -> &[C64; 4] {
+        if half {
+            &self.half[k - 1]
+        } else {
+            &self.full[k - 1]
         }
+    }
+
+    /// The coordinates `V⁻¹x` of a real 4-vector in the eigenvector basis.
+    #[inline]
+    pub(crate) fn modal(&self, x: &[f64]) -> [C64; 4] {
+        let w = &self.w;
+        let x = [x[0], x[1], x[2], x[3]];
+        core::array::from_fn(|i| {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (j, xj) in x.iter().enumerate() {
+                let wij = w[(i, j)];
+                re += wij.re * xj;
+                im += wij.im * xj;
+            }
+            C64::new(re, im)
+        })
+    }
+
+    /// The real vector `Re(V·c)` of eigenvector coordinates `c` (real when `c` holds a
+    /// complex pair's coordinates as conjugates).
+    #[inline]
+    pub(crate) fn unmodal(&self, c: &[C64; 4], out: &mut [f64]) {
+        let v = &self.v;
         for (i, o) in out.iter_mut().enumerate().take(4) {
             let mut re = 0.0;
-            for (j, a) in acc.iter().enumerate() {
+            for (j, a) in c.iter().enumerate() {
                 let vij = v[(i, j)];
                 re += vij.re * a.re - vij.im * a.im;
             }
@@ -298,8 +313,11 @@ mod tests {
                 (1, true),
                 (2, true),
             ] {
+                // Re(V·φ_k(c·hΛ)·V⁻¹x), as the method applies them
+                let phi = e.phi(k, is_half);
+                let c: [C64; 4] = core::array::from_fn(|i| phi[i] * e.modal(&x)[i]);
                 let mut got = [0.0; 4];
-                e.combine(&[(k, is_half, 1.0, &x)], &mut got);
+                e.unmodal(&c, &mut got);
                 let m = if is_half { &half.phi[k] } else { &full.phi[k] };
                 let want = m * nalgebra::DVector::from_column_slice(&x);
                 let err = (0..4).map(|i| (got[i] - want[i]).abs()).fold(0.0, f64::max);

@@ -23,7 +23,9 @@
 // Index loops over several equally long buffers read more clearly than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
-use nalgebra::{Const, DMatrix, SMatrix};
+use nalgebra::{Complex, Const, DMatrix, SMatrix};
+
+type C64 = Complex<f64>;
 
 use super::common::{
     adaptive_step, all_finite, hermite, hinit, jacobian, step_size_options, time_derivative,
@@ -284,21 +286,17 @@ impl Exprb43 {
     /// One attempt of size `h` ending at `t_new` with the stored `φ_k`: fills `ynew` and `e`,
     /// returns the error norm (NaN if a stage is non-finite).
     fn stages(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+        if self.eig_ok {
+            return self.stages_modal(sys, h, t_new);
+        }
         let n = self.n;
         let nn = n * n;
         let t = self.ctl.t;
-        let phis = if self.eig_ok {
-            match &self.eig {
-                Some(e) => Phis::Eigen(e),
-                None => return f64::NAN,
-            }
-        } else {
-            let [p1, p2, p3, p4] = self.phi.slices();
-            Phis::Matrices {
-                n,
-                full: [&p1[..nn], &p2[..nn], &p3[..nn], &p4[..nn]],
-                half: [&self.phi_half[..nn], &self.phi_half[nn..2 * nn]],
-            }
+        let [p1, p2, p3, p4] = self.phi.slices();
+        let phis = PhiMatrices {
+            n,
+            full: [&p1[..nn], &p2[..nn], &p3[..nn], &p4[..nn]],
+            half: [&self.phi_half[..nn], &self.phi_half[nn..2 * nn]],
         };
         let jac = &self.jac.as_slice()[..nn];
         let (y, f, v) = (&self.y[..n], &self.f[..n], &self.v[..n]);
@@ -355,31 +353,100 @@ impl Exprb43 {
     }
 }
 
-/// The stored `φ_k` of the step: through the eigendecomposition, or as matrices.
-enum Phis<'a> {
-    Eigen(&'a EigenPhi4),
-    Matrices {
-        n: usize,
-        full: [&'a [f64]; 4],
-        half: [&'a [f64]; 2],
-    },
+impl Exprb43 {
+    /// [`Self::stages`] through the eigendecomposition `J = V·Λ·V⁻¹` of 4 states, in its
+    /// coordinates: `Fₙ`, `v` and the stages' `F` are taken to them once each (`V⁻¹x`), the
+    /// remainders are formed there (`V⁻¹J·x = Λ·V⁻¹x`), every `φ_k` is a diagonal, and the stages
+    /// and the solution return with one product by `V` each: four products by `V⁻¹` and four by
+    /// `V` a step, where the matrices' form takes seven and five, and two by `J`.
+    fn stages_modal(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+        let Some(e) = self.eig.as_deref() else {
+            return f64::NAN;
+        };
+        let t = self.ctl.t;
+        let hh = 0.5 * h;
+        let y = &self.y[..4];
+        let lam = e.lambda();
+        let (p1, p2, p3, p4) = (
+            e.phi(1, false),
+            e.phi(2, false),
+            e.phi(3, false),
+            e.phi(4, false),
+        );
+        let (q1, q2) = (e.phi(1, true), e.phi(2, true));
+        let af = e.modal(&self.f);
+        let av = e.modal(&self.v);
+        // U₂ − y = (h/2)·φ̂₁·F + (h/2)²·φ̂₂·v
+        let c2: [C64; 4] = core::array::from_fn(|i| q1[i] * af[i] * hh + q2[i] * av[i] * (hh * hh));
+        e.unmodal(&c2, &mut self.ytmp);
+        for i in 0..4 {
+            self.u[i] = y[i] + self.ytmp[i];
+        }
+        sys.rhs(t + hh, &self.u, &mut self.fu);
+        self.ctl.stats.rhs_evaluations += 1;
+        if !all_finite(&self.fu) {
+            return f64::NAN;
+        }
+        // V⁻¹D₂ = V⁻¹F(t + h/2, U₂) − V⁻¹F − Λ·V⁻¹(U₂ − y) − (h/2)·V⁻¹v
+        let w2 = e.modal(&self.fu);
+        let d2: [C64; 4] = core::array::from_fn(|i| w2[i] - af[i] - lam[i] * c2[i] - av[i] * hh);
+        // base − y = h·φ₁·F + h²·φ₂·v; U₃ − y = base − y + h·φ₁·D₂
+        let base: [C64; 4] = core::array::from_fn(|i| p1[i] * af[i] * h + p2[i] * av[i] * (h * h));
+        let c3: [C64; 4] = core::array::from_fn(|i| base[i] + p1[i] * d2[i] * h);
+        e.unmodal(&c3, &mut self.ytmp);
+        for i in 0..4 {
+            self.u[i] = y[i] + self.ytmp[i];
+        }
+        sys.rhs(t_new, &self.u, &mut self.fu);
+        self.ctl.stats.rhs_evaluations += 1;
+        if !all_finite(&self.fu) {
+            return f64::NAN;
+        }
+        let w3 = e.modal(&self.fu);
+        let d3: [C64; 4] = core::array::from_fn(|i| w3[i] - af[i] - lam[i] * c3[i] - av[i] * h);
+        // yₙ₊₁ = base + h·φ₃·(16D₂ − 2D₃) + h·φ₄·(−48D₂ + 12D₃); e = the φ₄ term
+        let ce: [C64; 4] = core::array::from_fn(|i| p4[i] * (d2[i] * -48.0 + d3[i] * 12.0) * h);
+        let cs: [C64; 4] =
+            core::array::from_fn(|i| base[i] + p3[i] * (d2[i] * 16.0 - d3[i] * 2.0) * h);
+        e.unmodal(&ce, &mut self.e);
+        e.unmodal(&cs, &mut self.ytmp);
+        let mut s = 0.0;
+        for i in 0..4 {
+            self.ynew[i] = (y[i] + self.ytmp[i]) + self.e[i];
+            let sk = self.ctl.tol.atol + self.ctl.tol.rtol * y[i].abs().max(self.ynew[i].abs());
+            let r = self.e[i] / sk;
+            s += r * r;
+        }
+        if !all_finite(&self.ynew) {
+            return f64::NAN;
+        }
+        (s / 4.0).sqrt()
+    }
 }
 
-impl Phis<'_> {
+/// The stored `φ_k(hJ)`, `k ≤ 4`, and `φ₁(hJ/2)`, `φ₂(hJ/2)` of the step as column-major
+/// `n × n` matrices.
+struct PhiMatrices<'a> {
+    n: usize,
+    full: [&'a [f64]; 4],
+    half: [&'a [f64]; 2],
+}
+
+impl PhiMatrices<'_> {
     /// `out = Σ coef·φ_k(c·hJ)·x` over `terms = (k, half, coef, x)`, `c = 1/2` for `half`.
     fn combine(&self, terms: &[(usize, bool, f64, &[f64])], out: &mut [f64]) {
-        match self {
-            Phis::Eigen(e) => e.combine(terms, out),
-            Phis::Matrices { n, full, half } => {
-                for (i, o) in out.iter_mut().enumerate().take(*n) {
-                    let mut acc = 0.0;
-                    for &(k, is_half, coef, x) in terms {
-                        let m = if is_half { half[k - 1] } else { full[k - 1] };
-                        acc += coef * matvec(*n, m, x, i);
-                    }
-                    *o = acc;
-                }
+        let n = self.n;
+        for (i, o) in out.iter_mut().enumerate().take(n) {
+            let mut acc = 0.0;
+            for &(k, is_half, coef, x) in terms {
+                let m = if is_half {
+                    self.half[k - 1]
+                } else {
+                    self.full[k - 1]
+                };
+                acc += coef * matvec(n, m, x, i);
             }
+            *o = acc;
         }
     }
 }
@@ -461,3 +528,78 @@ hermite_exponential_stepper!(
     "`true`, as for [`super::Exprb32`]: inside a long step across a fast transient the Hermite \
      interpolant is only as accurate as the transient is small."
 );
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two coupled damped pendulums with a forcing in time, stiff in one mode.
+    struct Pendulums;
+
+    impl OdeSystem for Pendulums {
+        fn dim(&self) -> usize {
+            4
+        }
+        fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+            let (q1, q2, v1, v2) = (y[0], y[1], y[2], y[3]);
+            dy[0] = v1;
+            dy[1] = v2;
+            dy[2] = -4.0 * q1.sin() - 0.3 * v1 + 2.0 * (q2 - q1) + 0.5 * (1.3 * t).sin();
+            dy[3] = -9.0 * q2.sin() - 40.0 * v2 - 2.0 * (q2 - q1) + 0.2 * t;
+        }
+    }
+
+    /// An attempt in the eigenvectors' coordinates (4 states) and with the matrices `φ_k(hJ)`
+    /// (the path of other sizes, forced here) is the same method: from the same point, with the
+    /// same Jacobian, for step sizes from far below to far beyond the stiff mode's time scale,
+    /// the same new state and error estimate to rounding (of the state).
+    #[test]
+    fn modal_stages_equal_the_matrix_stages() {
+        let tol = Tolerances {
+            rtol: 1e-9,
+            atol: 1e-11,
+        };
+        let mut sys = Pendulums;
+        for (t0, y0) in [(0.0, [1.2, -0.4, 0.0, 0.5]), (3.7, [-0.3, 0.9, 1.1, -2.0])] {
+            let (mut modal, mut matrices) =
+                (Exprb43::new(4, tol).unwrap(), Exprb43::new(4, tol).unwrap());
+            matrices.eig = None;
+            for st in [&mut modal, &mut matrices] {
+                st.reset(&mut sys, t0, &y0);
+                st.prepare(&mut sys, t0 + 100.0).unwrap();
+            }
+            assert!(modal.eig_ok && !matrices.eig_ok);
+            for h in [1e-4, 0.003, 0.05, 0.4, 2.0] {
+                let mut got = Vec::new();
+                for st in [&mut modal, &mut matrices] {
+                    st.ensure_phi(h).unwrap();
+                    let err = st.stages(&mut sys, h, t0 + h);
+                    got.push((err, st.ynew.clone(), st.e.clone()));
+                }
+                let ((ea, ya, xa), (eb, yb, xb)) = (&got[0], &got[1]);
+                assert!(ea.is_finite() && *ea > 0.0, "h = {h}: error {ea}");
+                // the error norms agree to 1e-3 of the tolerance: the remainders `Dᵢ` are
+                // differences of the stages' `F`, at small `h` down to their rounding
+                assert!(
+                    (ea - eb).abs() <= 1e-6 * eb + 1e-3,
+                    "h = {h}: error {ea:e} vs {eb:e}"
+                );
+                let scale = yb.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for i in 0..4 {
+                    assert!(
+                        (ya[i] - yb[i]).abs() <= 1e-14 * scale,
+                        "h = {h}: y[{i}] {} vs {}",
+                        ya[i],
+                        yb[i]
+                    );
+                    assert!(
+                        (xa[i] - xb[i]).abs() <= 1e-12 * xb[i].abs() + 1e-14 * scale,
+                        "h = {h}: e[{i}] {:e} vs {:e}",
+                        xa[i],
+                        xb[i]
+                    );
+                }
+            }
+        }
+    }
+}
