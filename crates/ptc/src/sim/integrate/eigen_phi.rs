@@ -30,6 +30,9 @@ const INV_FACT: [f64; 26] = {
 /// `z^16`, below 1e-19 relative) and the stable recurrence `φ_{k−1}(z) = z·φ_k(z) + 1/(k−1)!`
 /// downwards; else the recurrence `φ_k(z) = (φ_{k−1}(z) − 1/(k−1)!)/z` upwards from `e^z`.
 pub(crate) fn phi_scalars(z: C64) -> [C64; 4] {
+    if z.im == 0.0 {
+        return phi_scalars_real(z.re).map(|x| C64::new(x, 0.0));
+    }
     let mut out = [C64::new(0.0, 0.0); 4];
     if z.norm_sqr() < 1.0 {
         let mut s = C64::new(INV_FACT[4 + 16], 0.0);
@@ -43,6 +46,31 @@ pub(crate) fn phi_scalars(z: C64) -> [C64; 4] {
     } else {
         let inv = z.inv();
         let mut p = z.exp();
+        for (k, o) in out.iter_mut().enumerate() {
+            p = (p - INV_FACT[k]) * inv;
+            *o = p;
+        }
+    }
+    out
+}
+
+/// [`phi_scalars`] of a real `x` in real arithmetic: the real parts of the complex
+/// operations on `x + 0i`, so the same values (the reciprocal as `x/(x·x)`, as the complex one
+/// takes it), at a quarter of the work.
+fn phi_scalars_real(x: f64) -> [f64; 4] {
+    let mut out = [0.0; 4];
+    if x * x < 1.0 {
+        let mut s = INV_FACT[4 + 16];
+        for j in (0..16).rev() {
+            s = s * x + INV_FACT[4 + j];
+        }
+        out[3] = s;
+        for k in (0..3).rev() {
+            out[k] = out[k + 1] * x + INV_FACT[k + 1];
+        }
+    } else {
+        let inv = x / (x * x);
+        let mut p = x.exp();
         for (k, o) in out.iter_mut().enumerate() {
             p = (p - INV_FACT[k]) * inv;
             *o = p;
@@ -243,6 +271,49 @@ mod tests {
             }
             for (row, gk) in e.half.iter().zip(g) {
                 assert_eq!(row[i], gk);
+            }
+        }
+    }
+
+    /// A real argument takes real arithmetic, with the real parts the complex operations on
+    /// `x + 0i` give, bit for bit, on both branches.
+    #[test]
+    fn real_phis_equal_the_complex_operations() {
+        /// The complex branches of `phi_scalars`, for a `z` of any imaginary part.
+        fn complex(z: C64) -> [C64; 4] {
+            let mut out = [C64::new(0.0, 0.0); 4];
+            if z.norm_sqr() < 1.0 {
+                let mut s = C64::new(INV_FACT[4 + 16], 0.0);
+                for j in (0..16).rev() {
+                    s = s * z + INV_FACT[4 + j];
+                }
+                out[3] = s;
+                for k in (0..3).rev() {
+                    out[k] = out[k + 1] * z + INV_FACT[k + 1];
+                }
+            } else {
+                let inv = z.inv();
+                let mut p = z.exp();
+                for (k, o) in out.iter_mut().enumerate() {
+                    p = (p - INV_FACT[k]) * inv;
+                    *o = p;
+                }
+            }
+            out
+        }
+        let mut x = 0.61f64;
+        for i in 0..20_000 {
+            x = (x * 7.31 + 0.219).fract();
+            let re = if i % 2 == 0 {
+                -60.0 * x + 3.0
+            } else {
+                2.2 * x - 1.1
+            };
+            let (a, b) = (phi_scalars(C64::new(re, 0.0)), complex(C64::new(re, 0.0)));
+            for k in 0..4 {
+                assert_eq!(a[k].re.to_bits(), b[k].re.to_bits(), "x = {re}, k = {k}");
+                assert_eq!(a[k].im, 0.0);
+                assert_eq!(b[k].im, 0.0);
             }
         }
     }

@@ -157,6 +157,9 @@ const SAFE: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
 /// Largest ratio `h_new/h`.
 const FAC_MAX: f64 = 5.0;
+/// Errors at most this small propose [`FAC_MAX`] (half of `(SAFE/FAC_MAX)³`, below which
+/// `SAFE·err^(−1/3)` exceeds `FAC_MAX` by 26 %, far beyond `powf`'s rounding), without a `powf`.
+const ERR_AT_FAC_MAX: f64 = 0.5 * (SAFE / FAC_MAX) * (SAFE / FAC_MAX) * (SAFE / FAC_MAX);
 /// A proposed step in `[h_φ, KEEP·h_φ)` keeps the step `h_φ` of the stored `φ_k(h_φ J)`.
 const KEEP: f64 = 2.5;
 /// Two step sizes this close (relative) share the stored `φ_k`.
@@ -440,7 +443,7 @@ impl AdaptiveMethod for Exprb32 {
 
     /// `h_new/h = 0.9·err^(−1/3)` within `[0.2, 5]`.
     fn accepted(&mut self, err: f64, h: f64) -> f64 {
-        self.fac = if err == 0.0 {
+        self.fac = if err <= ERR_AT_FAC_MAX {
             FAC_MAX
         } else {
             (SAFE * err.powf(-1.0 / 3.0)).clamp(FAC_MIN, FAC_MAX)
@@ -488,3 +491,26 @@ hermite_exponential_stepper!(
     "`true`: the Hermite interpolant of a step of `|hλ| ≫ 1` with a mode of amplitude `A` left \
      errs by about `A·|hλ|/4`, so outputs are computed as step ends instead."
 );
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Below [`ERR_AT_FAC_MAX`] the step-size rule's `powf` would give [`FAC_MAX`] too: on a
+    /// grid from the smallest normal error to the bound itself (`powf` is monotone).
+    #[test]
+    fn errors_below_the_bound_propose_the_largest_ratio() {
+        let mut err = ERR_AT_FAC_MAX;
+        while err > f64::MIN_POSITIVE {
+            assert_eq!(
+                (SAFE * err.powf(-1.0 / 3.0)).clamp(FAC_MIN, FAC_MAX),
+                FAC_MAX
+            );
+            err *= 0.83;
+        }
+        // and the bound is not far below where the ratio leaves FAC_MAX
+        let edge = (SAFE / FAC_MAX).powi(3);
+        assert!((SAFE * (1.01 * edge).powf(-1.0 / 3.0)) < FAC_MAX);
+        assert!(ERR_AT_FAC_MAX >= 0.49 * edge);
+    }
+}
