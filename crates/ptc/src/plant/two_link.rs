@@ -317,7 +317,7 @@ mod tests {
     use super::{sin_cos2, sin_cos_lanes, SIN_COS2_MAX};
 
     /// The same bits as `wide`'s `sin_cos` it rewrites, on both lanes: over `(−10⁶, 10⁶)` at
-    /// every scale, next to every multiple of `π/4` up to `|x| = 200` (where the quadrant and
+    /// every scale, next to every multiple of `π/4` up to `|x| = 785` (where the quadrant and
     /// the rounding of `|x|·2/π` change) and near `10⁶`, for zeros of both signs, subnormal and
     /// tiny angles.
     #[test]

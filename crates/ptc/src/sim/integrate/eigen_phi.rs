@@ -11,6 +11,8 @@
 //! residual `‖JV − VΛ‖_F > 1e-11·‖J‖_F` is refused, and the caller falls back to scaling and
 //! squaring ([`super::phi::PhiFunctions`]).
 
+use core::ops::{Add, Mul, Sub};
+
 use nalgebra::{Complex, SMatrix, SVector, Schur};
 
 type C64 = Complex<f64>;
@@ -28,14 +30,32 @@ const INV_FACT: [f64; 26] = {
 
 /// `φ₁(z) … φ₄(z)` of a complex `z`: for `|z| < 1`, `φ₄` from its Taylor series (terms to
 /// `z^16`, below 1e-19 relative) and the stable recurrence `φ_{k−1}(z) = z·φ_k(z) + 1/(k−1)!`
-/// downwards; else the recurrence `φ_k(z) = (φ_{k−1}(z) − 1/(k−1)!)/z` upwards from `e^z`.
+/// downwards; else the recurrence `φ_k(z) = (φ_{k−1}(z) − 1/(k−1)!)/z` upwards from `e^z`. A real
+/// `z` takes real arithmetic: the real parts of the complex operations on `z + 0i`, so the same
+/// values (the reciprocal as `x/(x·x)`, as the complex one takes it), at a quarter of the work.
 pub(crate) fn phi_scalars(z: C64) -> [C64; 4] {
     if z.im == 0.0 {
-        return phi_scalars_real(z.re).map(|x| C64::new(x, 0.0));
+        let x = z.re;
+        return phi_branches(x, x * x < 1.0, |x| (x / (x * x), x.exp())).map(|p| C64::new(p, 0.0));
     }
-    let mut out = [C64::new(0.0, 0.0); 4];
-    if z.norm_sqr() < 1.0 {
-        let mut s = C64::new(INV_FACT[4 + 16], 0.0);
+    phi_complex(z)
+}
+
+/// [`phi_scalars`] in complex arithmetic, for a `z` of any imaginary part.
+fn phi_complex(z: C64) -> [C64; 4] {
+    phi_branches(z, z.norm_sqr() < 1.0, |z| (z.inv(), z.exp()))
+}
+
+/// The two branches of [`phi_scalars`] on a real or complex `z` (`small`: `|z| < 1`), with
+/// `1/z` and `e^z` from `inv_exp`.
+#[inline(always)]
+fn phi_branches<T>(z: T, small: bool, inv_exp: impl FnOnce(T) -> (T, T)) -> [T; 4]
+where
+    T: Copy + From<f64> + Mul<Output = T> + Add<f64, Output = T> + Sub<f64, Output = T>,
+{
+    let mut out = [T::from(0.0); 4];
+    if small {
+        let mut s = T::from(INV_FACT[4 + 16]);
         for j in (0..16).rev() {
             s = s * z + INV_FACT[4 + j];
         }
@@ -44,33 +64,7 @@ pub(crate) fn phi_scalars(z: C64) -> [C64; 4] {
             out[k] = out[k + 1] * z + INV_FACT[k + 1];
         }
     } else {
-        let inv = z.inv();
-        let mut p = z.exp();
-        for (k, o) in out.iter_mut().enumerate() {
-            p = (p - INV_FACT[k]) * inv;
-            *o = p;
-        }
-    }
-    out
-}
-
-/// [`phi_scalars`] of a real `x` in real arithmetic: the real parts of the complex
-/// operations on `x + 0i`, so the same values (the reciprocal as `x/(x·x)`, as the complex one
-/// takes it), at a quarter of the work.
-fn phi_scalars_real(x: f64) -> [f64; 4] {
-    let mut out = [0.0; 4];
-    if x * x < 1.0 {
-        let mut s = INV_FACT[4 + 16];
-        for j in (0..16).rev() {
-            s = s * x + INV_FACT[4 + j];
-        }
-        out[3] = s;
-        for k in (0..3).rev() {
-            out[k] = out[k + 1] * x + INV_FACT[k + 1];
-        }
-    } else {
-        let inv = x / (x * x);
-        let mut p = x.exp();
+        let (inv, mut p) = inv_exp(z);
         for (k, o) in out.iter_mut().enumerate() {
             p = (p - INV_FACT[k]) * inv;
             *o = p;
@@ -279,28 +273,6 @@ mod tests {
     /// `x + 0i` give, bit for bit, on both branches.
     #[test]
     fn real_phis_equal_the_complex_operations() {
-        /// The complex branches of `phi_scalars`, for a `z` of any imaginary part.
-        fn complex(z: C64) -> [C64; 4] {
-            let mut out = [C64::new(0.0, 0.0); 4];
-            if z.norm_sqr() < 1.0 {
-                let mut s = C64::new(INV_FACT[4 + 16], 0.0);
-                for j in (0..16).rev() {
-                    s = s * z + INV_FACT[4 + j];
-                }
-                out[3] = s;
-                for k in (0..3).rev() {
-                    out[k] = out[k + 1] * z + INV_FACT[k + 1];
-                }
-            } else {
-                let inv = z.inv();
-                let mut p = z.exp();
-                for (k, o) in out.iter_mut().enumerate() {
-                    p = (p - INV_FACT[k]) * inv;
-                    *o = p;
-                }
-            }
-            out
-        }
         let mut x = 0.61f64;
         for i in 0..20_000 {
             x = (x * 7.31 + 0.219).fract();
@@ -309,7 +281,10 @@ mod tests {
             } else {
                 2.2 * x - 1.1
             };
-            let (a, b) = (phi_scalars(C64::new(re, 0.0)), complex(C64::new(re, 0.0)));
+            let (a, b) = (
+                phi_scalars(C64::new(re, 0.0)),
+                phi_complex(C64::new(re, 0.0)),
+            );
             for k in 0..4 {
                 assert_eq!(a[k].re.to_bits(), b[k].re.to_bits(), "x = {re}, k = {k}");
                 assert_eq!(a[k].im, 0.0);

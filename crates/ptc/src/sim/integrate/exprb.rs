@@ -157,9 +157,38 @@ const SAFE: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
 /// Largest ratio `h_new/h`.
 const FAC_MAX: f64 = 5.0;
-/// Errors at most this small propose [`FAC_MAX`] (half of `(SAFE/FAC_MAX)³`, below which
-/// `SAFE·err^(−1/3)` exceeds `FAC_MAX` by 26 %, far beyond `powf`'s rounding), without a `powf`.
-const ERR_AT_FAC_MAX: f64 = 0.5 * (SAFE / FAC_MAX) * (SAFE / FAC_MAX) * (SAFE / FAC_MAX);
+
+/// Errors at most this small propose [`FAC_MAX`] in [`step_ratio`] of order `p`: half of
+/// `(SAFE/FAC_MAX)^p`, below which `SAFE·err^(−1/p)` exceeds `FAC_MAX` by 26 % (`p = 3`) or 19 %
+/// (`p = 4`), far beyond `powf`'s rounding.
+const fn err_at_fac_max(p: u32) -> f64 {
+    let mut bound = 0.5;
+    let mut i = 0;
+    while i < p {
+        bound *= SAFE / FAC_MAX;
+        i += 1;
+    }
+    bound
+}
+
+/// The step-size rule of the exponential methods with an error estimate of order `P` (3 for
+/// `exprb32`, 4 for `exprb43`) after an accepted step: `h_new/h = SAFE·err^(−1/P)` within
+/// `[FAC_MIN, FAC_MAX]`, without a `powf` for errors that propose `FAC_MAX` by far
+/// ([`err_at_fac_max`]).
+#[inline]
+pub(super) fn step_ratio<const P: u32>(err: f64) -> f64 {
+    if err <= const { err_at_fac_max(P) } {
+        FAC_MAX
+    } else {
+        (SAFE * err.powf(-1.0 / P as f64)).clamp(FAC_MIN, FAC_MAX)
+    }
+}
+
+/// [`step_ratio`] after a rejected step: within `[FAC_MIN, 1]`.
+#[inline]
+pub(super) fn reject_ratio<const P: u32>(err: f64) -> f64 {
+    (SAFE * err.powf(-1.0 / P as f64)).clamp(FAC_MIN, 1.0)
+}
 /// A proposed step in `[h_φ, KEEP·h_φ)` keeps the step `h_φ` of the stored `φ_k(h_φ J)`.
 const KEEP: f64 = 2.5;
 /// Two step sizes this close (relative) share the stored `φ_k`.
@@ -443,11 +472,7 @@ impl AdaptiveMethod for Exprb32 {
 
     /// `h_new/h = 0.9·err^(−1/3)` within `[0.2, 5]`.
     fn accepted(&mut self, err: f64, h: f64) -> f64 {
-        self.fac = if err <= ERR_AT_FAC_MAX {
-            FAC_MAX
-        } else {
-            (SAFE * err.powf(-1.0 / 3.0)).clamp(FAC_MIN, FAC_MAX)
-        };
+        self.fac = step_ratio::<3>(err);
         h * self.fac
     }
 
@@ -461,7 +486,7 @@ impl AdaptiveMethod for Exprb32 {
             }
             Ok(h)
         } else {
-            Ok(h * (SAFE * err.powf(-1.0 / 3.0)).clamp(FAC_MIN, 1.0))
+            Ok(h * reject_ratio::<3>(err))
         }
     }
 
@@ -496,21 +521,35 @@ hermite_exponential_stepper!(
 mod tests {
     use super::*;
 
-    /// Below [`ERR_AT_FAC_MAX`] the step-size rule's `powf` would give [`FAC_MAX`] too: on a
-    /// grid from the smallest normal error to the bound itself (`powf` is monotone).
+    /// Below [`err_at_fac_max`] the step-size rule's `powf` would give [`FAC_MAX`] too, for both
+    /// orders: on a grid from the smallest normal error to the bound itself (`powf` is
+    /// monotone); and the bound is not far below where the ratio leaves `FAC_MAX`.
     #[test]
     fn errors_below_the_bound_propose_the_largest_ratio() {
-        let mut err = ERR_AT_FAC_MAX;
-        while err > f64::MIN_POSITIVE {
-            assert_eq!(
-                (SAFE * err.powf(-1.0 / 3.0)).clamp(FAC_MIN, FAC_MAX),
-                FAC_MAX
-            );
-            err *= 0.83;
+        for p in [3u32, 4] {
+            let e = -1.0 / f64::from(p);
+            let bound = err_at_fac_max(p);
+            let mut err = bound;
+            while err > f64::MIN_POSITIVE {
+                assert_eq!(
+                    (SAFE * err.powf(e)).clamp(FAC_MIN, FAC_MAX),
+                    FAC_MAX,
+                    "p = {p}"
+                );
+                err *= 0.83;
+            }
+            let edge = (SAFE / FAC_MAX).powi(p as i32);
+            assert!((SAFE * (1.01 * edge).powf(e)) < FAC_MAX);
+            assert!(bound >= 0.49 * edge);
         }
-        // and the bound is not far below where the ratio leaves FAC_MAX
-        let edge = (SAFE / FAC_MAX).powi(3);
-        assert!((SAFE * (1.01 * edge).powf(-1.0 / 3.0)) < FAC_MAX);
-        assert!(ERR_AT_FAC_MAX >= 0.49 * edge);
+        // the rule itself, on both sides of the bound
+        for err in [1e-30, err_at_fac_max(3), 0.01, 0.5, 1.0, 3.0] {
+            let want = (SAFE * err.powf(-1.0 / 3.0)).clamp(FAC_MIN, FAC_MAX);
+            assert_eq!(step_ratio::<3>(err), want, "err = {err}");
+        }
+        for err in [1e-30, err_at_fac_max(4), 0.01, 0.5, 1.0, 3.0] {
+            let want = (SAFE * err.powf(-0.25)).clamp(FAC_MIN, FAC_MAX);
+            assert_eq!(step_ratio::<4>(err), want, "err = {err}");
+        }
     }
 }

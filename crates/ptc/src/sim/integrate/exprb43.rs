@@ -32,20 +32,10 @@ use super::common::{
     validate, AdaptiveMethod, Attempt, StepControl,
 };
 use super::eigen_phi::EigenPhi4;
-use super::exprb::{exponential_prepare, hermite_exponential_stepper};
+use super::exprb::{exponential_prepare, hermite_exponential_stepper, reject_ratio, step_ratio};
 use super::phi::PhiFunctions;
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 
-/// Safety factor of the step-size controller.
-const SAFE: f64 = 0.9;
-/// Smallest ratio `h_new/h`.
-const FAC_MIN: f64 = 0.2;
-/// Largest ratio `h_new/h`.
-const FAC_MAX: f64 = 5.0;
-/// Errors at most this small propose [`FAC_MAX`] (half of `(SAFE/FAC_MAX)⁴`, below which
-/// `SAFE·err^(−1/4)` exceeds `FAC_MAX` by 19 %, far beyond `powf`'s rounding), without a `powf`.
-const ERR_AT_FAC_MAX: f64 =
-    0.5 * (SAFE / FAC_MAX) * (SAFE / FAC_MAX) * (SAFE / FAC_MAX) * (SAFE / FAC_MAX);
 /// Two step sizes this close (relative) share the stored `φ_k`.
 const SAME_H: f64 = 1e-12;
 /// Longest run of steps with a renewed Jacobian before a kept one is tried again.
@@ -497,18 +487,13 @@ impl AdaptiveMethod for Exprb43 {
 
     /// `h_new/h = 0.9·err^(−1/4)` within `[0.2, 5]`.
     fn accepted(&mut self, err: f64, h: f64) -> f64 {
-        let fac = if err <= ERR_AT_FAC_MAX {
-            FAC_MAX
-        } else {
-            (SAFE * err.powf(-0.25)).clamp(FAC_MIN, FAC_MAX)
-        };
-        h * fac
+        h * step_ratio::<4>(err)
     }
 
     /// `h·0.9·err^(−1/4)` within `[0.2h, h]` (a stale Jacobian was already renewed by
     /// [`AdaptiveMethod::attempt`]).
     fn rejected(&mut self, _sys: &mut dyn OdeSystem, err: f64, h: f64) -> Result<f64, StepError> {
-        Ok(h * (SAFE * err.powf(-0.25)).clamp(FAC_MIN, 1.0))
+        Ok(h * reject_ratio::<4>(err))
     }
 
     /// Makes the attempt the current step; the Jacobian is renewed before the next step while
@@ -536,20 +521,6 @@ hermite_exponential_stepper!(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Below [`ERR_AT_FAC_MAX`] the step-size rule's `powf` would give [`FAC_MAX`] too: on a
-    /// grid from the smallest normal error to the bound itself (`powf` is monotone).
-    #[test]
-    fn errors_below_the_bound_propose_the_largest_ratio() {
-        let mut err = ERR_AT_FAC_MAX;
-        while err > f64::MIN_POSITIVE {
-            assert_eq!((SAFE * err.powf(-0.25)).clamp(FAC_MIN, FAC_MAX), FAC_MAX);
-            err *= 0.83;
-        }
-        let edge = (SAFE / FAC_MAX).powi(4);
-        assert!((SAFE * (1.01 * edge).powf(-0.25)) < FAC_MAX);
-        assert!(ERR_AT_FAC_MAX >= 0.49 * edge);
-    }
 
     /// Two coupled damped pendulums with a forcing in time, stiff in one mode.
     struct Pendulums;
