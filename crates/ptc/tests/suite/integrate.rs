@@ -257,6 +257,50 @@ fn dense_output_is_accurate_inside_steps() {
     assert_eq!(st.t_prev(), st.t());
 }
 
+/// Dormand–Prince forms its dense output at the first interpolation after a step: a failed step
+/// after it, whose attempts overwrite the stages, leaves the last step's dense output as it was,
+/// bit for bit, whether it was formed before the failure or after it, and interpolating twice
+/// gives the same values; for 2 states and for the 4 of the two-link loops (their own path).
+#[test]
+fn dopri5_dense_output_survives_a_failed_step() {
+    for n in [2usize, 4] {
+        let fail = std::cell::Cell::new(false);
+        let mut s = sys(n, |t, y, dy| {
+            for i in 0..n {
+                dy[i] = if fail.get() && t > 0.3 {
+                    f64::NAN
+                } else {
+                    -(i as f64 + 1.0) * y[i] + (3.0 * t + i as f64).sin()
+                };
+            }
+        });
+        let y0: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+        let mut a = Dopri5::new(n, tol(1e-8, 1e-10)).unwrap();
+        a.reset(&mut s, 0.0, &y0);
+        while a.t() < 0.3 {
+            a.step(&mut s, 0.3).unwrap();
+        }
+        let mut b = a.clone();
+        let (t0, t1) = (a.t_prev(), a.t());
+        assert!(t0 < t1);
+        let tq = t0 + 0.37 * (t1 - t0);
+        let bits = |st: &Dopri5| {
+            let mut out = vec![0.0; n];
+            st.interpolate(tq, &mut out);
+            out.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        };
+        let before = bits(&a);
+        assert_eq!(bits(&a), before, "n = {n}: a second interpolation");
+        assert!(before.iter().all(|&v| f64::from_bits(v).is_finite()));
+        fail.set(true);
+        assert!(a.step(&mut s, 1.0).is_err());
+        assert!(b.step(&mut s, 1.0).is_err());
+        assert_eq!((a.t_prev(), a.t()), (t0, t1));
+        assert_eq!(bits(&a), before, "n = {n}: formed before the failure");
+        assert_eq!(bits(&b), before, "n = {n}: formed after the failure");
+    }
+}
+
 #[test]
 fn rk4_dense_output_converges_with_order_four() {
     let mut errs = Vec::new();

@@ -8,6 +8,8 @@
 // Index loops over several equally long buffers read more clearly than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
+use std::cell::RefCell;
+
 use super::common::{
     adaptive_step, all_finite, err_norm, hinit, pow_lower_bound, step_size_options, validate,
     AdaptiveMethod, Attempt, StepControl,
@@ -88,8 +90,16 @@ pub struct Dopri5 {
     k1_valid: bool,
     ynew: Vec<f64>,
     ytmp: Vec<f64>,
-    /// Dense-output coefficients (`DOPRI5`'s `RCONT1..RCONT5`) of the last step.
-    rcont: [Vec<f64>; 5],
+    /// The last step's stages `k1..k7` (the attempts write `k`) and its size, start and
+    /// end (`y_prev` to `y`), for its dense output.
+    k_done: Vec<f64>,
+    h_done: f64,
+    y_prev: Vec<f64>,
+    /// The dense-output coefficients (`DOPRI5`'s `RCONT1..RCONT5`) of the last step, formed at
+    /// its first interpolation: a simulation whose output instants are step ends (a stop at
+    /// every sample) never interpolates, and the coefficients cost about a fifth of a
+    /// Dormand–Prince step's work outside its right-hand sides.
+    dense: RefCell<Dense>,
     /// The previous accepted error (`DOPRI5`'s `FACOLD`), for the PI controller.
     facold: f64,
     /// `facold^β` for the `facold` in [`Self::facold_pow_of`] (it stays `1e−4` while the errors
@@ -97,6 +107,14 @@ pub struct Dopri5 {
     facold_pow: f64,
     /// The `facold` of [`Self::facold_pow`] (NaN: none yet).
     facold_pow_of: f64,
+}
+
+/// The dense-output coefficients of [`Dopri5`]'s last step, once formed.
+#[derive(Debug, Clone)]
+struct Dense {
+    /// `rcont` holds the last step's coefficients.
+    fresh: bool,
+    rcont: [Vec<f64>; 5],
 }
 
 impl Dopri5 {
@@ -116,7 +134,13 @@ impl Dopri5 {
             k1_valid: false,
             ynew: v(),
             ytmp: v(),
-            rcont: [v(), v(), v(), v(), v()],
+            k_done: vec![0.0; 7 * dim],
+            h_done: 0.0,
+            y_prev: v(),
+            dense: RefCell::new(Dense {
+                fresh: false,
+                rcont: [v(), v(), v(), v(), v()],
+            }),
             facold: 1e-4,
             facold_pow: f64::NAN,
             facold_pow_of: f64::NAN,
@@ -335,10 +359,7 @@ impl AdaptiveMethod for Dopri5 {
     }
 
     fn commit(&mut self, h: f64, h_next: f64) -> f64 {
-        match self.n {
-            4 => self.commit_n::<4>(h),
-            _ => self.commit_n::<0>(h),
-        }
+        self.commit_step(h);
         h_next
     }
 }
@@ -410,16 +431,30 @@ fn rows<const N: usize>(k: &[f64], n: usize) -> [&[f64]; 7] {
 }
 
 impl Dopri5 {
-    /// The dense output of the step (DOPRI5's CONTD5 coefficients) and the hand-over of `y` and
-    /// `k7`, for dimension `N` known at compile time as in [`Self::stages_n`].
+    /// Makes the attempt of size `h` the last step: its stages and its start kept for the dense
+    /// output, `y` and `k7` handed over (`k7 = F(t_new, y_new)` is the next step's `k1`).
+    fn commit_step(&mut self, h: f64) {
+        let n = self.n;
+        std::mem::swap(&mut self.k, &mut self.k_done);
+        let (k1, k7) = (&mut self.k[..n], &self.k_done[6 * n..7 * n]);
+        k1.copy_from_slice(k7);
+        std::mem::swap(&mut self.y_prev, &mut self.y);
+        std::mem::swap(&mut self.y, &mut self.ynew);
+        self.h_done = h;
+        self.dense.get_mut().fresh = false;
+    }
+
+    /// The last step's dense-output coefficients (DOPRI5's CONTD5 coefficients) into `rcont`,
+    /// for dimension `N` known at compile time as in [`Self::stages_n`].
     #[inline(always)]
-    fn commit_n<const N: usize>(&mut self, h: f64) {
+    fn dense_coefficients<const N: usize>(&self, rcont: &mut [Vec<f64>; 5]) {
         let n = if N == 0 { self.n } else { N };
-        let k = rows::<N>(&self.k, n);
+        let h = self.h_done;
+        let k = rows::<N>(&self.k_done, n);
         if N == 4 {
             // the scalar loop below on two lanes, value for value
             let hv = f64x2::splat(h);
-            let (y0, y1) = (pairs4(&self.y), pairs4(&self.ynew));
+            let (y0, y1) = (pairs4(&self.y_prev), pairs4(&self.y));
             let (k1, k7) = (pairs4(k[0]), pairs4(k[6]));
             let ydiff = [0, 1].map(|p| y1[p] - y0[p]);
             let bspl = [0, 1].map(|p| hv * k1[p] - ydiff[p]);
@@ -431,18 +466,16 @@ impl Dopri5 {
                 (D6, k[5]),
                 (D7, k[6]),
             ]);
-            let [r1, r2, r3, r4, r5] = &mut self.rcont;
+            let [r1, r2, r3, r4, r5] = rcont;
             store4(r1, y0);
             store4(r2, ydiff);
             store4(r3, bspl);
             store4(r4, [0, 1].map(|p| ydiff[p] - hv * k7[p] - bspl[p]));
             store4(r5, d.map(|a| hv * a));
-            std::mem::swap(&mut self.y, &mut self.ynew);
-            self.k.copy_within(6 * n..7 * n, 0);
             return;
         }
-        let (y, ynew) = (&self.y[..n], &self.ynew[..n]);
-        let [r1, r2, r3, r4, r5] = &mut self.rcont;
+        let (y, ynew) = (&self.y_prev[..n], &self.y[..n]);
+        let [r1, r2, r3, r4, r5] = rcont;
         let (r1, r2, r3, r4, r5) = (
             &mut r1[..n],
             &mut r2[..n],
@@ -466,9 +499,6 @@ impl Dopri5 {
                     + D6 * k[5][i]
                     + D7 * k[6][i]);
         }
-        std::mem::swap(&mut self.y, &mut self.ynew);
-        // k7 = F(t_new, y_new) is the next step's k1 (the old k1 is not needed again)
-        self.k.copy_within(6 * n..7 * n, 0);
     }
 
     /// [`Stepper::interpolate`] for dimension `N` known at compile time as in [`Self::stages_n`].
@@ -476,7 +506,13 @@ impl Dopri5 {
     fn interpolate_n<const N: usize>(&self, s: f64, out: &mut [f64]) {
         let n = if N == 0 { self.n } else { N };
         let s1 = 1.0 - s;
-        let [r1, r2, r3, r4, r5] = &self.rcont;
+        let mut dense = self.dense.borrow_mut();
+        let Dense { fresh, rcont } = &mut *dense;
+        if !*fresh {
+            self.dense_coefficients::<N>(rcont);
+            *fresh = true;
+        }
+        let [r1, r2, r3, r4, r5] = &*rcont;
         let (r1, r2, r3, r4, r5, out) = (
             &r1[..n],
             &r2[..n],
