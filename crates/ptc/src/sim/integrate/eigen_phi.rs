@@ -15,7 +15,8 @@ use core::ops::{Add, Mul, Sub};
 
 use nalgebra::{Complex, SMatrix, SVector, Schur};
 
-type C64 = Complex<f64>;
+/// A complex number of `f64` parts.
+pub(super) type C64 = Complex<f64>;
 
 /// `1/k!` for `k ≤ 25`.
 const INV_FACT: [f64; 26] = {

@@ -158,6 +158,11 @@ const FAC_MIN: f64 = 0.2;
 /// Largest ratio `h_new/h`.
 const FAC_MAX: f64 = 5.0;
 
+/// A proposed step in `[h_φ, KEEP·h_φ)` keeps the step `h_φ` of the stored `φ_k(h_φ J)`.
+const KEEP: f64 = 2.5;
+/// Two step sizes this close (relative) share the stored `φ_k`.
+const SAME_H: f64 = 1e-12;
+
 /// Errors at most this small propose [`FAC_MAX`] in [`step_ratio`] of order `p`: half of
 /// `(SAFE/FAC_MAX)^p`, below which `SAFE·err^(−1/p)` exceeds `FAC_MAX` by 26 % (`p = 3`) or 19 %
 /// (`p = 4`), far beyond `powf`'s rounding.
@@ -189,10 +194,6 @@ pub(super) fn step_ratio<const P: u32>(err: f64) -> f64 {
 pub(super) fn reject_ratio<const P: u32>(err: f64) -> f64 {
     (SAFE * err.powf(-1.0 / P as f64)).clamp(FAC_MIN, 1.0)
 }
-/// A proposed step in `[h_φ, KEEP·h_φ)` keeps the step `h_φ` of the stored `φ_k(h_φ J)`.
-const KEEP: f64 = 2.5;
-/// Two step sizes this close (relative) share the stored `φ_k`.
-const SAME_H: f64 = 1e-12;
 
 /// Adaptive exponential Rosenbrock method `exprb32` (Hochbruck, Ostermann & Schweitzer 2009)
 /// with Jacobian and matrix-function reuse, for stiff systems whose Jacobian varies slowly: the

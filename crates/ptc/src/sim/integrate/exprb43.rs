@@ -23,15 +23,13 @@
 // Index loops over several equally long buffers read more clearly than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
-use nalgebra::{Complex, Const, DMatrix, SMatrix};
-
-type C64 = Complex<f64>;
+use nalgebra::{Const, DMatrix, SMatrix};
 
 use super::common::{
     adaptive_step, all_finite, hermite, hinit, jacobian, step_size_options, time_derivative,
     validate, AdaptiveMethod, Attempt, StepControl,
 };
-use super::eigen_phi::EigenPhi4;
+use super::eigen_phi::{EigenPhi4, C64};
 use super::exprb::{exponential_prepare, hermite_exponential_stepper, reject_ratio, step_ratio};
 use super::phi::PhiFunctions;
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
