@@ -90,9 +90,9 @@ fn run_paper_fig2_writes_every_output() {
         .iter()
         .map(|u| (u["from"].as_f64().unwrap(), u["method"].as_str().unwrap()))
         .collect();
-    // Dormand–Prince, exprb43 in the ITC's time as the gains grow, exprb32 after switching
+    // Dormand–Prince, exprb43 in the ITC's time as the gains grow, exprb2 after switching
     assert_eq!(used.first(), Some(&(0.0, "dopri5")));
-    assert_eq!(used.last(), Some(&(19.0, "exprb32")));
+    assert_eq!(used.last(), Some(&(19.0, "exprb2")));
     assert!(
         used.iter().any(|&(t, m)| m == "exprb43" && t < 19.0),
         "{used:?}"

@@ -37,6 +37,7 @@ fn run_with(keep_steps: bool, method: Option<(Method, f64, f64)>) -> Solution {
             "dopri5" => Method::Dopri5,
             "rodas4" => Method::Rodas4,
             "exprb32" => Method::Exprb32,
+            "exprb2" => Method::Exprb2,
             "auto" => Method::Auto,
             other => panic!("PTC_METHOD: unknown method {other:?}"),
         };

@@ -808,6 +808,7 @@ fn sim_options(sc: &Scenario) -> Result<SimOptions> {
         MethodSpec::Dopri5 => Method::Dopri5,
         MethodSpec::Rodas4 => Method::Rodas4,
         MethodSpec::Exprb32 => Method::Exprb32,
+        MethodSpec::Exprb2 => Method::Exprb2,
         MethodSpec::Rk4 => Method::Rk4 {
             h: s.h.ok_or_else(|| {
                 Error::param(

@@ -333,8 +333,8 @@ pub struct SimSpec {
     /// End time (s).
     pub t_end: f64,
     /// `auto` (Dormand–Prince, handing over to `exprb43` in the ITC's time as a PTC's gains grow
-    /// when cheaper; `exprb32` after switching, handing over to Rodas4 or Dormand–Prince when
-    /// cheaper), `dopri5`, `rodas4`, `exprb32` or `rk4`.
+    /// when cheaper; `exprb2` after switching, handing over to Rodas4 or Dormand–Prince when
+    /// cheaper), `dopri5`, `rodas4`, `exprb32`, `exprb2` or `rk4`.
     #[serde(default)]
     pub method: MethodSpec,
     /// Relative tolerance.
@@ -615,7 +615,7 @@ impl std::fmt::Display for ControllerKind {
 #[serde(rename_all = "kebab-case")]
 pub enum MethodSpec {
     /// Dormand–Prince while the gains move, handing over to `exprb43` in the ITC's time when
-    /// cheaper, then `exprb32`, handing over to Rodas4 or Dormand–Prince when cheaper.
+    /// cheaper, then `exprb2`, handing over to Rodas4 or Dormand–Prince when cheaper.
     #[default]
     Auto,
     /// Adaptive Dormand–Prince 5(4).
@@ -624,6 +624,9 @@ pub enum MethodSpec {
     Rodas4,
     /// Adaptive exponential Rosenbrock method `exprb32`.
     Exprb32,
+    /// `exprb32` without local extrapolation: the exponential Rosenbrock–Euler solution
+    /// propagated, one right-hand side per step.
+    Exprb2,
     /// Fixed-step RK4 with step `h`.
     Rk4,
 }

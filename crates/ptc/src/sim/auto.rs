@@ -13,7 +13,7 @@ use super::options::Integrator;
 /// decompositions + (2n + 2) per evaluation of the matrix functions, `n` the state dimension.
 /// The count is of work, not of time, so the choice and the results are the same on every machine.
 ///
-/// - Once the gains are frozen ([`Selector::frozen`]): `exprb32` is primary (a step costs three
+/// - Once the gains are frozen ([`Selector::frozen`]): `exprb2` is primary (a step costs two
 ///   evaluations against Dormand–Prince's six and Rodas4's six plus an LU decomposition); Rodas4
 ///   and Dormand–Prince are tried when it is not optimal (a smooth, fast input such as a
 ///   sinusoidal disturbance, for which its embedded error estimate is pessimistic), and the choice
@@ -101,10 +101,10 @@ impl Selector {
         }
     }
 
-    /// The gains were frozen at `t`: watch exprb32.
+    /// The gains were frozen at `t`: watch exprb2.
     pub(super) fn frozen(t: f64, t_end: f64, at_start: SolverStats) -> Self {
         Self::new(
-            Integrator::Exprb32,
+            Integrator::Exprb2,
             &[Integrator::Rodas4, Integrator::Dopri5],
             5.0,
             true,

@@ -420,7 +420,7 @@ where
         let next = match self.selector.as_mut() {
             _ if frozen && !frozen_selector => {
                 self.selector = Some(Selector::frozen(t, t_end, self.stepper.stats()));
-                Some(Integrator::Exprb32)
+                Some(Integrator::Exprb2)
             }
             Some(s)
                 if (t >= s.window_end || s.probe_lost(&self.stepper.stats(), self.y.len()))
@@ -503,6 +503,14 @@ fn make_stepper(
         (Method::Exprb32, _) | (Method::Auto, Integrator::Exprb32) => (
             Integrator::Exprb32,
             Box::new(Exprb32::new(dim, opts.tol)?.with_max_step(h_max)),
+        ),
+        (Method::Exprb2, _) | (Method::Auto, Integrator::Exprb2) => (
+            Integrator::Exprb2,
+            Box::new(
+                Exprb32::new(dim, opts.tol)?
+                    .with_max_step(h_max)
+                    .with_local_extrapolation(false),
+            ),
         ),
     })
 }

@@ -13,6 +13,11 @@ pub enum Method {
     Rodas4,
     /// Adaptive exponential Rosenbrock method `exprb32` (order 3, Jacobian reused) throughout.
     Exprb32,
+    /// `exprb32` without local extrapolation throughout: the embedded exponential
+    /// Rosenbrock–Euler solution (order 2) is propagated, with the same error estimates and step
+    /// sizes and one right-hand-side evaluation per step instead of two
+    /// ([`super::integrate::Exprb32::with_local_extrapolation`]).
+    Exprb2,
     /// Fixed-step classical RK4 with step `h` (s): how a sampled real-time loop sees the plant.
     Rk4 {
         /// Step size (s).
@@ -23,10 +28,10 @@ pub enum Method {
     /// is cheaper (as the gains grow, each disturbance kink excites a mode near `−5.4·κ̇(t)` 1/s in
     /// the paper's example, which Dormand–Prince in `t` must resolve with several steps per
     /// sample, and which in the ITC's time is a fixed mode of a Jacobian that hardly changes); then
-    /// the exponential Rosenbrock method `exprb32` once they are frozen: after switching the
-    /// closed loop is stiff (eigenvalues near −2000 1/s) but its Jacobian hardly changes, and a
-    /// disturbance kink every 10 ms restarts the stiff transient, which `exprb32` integrates
-    /// exactly in one step where Dormand–Prince or Rodas4 need eight to ten. The choices are made
+    /// the exponential Rosenbrock method `exprb2` ([`Method::Exprb2`]) once they are frozen: after
+    /// switching the closed loop is stiff (eigenvalues near −2000 1/s) but its Jacobian hardly
+    /// changes, and a disturbance kink every 10 ms restarts the stiff transient, which `exprb2`
+    /// integrates exactly in one step where Dormand–Prince or Rodas4 need eight to ten. The choices are made
     /// by counted work ([`super::Solution::integrators`] lists them), the same on every machine.
     /// The default.
     Auto,
@@ -41,6 +46,8 @@ pub enum Integrator {
     Rodas4,
     /// Adaptive exponential Rosenbrock method `exprb32` ([`super::integrate::Exprb32`]).
     Exprb32,
+    /// `exprb32` without local extrapolation ([`Method::Exprb2`]).
+    Exprb2,
     /// Adaptive exponential Rosenbrock method `exprb43` in the ITC's time, while the PTC's gains
     /// grow ([`super::integrate::TimeScaled`]).
     Exprb43,
@@ -49,14 +56,15 @@ pub enum Integrator {
 }
 
 impl Integrator {
-    /// The lower-case name: `dopri5`, `rodas4`, `exprb32` or `rk4` (as in scenario files and
-    /// `summary.json`).
+    /// The lower-case name: `dopri5`, `rodas4`, `exprb32`, `exprb2`, `exprb43` or `rk4` (as in
+    /// scenario files and `summary.json`).
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             Integrator::Dopri5 => "dopri5",
             Integrator::Rodas4 => "rodas4",
             Integrator::Exprb32 => "exprb32",
+            Integrator::Exprb2 => "exprb2",
             Integrator::Exprb43 => "exprb43",
             Integrator::Rk4 => "rk4",
         }

@@ -104,7 +104,7 @@ pub fn percentiles(mut v: Vec<f64>, failed: usize) -> Percentiles {
 pub struct IntegratorUse {
     /// From when (s).
     pub from: f64,
-    /// Which (`dopri5`, `exprb43`, `exprb32`, `rodas4`, `rk4`).
+    /// Which (`dopri5`, `exprb43`, `exprb2`, `exprb32`, `rodas4`, `rk4`).
     pub method: &'static str,
 }
 

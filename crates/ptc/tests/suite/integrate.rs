@@ -948,6 +948,15 @@ fn exponential_methods_are_exact_in_one_step_for_a_stiff_linear_system_with_ramp
             ),
         ),
         (
+            "exprb2",
+            Box::new(
+                Exprb32::new(4, tol(1e-10, 1e-12))
+                    .unwrap()
+                    .with_initial_step(0.5)
+                    .with_local_extrapolation(false),
+            ),
+        ),
+        (
             "exprb43",
             Box::new(
                 Exprb43::new(4, tol(1e-10, 1e-12))
@@ -992,22 +1001,69 @@ fn stiff_forced_orders(make: impl Fn(f64) -> Box<dyn Stepper>) -> (Vec<f64>, Vec
     (errs, orders)
 }
 
-#[test]
-fn exprb32_observed_order_is_three_on_a_stiff_forced_system() {
+/// [`stiff_forced_orders`] of an exponential Rosenbrock method (`Exprb32`, with local
+/// extrapolation `extrapolate`) asserted to lie in `range`.
+fn assert_exprb_orders(name: &str, extrapolate: bool, range: std::ops::Range<f64>) {
     let (errs, orders) = stiff_forced_orders(|h| {
         Box::new(
             Exprb32::new(4, tol(1e3, 1e3))
                 .unwrap()
                 .with_initial_step(h)
-                .with_max_step(h),
+                .with_max_step(h)
+                .with_local_extrapolation(extrapolate),
         )
     });
-    println!("exprb32 fixed-step errors {errs:?}");
+    println!("{name} fixed-step errors {errs:?}");
     for p in orders {
         assert!(
-            (2.7..3.5).contains(&p),
-            "observed order {p}, errors {errs:?}"
+            range.contains(&p),
+            "{name}: observed order {p}, errors {errs:?}"
         );
+    }
+}
+
+#[test]
+fn exprb32_observed_order_is_three_on_a_stiff_forced_system() {
+    assert_exprb_orders("exprb32", true, 2.7..3.5);
+}
+
+#[test]
+fn exprb2_observed_order_is_two_on_a_stiff_forced_system() {
+    // without local extrapolation: the exponential Rosenbrock–Euler solution, stiff order 2
+    assert_exprb_orders("exprb2", false, 1.7..2.5);
+}
+
+#[test]
+fn exprb2_takes_exprb32_s_steps_with_one_evaluation_fewer_each_and_stays_within_tolerance() {
+    // The same error estimates (of the propagated solution for exprb2, of the embedded one for
+    // exprb32), so about the same steps; each accepted step of exprb32 evaluates F at its new
+    // point, exprb2's new point is the stage, whose F is known.
+    let tl = tol(1e-8, 1e-10);
+    for forced in [false, true] {
+        let mut e3 = Exprb32::new(4, tl).unwrap();
+        let (err3, s3) = stiff_run(&mut e3, forced, true);
+        let mut e2 = Exprb32::new(4, tl).unwrap().with_local_extrapolation(false);
+        let (err2, s2) = stiff_run(&mut e2, forced, true);
+        println!(
+            "forced = {forced}: exprb32 {} steps ({} rejected, {} rhs), error {err3:e}; \
+             exprb2 {} steps ({} rejected, {} rhs), error {err2:e}",
+            s3.steps, s3.rejected, s3.rhs_evaluations, s2.steps, s2.rejected, s2.rhs_evaluations
+        );
+        let attempts = |s: &ptc::sim::integrate::SolverStats| s.steps + s.rejected;
+        // per attempt F at the stage, per step ∂F/∂t by a forward difference (both) and F at
+        // the new point (exprb32 only); the rest (F at the start, the initial step) the same
+        assert_eq!(
+            s3.rhs_evaluations - attempts(&s3) - 2 * s3.steps,
+            s2.rhs_evaluations - attempts(&s2) - s2.steps
+        );
+        let ratio = s2.steps as f64 / s3.steps as f64;
+        assert!(
+            (0.8..1.25).contains(&ratio),
+            "steps {} vs {}",
+            s2.steps,
+            s3.steps
+        );
+        assert!(err2 < 1e-6, "exprb2 error {err2:e}");
     }
 }
 
@@ -1056,6 +1112,14 @@ fn exponential_methods_renew_a_stale_jacobian() {
         (
             "exprb32",
             Box::new(Exprb32::new(2, tol(1e-7, 1e-7)).unwrap()),
+        ),
+        (
+            "exprb2",
+            Box::new(
+                Exprb32::new(2, tol(1e-7, 1e-7))
+                    .unwrap()
+                    .with_local_extrapolation(false),
+            ),
         ),
         (
             "exprb43",

@@ -655,7 +655,7 @@ fn auto_is_accurate_and_takes_one_step_per_disturbance_sample_as_the_gains_grow_
         "no exponential method was used"
     );
     assert_eq!(auto.integrators.first(), Some(&(0.0, Integrator::Dopri5)));
-    assert_eq!(auto.integrators.last(), Some(&(19.0, Integrator::Exprb32)));
+    assert_eq!(auto.integrators.last(), Some(&(19.0, Integrator::Exprb2)));
     let (t_exp, _) = *auto
         .integrators
         .iter()

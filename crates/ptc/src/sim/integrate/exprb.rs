@@ -17,6 +17,12 @@
 //! excited by a kink of the input costs no step-size reduction: after switching, the paper's
 //! example takes one step per 10 ms disturbance sample where explicit and Rosenbrock methods need
 //! eight to ten.
+//!
+//! Without local extrapolation ([`Exprb32::with_local_extrapolation`]) the method propagates `U`,
+//! the exponential Rosenbrock–Euler solution (order 2, exact for a linear problem with the exact
+//! Jacobian), whose local error `2h·φ₃·D` estimates to leading order. `F(tₙ + h, U)`, evaluated
+//! for `D`, is then the next step's `Fₙ`: one right-hand side per step instead of two, with the
+//! same error estimates and so the same step sizes (`exprb2`, [`crate::sim::Method::Exprb2`]).
 // Index loops over several equally long buffers read more clearly than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
@@ -245,6 +251,9 @@ pub struct Exprb32 {
     ytmp: Vec<f64>,
     /// The step-size ratio of the last accepted attempt.
     fac: f64,
+    /// `true`: the order-3 solution `U + 2h·φ₃·D` is propagated (`exprb32`); `false`: `U`
+    /// (`exprb2`).
+    extrapolate: bool,
 }
 
 impl Exprb32 {
@@ -279,10 +288,22 @@ impl Exprb32 {
             fnew: v(),
             ytmp: v(),
             fac: 1.0,
+            extrapolate: true,
         })
     }
 
     step_size_options!(Exprb32, 3);
+
+    /// With `false`, the stepper propagates the embedded exponential Rosenbrock–Euler solution
+    /// `U` instead of `U + 2h·φ₃·D` (`exprb2`): `2h·φ₃·D` is then the estimate of its local error
+    /// (order 2, leading term), so the error norms and the step sizes are the ones of `exprb32`,
+    /// and `F(tₙ + h, U)` of the stage serves as the next step's `Fₙ`: one right-hand side per
+    /// step instead of two. The default is `true` (`exprb32`).
+    #[must_use]
+    pub fn with_local_extrapolation(mut self, on: bool) -> Self {
+        self.extrapolate = on;
+        self
+    }
 
     /// Evaluates the Jacobian at the current point and forgets the stored `φ_k`.
     fn refresh_jacobian(&mut self, sys: &mut dyn OdeSystem) -> bool {
@@ -353,6 +374,7 @@ impl Exprb32 {
             }
         }
         {
+            let ext = self.extrapolate;
             let (d, u) = (&self.d[..n], &self.u[..n]);
             let (e, ynew) = (&mut self.e[..n], &mut self.ynew[..n]);
             for i in 0..n {
@@ -361,7 +383,7 @@ impl Exprb32 {
                     s += phi3[j * n + i] * d[j];
                 }
                 e[i] = 2.0 * h * s;
-                ynew[i] = u[i] + e[i];
+                ynew[i] = if ext { u[i] + e[i] } else { u[i] };
             }
         }
         if !all_finite(&self.ynew) {
@@ -418,7 +440,11 @@ impl Exprb32 {
         let s3 = mat_vec4(phi3, &four(&self.d));
         let e = [0, 1].map(|p| f64x2::splat(2.0 * h) * s3[p]);
         store(&mut self.e, e);
-        store(&mut self.ynew, [0, 1].map(|p| u[p] + e[p]));
+        if self.extrapolate {
+            store(&mut self.ynew, [0, 1].map(|p| u[p] + e[p]));
+        } else {
+            store(&mut self.ynew, u);
+        }
         if !all_finite(&self.ynew) {
             return f64::NAN;
         }
@@ -451,7 +477,8 @@ impl AdaptiveMethod for Exprb32 {
     exponential_prepare!(3);
 
     /// Computes `φ_k(hJ)` unless stored for this `h`, the stages, and for an error `≤ 1` also
-    /// `F` at the new point (non-finite: the attempt counts as non-finite).
+    /// `F` at the new point (non-finite: the attempt counts as non-finite); without local
+    /// extrapolation the new point is the stage, whose `F` is known.
     fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> Attempt {
         if (h - self.h_phi).abs() > SAME_H * h || self.h_phi.is_nan() {
             if !self.phi.compute(&self.jac, h) {
@@ -461,7 +488,10 @@ impl AdaptiveMethod for Exprb32 {
             self.ctl.stats.matrix_functions += 1;
         }
         let mut err = self.stages(sys, h, t_new);
-        if err <= 1.0 {
+        if !self.extrapolate {
+            // `fu` is scratch (`F` at the stage, `∂F/∂t`, the Jacobian's columns)
+            std::mem::swap(&mut self.fnew, &mut self.fu);
+        } else if err <= 1.0 {
             sys.rhs(t_new, &self.ynew, &mut self.fnew);
             self.ctl.stats.rhs_evaluations += 1;
             if !all_finite(&self.fnew) {
