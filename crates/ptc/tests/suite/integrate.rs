@@ -170,7 +170,7 @@ fn rk4_counts_four_evaluations_per_step() {
 
 #[test]
 fn adaptive_global_error_scales_with_tolerance() {
-    for name in ["dopri5", "rodas4", "exprb32", "exprb43"] {
+    for name in ["dopri5", "rodas4", "exprb32", "exprb2", "exprb43"] {
         let mut errs = Vec::new();
         let tols = [1e-4, 1e-6, 1e-8, 1e-10];
         for &tl in &tols {
@@ -178,6 +178,11 @@ fn adaptive_global_error_scales_with_tolerance() {
                 "dopri5" => Box::new(Dopri5::new(2, tol(tl, tl)).unwrap()),
                 "rodas4" => Box::new(Rodas4::new(2, tol(tl, tl)).unwrap()),
                 "exprb32" => Box::new(Exprb32::new(2, tol(tl, tl)).unwrap()),
+                "exprb2" => Box::new(
+                    Exprb32::new(2, tol(tl, tl))
+                        .unwrap()
+                        .with_local_extrapolation(false),
+                ),
                 _ => Box::new(Exprb43::new(2, tol(tl, tl)).unwrap()),
             };
             // The exponential methods integrate the (linear) oscillator exactly whatever the
@@ -195,8 +200,13 @@ fn adaptive_global_error_scales_with_tolerance() {
             // 100× tighter tolerance: at least 15× smaller error.
             assert!(w[1] < w[0] / 15.0, "{name}: errors {errs:?} at step {i}");
         }
+        // exprb2 propagates the solution whose local error it estimates (no local
+        // extrapolation): on the undamped pendulum nothing damps the steps' errors, which add
+        // up over the run (3.4e−7 at tol 1e−10, against exprb32's 2.9e−9). It is meant for
+        // contracting loops near their goal (after switching), where they die out.
+        let bound = if name == "exprb2" { 1e4 } else { 1e3 };
         for (e, tl) in errs.iter().zip(tols) {
-            assert!(*e < 1000.0 * tl, "{name}: error {e:e} at tol {tl:e}");
+            assert!(*e < bound * tl, "{name}: error {e:e} at tol {tl:e}");
         }
     }
 }
@@ -379,6 +389,12 @@ fn steps_end_exactly_on_stops() {
     check_stops(&mut Rodas4::new(2, tol(1e-7, 1e-9)).unwrap(), "rodas4");
     check_stops(&mut Rk4::new(2, 0.01).unwrap(), "rk4");
     check_stops(&mut Exprb32::new(2, tol(1e-7, 1e-9)).unwrap(), "exprb32");
+    check_stops(
+        &mut Exprb32::new(2, tol(1e-7, 1e-9))
+            .unwrap()
+            .with_local_extrapolation(false),
+        "exprb2",
+    );
     check_stops(&mut Exprb43::new(2, tol(1e-7, 1e-9)).unwrap(), "exprb43");
 }
 

@@ -230,6 +230,23 @@ fn files_that_do_not_exist_are_named() {
 }
 
 #[test]
+fn every_method_name_is_read_from_a_scenario() {
+    use ptc::sim::Method;
+    let text = builtin_text("paper-fig2").unwrap();
+    for (name, method) in [
+        ("auto", Method::Auto),
+        ("dopri5", Method::Dopri5),
+        ("rodas4", Method::Rodas4),
+        ("exprb32", Method::Exprb32),
+        ("exprb2", Method::Exprb2),
+    ] {
+        let t = text.replacen("method = \"auto\"", &format!("method = \"{name}\""), 1);
+        let built = Scenario::from_toml_str(&t).unwrap().build().unwrap();
+        assert_eq!(built.sim_options().method, method, "{name}");
+    }
+}
+
+#[test]
 fn parse_errors_name_the_field_and_what_was_expected() {
     let text = builtin_text("paper-fig2").unwrap();
     for (from, to, field, what) in [

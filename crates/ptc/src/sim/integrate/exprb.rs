@@ -206,8 +206,9 @@ pub(super) fn reject_ratio<const P: u32>(err: f64) -> f64 {
 /// closed loop after the PTC's gains are frozen.
 ///
 /// Per step: two right-hand-side evaluations (`F` at the stage and at the new point, which is
-/// the next step's `Fₙ`) and one for `∂F/∂t` (forward difference as in [`super::Rodas4`], unless
-/// [`OdeSystem::time_derivative`] provides it). The Jacobian `J` (from [`OdeSystem::jacobian`] or
+/// the next step's `Fₙ`; only the first without local extrapolation, `exprb2`, see
+/// [`Self::with_local_extrapolation`]) and one for `∂F/∂t` (forward difference as in
+/// [`super::Rodas4`], unless [`OdeSystem::time_derivative`] provides it). The Jacobian `J` (from [`OdeSystem::jacobian`] or
 /// forward differences) and the matrices `φ₁, φ₂, φ₃` of `hJ` (scaling and modified squaring,
 /// Skaflestad & Wright 2009) are kept across steps: `J` is re-evaluated only when a step with a
 /// Jacobian from an earlier point is rejected, and the `φ_k` only when `J` or `h` changes. To
