@@ -31,9 +31,9 @@ pub enum Method {
     /// the exponential Rosenbrock method `exprb2` ([`Method::Exprb2`]) once they are frozen: after
     /// switching the closed loop is stiff (eigenvalues near −2000 1/s) but its Jacobian hardly
     /// changes, and a disturbance kink every 10 ms restarts the stiff transient, which `exprb2`
-    /// integrates exactly in one step where Dormand–Prince or Rodas4 need eight to ten. The choices are made
-    /// by counted work ([`super::Solution::integrators`] lists them), the same on every machine.
-    /// The default.
+    /// integrates exactly in one step where Dormand–Prince or Rodas4 need eight to ten. The
+    /// choices are made by counted work ([`super::Solution::integrators`] lists them), the same on
+    /// every machine. The default.
     Auto,
 }
 

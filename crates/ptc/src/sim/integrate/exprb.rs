@@ -208,12 +208,12 @@ pub(super) fn reject_ratio<const P: u32>(err: f64) -> f64 {
 /// Per step: two right-hand-side evaluations (`F` at the stage and at the new point, which is
 /// the next step's `Fₙ`; only the first without local extrapolation, `exprb2`, see
 /// [`Self::with_local_extrapolation`]) and one for `∂F/∂t` (forward difference as in
-/// [`super::Rodas4`], unless [`OdeSystem::time_derivative`] provides it). The Jacobian `J` (from [`OdeSystem::jacobian`] or
-/// forward differences) and the matrices `φ₁, φ₂, φ₃` of `hJ` (scaling and modified squaring,
-/// Skaflestad & Wright 2009) are kept across steps: `J` is re-evaluated only when a step with a
-/// Jacobian from an earlier point is rejected, and the `φ_k` only when `J` or `h` changes. To
-/// make that rare the controller keeps `h` while the proposed step lies in `[h, 2.5h)`. A stale
-/// Jacobian is safe: the error estimate `2h·φ₃·D` contains `(∂F/∂y − J)·(U − yₙ)`, so steps it
+/// [`super::Rodas4`], unless [`OdeSystem::time_derivative`] provides it). The Jacobian `J`
+/// (from [`OdeSystem::jacobian`] or forward differences) and the matrices `φ₁, φ₂, φ₃` of `hJ`
+/// (scaling and modified squaring, Skaflestad & Wright 2009) are kept across steps: `J` is
+/// re-evaluated only when a step with a Jacobian from an earlier point is rejected, and the
+/// `φ_k` only when `J` or `h` changes. To make that rare the controller keeps `h` while the
+/// proposed step lies in `[h, 2.5h)`. A stale Jacobian is safe: the error estimate `2h·φ₃·D` contains `(∂F/∂y − J)·(U − yₙ)`, so steps it
 /// spoils are rejected and redone with a fresh `J`.
 ///
 /// Error norm and initial step as in [`super::Dopri5`]; `h_new/h = 0.9·err^(−1/3) ∈ [0.2, 5]`.
