@@ -461,22 +461,32 @@ impl BuiltScenario {
     /// The disturbance of the disturbed run whose seed is `seed` (random disturbances draw from
     /// it; the others ignore it).
     pub fn disturbance(&self, seed: u64) -> Result<Box<dyn Disturbance>> {
+        Ok(match self.disturbance_typed(seed)? {
+            TypedDisturbance::Noise(p) => Box::new(p),
+            TypedDisturbance::Other(d) => d,
+        })
+    }
+
+    /// [`Self::disturbance`] with the integrated noise kept as its concrete type, so that a
+    /// simulation of it is monomorphised (its lookup inlined into the right-hand side).
+    pub(crate) fn disturbance_typed(&self, seed: u64) -> Result<TypedDisturbance> {
         let n = self.dof();
         let (t0, t_end) = (self.spec.simulation.t0, self.spec.simulation.t_end);
-        Ok(match &self.disturbance {
-            DisturbanceSource::None => Box::new(NoDisturbance { n }),
+        let other = |d: Box<dyn Disturbance>| Ok(TypedDisturbance::Other(d));
+        match &self.disturbance {
+            DisturbanceSource::None => other(Box::new(NoDisturbance { n })),
             DisturbanceSource::Noise {
                 model,
                 sigma,
                 sample_period,
-            } => Box::new(
+            } => Ok(TypedDisturbance::Noise(
                 disturbance::integrated_noise(*model, n, *sigma, *sample_period, t0, t_end, seed)
                     .within("disturbance")?,
-            ),
-            DisturbanceSource::Constant(c) => Box::new(c.clone()),
-            DisturbanceSource::Sinusoid(s) => Box::new(s.clone()),
-            DisturbanceSource::Table(t) => Box::new(t.clone()),
-        })
+            )),
+            DisturbanceSource::Constant(c) => other(Box::new(c.clone())),
+            DisturbanceSource::Sinusoid(s) => other(Box::new(s.clone())),
+            DisturbanceSource::Table(t) => other(Box::new(t.clone())),
+        }
     }
 
     /// The sampled loop of the run with seed `seed` (its noise and jitter draw from it), if the
@@ -1089,4 +1099,13 @@ fn check_name(name: &str) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// A scenario's disturbance: the integrated noise as its concrete type, any other as a trait
+/// object ([`BuiltScenario::disturbance_typed`]).
+pub(crate) enum TypedDisturbance {
+    /// `integrated_noise`'s piecewise-linear table.
+    Noise(PiecewiseLinear),
+    /// Any other disturbance.
+    Other(Box<dyn Disturbance>),
 }

@@ -22,6 +22,7 @@ mod build;
 pub mod schema;
 pub mod sweep;
 
+pub(crate) use build::TypedDisturbance;
 pub use build::{load_urdf, BuiltScenario, ScenarioItc, MAX_RUNS, MAX_STUDY_OUTPUT_VALUES};
 pub use schema::*;
 pub use sweep::{SweepPoint, SweepSpec};

@@ -24,7 +24,7 @@ pub use table::{RunRow, RunTable, Shard};
 
 use crate::control::Simulated;
 use crate::error::Result;
-use crate::scenario::{BuiltScenario, ControllerKind, Scenario};
+use crate::scenario::{BuiltScenario, ControllerKind, Scenario, TypedDisturbance};
 use crate::sim::disturbance::Disturbance;
 use crate::sim::{run_seed, simulate, simulate_sampled, CancelFlag, Failure, Solution, Status};
 use rayon::prelude::*;
@@ -208,7 +208,7 @@ pub fn run_case_cancellable(
 }
 
 /// A disturbance generated for one seed, kept for the other cases of the same disturbed run.
-type SharedDisturbance = Option<(u64, Box<dyn Disturbance>)>;
+type SharedDisturbance = Option<(u64, TypedDisturbance)>;
 
 /// [`run_case_cancellable`] with the disturbance of `shared` when it was generated for the
 /// case's seed (else generated and kept there).
@@ -257,15 +257,15 @@ fn run_case_with<C: Simulated>(
         opts.output_dt = opts.t_end - opts.t0;
     }
     let start = Instant::now();
-    let none: Box<dyn Disturbance>;
+    let none: TypedDisturbance;
     let d = if case.disturbed {
         let seed = case.seed.unwrap_or(0);
         match shared {
             Some((s, d)) if *s == seed => d,
-            _ => &shared.insert((seed, built.disturbance(seed)?)).1,
+            _ => &shared.insert((seed, built.disturbance_typed(seed)?)).1,
         }
     } else {
-        none = Box::new(built.no_disturbance());
+        none = TypedDisturbance::Other(Box::new(built.no_disturbance()));
         &none
     };
     // a sampled loop draws its sensor noise and jitter from the run's seed (the study's seed for
@@ -273,15 +273,42 @@ fn run_case_with<C: Simulated>(
     let sampling_seed = case
         .seed
         .unwrap_or_else(|| run_seed(built.spec().monte_carlo.seed, u64::MAX));
-    let solution = match built.sampling(sampling_seed) {
-        None => simulate(&mut plant, &mut ctrl, d, built.q0(), built.dq0(), &opts)?,
-        Some(s) => simulate_sampled(&mut plant, &mut ctrl, d, built.q0(), built.dq0(), &opts, &s)?,
-    };
+    let sampling = built.sampling(sampling_seed);
+    // the integrated noise as its concrete type: its lookup inlined into the right-hand side
+    let solution = match d {
+        TypedDisturbance::Noise(d) => {
+            simulate_with(built, &mut plant, &mut ctrl, d, &opts, sampling)
+        }
+        TypedDisturbance::Other(d) => {
+            simulate_with(built, &mut plant, &mut ctrl, &**d, &opts, sampling)
+        }
+    }?;
     Ok(CaseRun {
         case: *case,
         solution,
         wall_seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// [`simulate`] (or [`simulate_sampled`] with `sampling`) of the scenario's plant, `ctrl` and
+/// `d` from the scenario's initial state.
+fn simulate_with<Pl, C, D>(
+    built: &BuiltScenario,
+    plant: &mut Pl,
+    ctrl: &mut C,
+    d: &D,
+    opts: &crate::sim::SimOptions,
+    sampling: Option<crate::sim::Sampling>,
+) -> Result<Solution>
+where
+    Pl: crate::plant::EulerLagrange + ?Sized,
+    C: Simulated,
+    D: Disturbance + ?Sized,
+{
+    match sampling {
+        None => simulate(plant, ctrl, d, built.q0(), built.dq0(), opts),
+        Some(s) => simulate_sampled(plant, ctrl, d, built.q0(), built.dq0(), opts, &s),
+    }
 }
 
 /// Runs every case of the scenario in parallel on the current rayon pool and summarises them.
