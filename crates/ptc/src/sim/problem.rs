@@ -73,21 +73,42 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
     }
 
     /// Evaluates `u` and `d` at `(t, y)` into the internal buffers and returns them.
+    #[inline]
     pub fn inputs(&mut self, t: f64, y: &[f64]) -> (&[f64], &[f64]) {
-        // the last evaluation's point, bit for bit
-        let same_y = y.len() == self.last_y.len()
-            && y.iter()
-                .zip(&self.last_y)
-                .all(|(a, b)| a.to_bits() == b.to_bits());
-        if t.to_bits() != self.last_t.to_bits() || !same_y {
-            let n = self.n();
-            self.controller
-                .torque_frozen(t, &y[..n], &y[n..], &mut self.u);
-            self.disturbance.eval(t, &mut self.d);
-            self.last_t = t;
-            self.last_y.copy_from_slice(y);
+        if !self.at_last_point(t, y) {
+            self.eval_inputs(t, y);
         }
         (&self.u, &self.d)
+    }
+
+    /// Whether `(t, y)` is the last evaluation's point, bit for bit (4 states compared at once).
+    #[inline]
+    fn at_last_point(&self, t: f64, y: &[f64]) -> bool {
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        if !same(t, self.last_t) {
+            return false;
+        }
+        match (y, &self.last_y[..]) {
+            (&[a, b, c, d], &[e, f, g, h]) => {
+                // `&` rather than `&&`: one branch for the four comparisons
+                same(a, e) & same(b, f) & same(c, g) & same(d, h)
+            }
+            _ => {
+                y.len() == self.last_y.len()
+                    && y.iter().zip(&self.last_y).all(|(a, b)| same(*a, *b))
+            }
+        }
+    }
+
+    /// Evaluates `u` and `d` at `(t, y)` into the internal buffers.
+    #[inline(never)]
+    fn eval_inputs(&mut self, t: f64, y: &[f64]) {
+        let n = self.n();
+        self.controller
+            .torque_frozen(t, &y[..n], &y[n..], &mut self.u);
+        self.disturbance.eval(t, &mut self.d);
+        self.last_t = t;
+        self.last_y.copy_from_slice(y);
     }
 
     /// `F(t, y)` for any `n`.
