@@ -224,9 +224,6 @@ where
                 stop = x;
             }
         };
-        if let Some(sel) = &self.selector {
-            consider(sel.window_end);
-        }
         let mut kinks = [0.0; 2];
         let k = self.sys.controller.kinks(&mut kinks);
         for &kt in &kinks[..k] {
@@ -241,6 +238,15 @@ where
         }
         if let Some(kt) = next {
             consider(kt);
+        }
+        // The end of the selector's trial window, unless it is within round-off of a kink,
+        // which then stays the stop (a stop just before a kink would leave the kink within
+        // round-off of the next step's start, where it counts as passed).
+        if let Some(sel) = &self.selector {
+            let w = sel.window_end;
+            if w > t + tol && w < stop - super::stop_tolerance(stop) {
+                stop = w;
+            }
         }
         // Output instants as stops (for steppers whose interpolant is weak), unless one is within
         // round-off of a kink, which then stays the stop.

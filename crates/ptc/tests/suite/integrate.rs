@@ -398,6 +398,71 @@ fn steps_end_exactly_on_stops() {
     check_stops(&mut Exprb43::new(2, tol(1e-7, 1e-9)).unwrap(), "exprb43");
 }
 
+/// A rotation `ẋ = −ω y`, `ẏ = ω x` from `(1, 0)`, exact `(cos ωt, sin ωt)`: at a tolerance set
+/// by `atol` alone its local error norm is the same at every step, so the step size settles.
+fn rotation() -> FnSys<impl FnMut(f64, &[f64], &mut [f64])> {
+    sys(2, |_, y, dy| {
+        dy[0] = -OMEGA * y[1];
+        dy[1] = OMEGA * y[0];
+    })
+}
+
+/// Steps of `st` on the rotation with a stop every `spacing` up to `t_end`: the steps per
+/// interval, the largest step and the error at the end.
+fn steps_between_stops(st: &mut dyn Stepper, spacing: f64, t_end: f64) -> (f64, f64, f64) {
+    let mut s = rotation();
+    st.reset(&mut s, 0.0, &[1.0, 0.0]);
+    let (before, mut h_largest) = (st.stats().steps, 0.0_f64);
+    let intervals = (t_end / spacing).round() as usize;
+    for k in 1..=intervals {
+        let stop = k as f64 * spacing;
+        while st.t() < stop {
+            st.step(&mut s, stop).unwrap();
+            h_largest = h_largest.max(st.t() - st.t_prev());
+        }
+    }
+    let t = st.t();
+    let e = max_abs_diff(st.y(), &[(OMEGA * t).cos(), (OMEGA * t).sin()]);
+    let steps = (st.stats().steps - before) as f64;
+    (steps / intervals as f64, h_largest, e)
+}
+
+/// Stops a little farther apart than the step Dormand–Prince settles at (as a sampled
+/// disturbance's kinks are): it stretches its step to the stop when the last step predicts an
+/// error norm of at most 0.6 (one step per interval instead of the proposal and a remainder),
+/// and the error stays that of the free run's order; stops 1.6 steps apart (beyond the largest
+/// stretch, 1.5) still take two, and no step is longer than `h_max`.
+#[test]
+fn dopri5_stretches_a_step_to_a_stop_just_beyond_it() {
+    let tl = tol(1e-13, 1e-8);
+    let mut st = Dopri5::new(2, tl).unwrap();
+    let mut s = rotation();
+    st.reset(&mut s, 0.0, &[1.0, 0.0]);
+    st.advance_to(&mut s, 20.0).unwrap();
+    let h_free = 20.0 / st.stats().steps as f64;
+    let e_free = max_abs_diff(st.y(), &[(OMEGA * 20.0).cos(), (OMEGA * 20.0).sin()]);
+    for ratio in [1.02, 1.04] {
+        let (per, _, e) = steps_between_stops(&mut st, ratio * h_free, 20.0);
+        println!(
+            "stops {ratio} h apart: {per:.3} steps per interval, error {e:e} (free {e_free:e})"
+        );
+        assert!(per < 1.05, "{ratio}: {per} steps per interval");
+        assert!(e < 3.0 * e_free, "{ratio}: error {e:e}, free {e_free:e}");
+    }
+    let (per, _, _) = steps_between_stops(&mut st, 1.6 * h_free, 20.0);
+    assert!(per >= 1.9, "1.6: {per} steps per interval");
+    // h_max bounds the stretch: stops 1.3 h_max apart need two steps
+    let h_max = 0.2 * h_free;
+    let mut limited = Dopri5::new(2, tl).unwrap().with_max_step(h_max);
+    let (per, h_largest, _) = steps_between_stops(&mut limited, 1.3 * h_max, 4.0);
+    // (a step's length as `t − t_prev` carries the rounding of `t`)
+    assert!(
+        h_largest <= h_max * (1.0 + 1e-12),
+        "a step of {h_largest} beyond h_max = {h_max}"
+    );
+    assert!(per >= 1.99, "h_max: {per} steps per interval");
+}
+
 #[test]
 fn a_kink_on_a_step_boundary_is_integrated_exactly() {
     // ẏ = |t − 1|: y = t − t²/2 before the kink, 1/2 + (t − 1)²/2 after it; each piece is a

@@ -34,6 +34,10 @@ pub(crate) struct StepControl {
     pub h: f64,
     /// Work done so far.
     pub stats: SolverStats,
+    /// The error norm and the size of the last accepted step since the last reset of at least
+    /// half the size proposed for it (NaN before one), from which [`adaptive_step`] predicts
+    /// the error of a step stretched to a stop.
+    pub last_accepted: (f64, f64),
 }
 
 impl StepControl {
@@ -47,6 +51,7 @@ impl StepControl {
             t_prev: 0.0,
             h: 0.0,
             stats: SolverStats::default(),
+            last_accepted: (f64::NAN, f64::NAN),
         }
     }
 
@@ -55,6 +60,7 @@ impl StepControl {
         self.t = t0;
         self.t_prev = t0;
         self.h = 0.0;
+        self.last_accepted = (f64::NAN, f64::NAN);
     }
 }
 
@@ -100,10 +106,36 @@ pub(crate) trait AdaptiveMethod {
     /// Makes the last attempt (of size `h`) the current step (dense output, state, stages) and
     /// returns the size proposed for the next step, given the limited proposal `h_next`.
     fn commit(&mut self, h: f64, h_next: f64) -> f64;
+    /// The power `q` of the step size with which the error estimate grows for small steps
+    /// (`err ∝ h^q`), if it is reliable enough to predict whether a step may be stretched to
+    /// a stop ([`adaptive_step`]); `None` (the default): never stretched beyond 1 %.
+    fn error_power(&self) -> Option<i32> {
+        None
+    }
+}
+
+/// The longest stretch of a proposed step to a stop ahead of it ([`adaptive_step`]).
+const STRETCH_MAX: f64 = 1.5;
+/// The largest predicted error norm of a stretched step ([`adaptive_step`]).
+const STRETCH_ERR: f64 = 0.6;
+
+/// Whether a step may end on the stop `d` ahead although the proposal `h` is shorter:
+/// `d ≤ STRETCH_MAX·h` and `d ≤ h_max`, and the last accepted step (error `err₀`, size `h₀`)
+/// predicts an error `err₀ (d/h₀)^q ≤ STRETCH_ERR` for it. (No prediction before a first step:
+/// NaN compares false.) Where the proposal would leave a piece of the interval to the stop,
+/// which then takes a step of its own, the stretched step saves that step when it is accepted.
+#[inline]
+fn stretches(q: Option<i32>, c: &StepControl, d: f64, h: f64) -> bool {
+    let (err0, h0) = c.last_accepted;
+    q.is_some_and(|q| {
+        d <= STRETCH_MAX * h && d <= c.h_max && err0 * (d / h0).powi(q) <= STRETCH_ERR
+    })
 }
 
 /// One accepted step of `m` that ends at or before `t_limit` (exactly on it when the step would
-/// reach it or leave a sliver below 1 % of the step).
+/// reach it or leave a sliver below 1 % of the step, or, for a method with an
+/// [`AdaptiveMethod::error_power`] and but for a retry, when `t_limit` is at most 1.5 steps away
+/// and the last accepted step predicts an error norm of at most 0.6 for the longer step).
 ///
 /// Attempts are retried until one is accepted: with the method's own proposal after an error
 /// above 1, with a tenth of the step after a non-finite stage (at most 8 times in a row), with half
@@ -144,8 +176,12 @@ pub(crate) fn adaptive_step<M: AdaptiveMethod>(
                 StepError::StepSizeTooSmall { t, h }
             });
         }
-        // End exactly on t_limit when the step would reach it (or leave a sliver < 1 %).
-        let (hs, t_new, clipped) = if t + 1.01 * h >= t_limit {
+        // End exactly on t_limit when the step would reach it (or leave a sliver < 1 %), or,
+        // but for a retry, when the stop is a little farther and the last step predicts that
+        // the longer step meets the tolerance: one step instead of two.
+        let (hs, t_new, clipped) = if t + 1.01 * h >= t_limit
+            || (!reject && stretches(m.error_power(), m.control(), t_limit - t, h))
+        {
             (t_limit - t, t_limit, true)
         } else {
             (h, t + h, false)
@@ -198,6 +234,12 @@ pub(crate) fn adaptive_step<M: AdaptiveMethod>(
             c.t_prev = t;
             c.t = t_new;
             c.h = h_next;
+            // the remainder of an interval to a stop, much shorter than the proposal, says
+            // little of the error of a step of the proposal's size: the last step of at least
+            // half the proposal stays the prediction's base
+            if hs >= 0.5 * h {
+                c.last_accepted = (err, hs);
+            }
             c.stats.steps += 1;
             return Ok(());
         }

@@ -362,6 +362,11 @@ impl AdaptiveMethod for Dopri5 {
         self.commit_step(h);
         h_next
     }
+
+    /// The estimate is the 4th-order solution's local error, `O(h⁵)`.
+    fn error_power(&self) -> Option<i32> {
+        Some(5)
+    }
 }
 
 /// `out = y + h·Σ aⱼ kⱼ` for 4 states, two at a time on SIMD lanes (`wide::f64x2`), the sum
