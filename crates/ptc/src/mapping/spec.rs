@@ -92,10 +92,7 @@ impl MappingSpec {
     /// Builds the time-scale function for horizon `τ`; errors name the parameter and its range.
     pub fn build(&self, tau: f64) -> Result<Box<dyn TimeScale>> {
         Ok(match self {
-            MappingSpec::Fractional { terms } => {
-                let t: Vec<_> = terms.iter().map(|t| (t.a, t.b, t.c)).collect();
-                Box::new(FractionalPolynomial::new(tau, &t)?)
-            }
+            MappingSpec::Fractional { terms } => Box::new(fractional_of(tau, terms)?),
             MappingSpec::Logarithmic { a } => Box::new(Logarithmic::new(tau, a)?),
             MappingSpec::Tangent { terms } => {
                 let t: Vec<_> = terms.iter().map(|t| (t.a, t.b)).collect();
@@ -106,6 +103,21 @@ impl MappingSpec {
             }
         })
     }
+
+    /// Eq. 29's fractional polynomial for horizon `τ` as its own type, if this is one (`None`
+    /// for the other families): what [`Self::build`] boxes.
+    pub fn build_fractional(&self, tau: f64) -> Option<Result<FractionalPolynomial>> {
+        match self {
+            MappingSpec::Fractional { terms } => Some(fractional_of(tau, terms)),
+            _ => None,
+        }
+    }
+}
+
+/// Eq. 29 from the terms of a `fractional` mapping.
+fn fractional_of(tau: f64, terms: &[FracTerm]) -> Result<FractionalPolynomial> {
+    let t: Vec<_> = terms.iter().map(|t| (t.a, t.b, t.c)).collect();
+    FractionalPolynomial::new(tau, &t)
 }
 
 impl fmt::Display for MappingSpec {

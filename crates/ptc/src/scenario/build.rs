@@ -6,7 +6,7 @@ use crate::control::{
     Obstacle, ObstacleAvoidance, PdGravity, PrescribedTime, Simulated, Switching,
 };
 use crate::error::{check_finite, check_positive, Error, Result};
-use crate::mapping::{Scaled, TimeScale};
+use crate::mapping::{FractionalPolynomial, Scaled, TimeScale};
 use crate::plant::urdf::{Robot, RobotModel};
 use crate::plant::{
     AnyPlant, EulerLagrange, Kinematics, TwoLinkPaper, TwoLinkParams, TwoLinkPlanar,
@@ -382,6 +382,28 @@ impl BuiltScenario {
             self.switching,
         )
         .map_err(|e| self.ptc_error(e))
+    }
+
+    /// [`Self::ptc_controller`] with `κ` as its own type where it is eq. 29's fractional
+    /// polynomial, not rescaled (`None` for the other maps), so that a simulation of it is
+    /// monomorphised: the same controller, evaluated with the same operations.
+    pub(crate) fn ptc_controller_fractional(
+        &self,
+    ) -> Option<Result<PrescribedTime<AnyPlant, ScenarioItc, FractionalPolynomial>>> {
+        if self.spec.ptc.scale_to_k1 {
+            return None;
+        }
+        let kappa = self.spec.ptc.mapping.build_fractional(self.spec.ptc.tau)?;
+        Some(kappa.within("ptc.mapping").and_then(|k| {
+            PrescribedTime::new(
+                self.nominal.clone(),
+                self.itc.clone(),
+                k,
+                self.ptc_t0(),
+                self.switching,
+            )
+            .map_err(|e| self.ptc_error(e))
+        }))
     }
 
     /// An error of the PTC's construction, named in the scenario's terms: a map that is not of

@@ -230,14 +230,18 @@ fn run_case_sharing(
             shared,
             built.itc_controller()?,
         ),
-        ControllerKind::Ptc => run_case_with(
-            built,
-            case,
-            full_output,
-            cancel,
-            shared,
-            built.ptc_controller()?,
-        ),
+        // eq. 29's map as its own type where it is one: `κ` inlined into the right-hand side
+        ControllerKind::Ptc => match built.ptc_controller_fractional() {
+            Some(ptc) => run_case_with(built, case, full_output, cancel, shared, ptc?),
+            None => run_case_with(
+                built,
+                case,
+                full_output,
+                cancel,
+                shared,
+                built.ptc_controller()?,
+            ),
+        },
     }
 }
 
