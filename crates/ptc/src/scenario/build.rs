@@ -374,14 +374,7 @@ impl BuiltScenario {
     pub fn ptc_controller(
         &self,
     ) -> Result<PrescribedTime<AnyPlant, ScenarioItc, Box<dyn TimeScale>>> {
-        PrescribedTime::new(
-            self.nominal.clone(),
-            self.itc.clone(),
-            self.kappa()?,
-            self.ptc_t0(),
-            self.switching,
-        )
-        .map_err(|e| self.ptc_error(e))
+        self.ptc_on(self.kappa()?, self.switching)
     }
 
     /// [`Self::ptc_controller`] with `κ` as its own type where it is eq. 29's fractional
@@ -394,16 +387,28 @@ impl BuiltScenario {
             return None;
         }
         let kappa = self.spec.ptc.mapping.build_fractional(self.spec.ptc.tau)?;
-        Some(kappa.within("ptc.mapping").and_then(|k| {
-            PrescribedTime::new(
-                self.nominal.clone(),
-                self.itc.clone(),
-                k,
-                self.ptc_t0(),
-                self.switching,
-            )
-            .map_err(|e| self.ptc_error(e))
-        }))
+        Some(
+            kappa
+                .within("ptc.mapping")
+                .and_then(|k| self.ptc_on(k, self.switching)),
+        )
+    }
+
+    /// Eq. 19 on the scenario's ITC and nominal model with the time scale `kappa` and
+    /// `switching`.
+    fn ptc_on<K: TimeScale>(
+        &self,
+        kappa: K,
+        switching: Switching,
+    ) -> Result<PrescribedTime<AnyPlant, ScenarioItc, K>> {
+        PrescribedTime::new(
+            self.nominal.clone(),
+            self.itc.clone(),
+            kappa,
+            self.ptc_t0(),
+            switching,
+        )
+        .map_err(|e| self.ptc_error(e))
     }
 
     /// An error of the PTC's construction, named in the scenario's terms: a map that is not of
@@ -424,14 +429,7 @@ impl BuiltScenario {
         &self,
         switching: Switching,
     ) -> Result<PrescribedTime<AnyPlant, ScenarioItc, Box<dyn TimeScale>>> {
-        PrescribedTime::new(
-            self.nominal.clone(),
-            self.itc.clone(),
-            self.kappa()?,
-            self.ptc_t0(),
-            switching,
-        )
-        .map_err(|e| self.ptc_error(e))
+        self.ptc_on(self.kappa()?, switching)
     }
 
     /// The scenario's PTC in a sampled loop of period `period` with `delay` samples of delay:

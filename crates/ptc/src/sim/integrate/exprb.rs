@@ -213,8 +213,8 @@ pub(super) fn reject_ratio<const P: u32>(err: f64) -> f64 {
 /// (scaling and modified squaring, Skaflestad & Wright 2009) are kept across steps: `J` is
 /// re-evaluated only when a step with a Jacobian from an earlier point is rejected, and the
 /// `φ_k` only when `J` or `h` changes. To make that rare the controller keeps `h` while the
-/// proposed step lies in `[h, 2.5h)`. A stale Jacobian is safe: the error estimate `2h·φ₃·D` contains `(∂F/∂y − J)·(U − yₙ)`, so steps it
-/// spoils are rejected and redone with a fresh `J`.
+/// proposed step lies in `[h, 2.5h)`. A stale Jacobian is safe: the error estimate `2h·φ₃·D`
+/// contains `(∂F/∂y − J)·(U − yₙ)`, so steps it spoils are rejected and redone with a fresh `J`.
 ///
 /// Error norm and initial step as in [`super::Dopri5`]; `h_new/h = 0.9·err^(−1/3) ∈ [0.2, 5]`.
 /// [`Stepper::interpolate`] is the cubic Hermite interpolant of `(yₙ, Fₙ)` and `(yₙ₊₁, Fₙ₊₁)`:
