@@ -2,7 +2,7 @@
 """The performance targets of the README's Performance table, measured in one go, optionally side
 by side with another version built from its commit.
 
-    scripts/bench-targets.py [--base COMMIT] [--rounds N] [--no-callgrind]
+    scripts/bench-targets.py [--base COMMIT] [--rounds N] [--no-callgrind] [--numba PYTHON]
 
 Builds this checkout's `ptc` command and profiling examples (release), and with `--base` the same
 from COMMIT in a worktree under `target/bench-targets/` (its own target directory, so the two
@@ -19,7 +19,9 @@ A version without one of the examples (or, for the ITC run, without `PTC_ITC` in
 skips those rows. Where `valgrind` is installed (and unless `--no-callgrind`), each quantity's
 instruction count is taken once per version under callgrind: per call as the difference of two
 counts, per run as the whole process. Last, it checks that this version's `ptc run --runs 1000`
-writes the same `runs.csv` and `points.json` on 1 and 2 threads.
+writes the same `runs.csv` and `points.json` on 1 and 2 threads. With `--numba PYTHON` (an
+interpreter with numba and NumPy), it runs `scripts/bench-numba.py` with it too: the disturbed PTC
+run against a numba right-hand side in a hand-written Dormand-Prince loop, interleaved.
 
 Prints a Markdown table: minimum–maximum over the rounds, and instructions. Not run by the tests
 (a full measurement takes several minutes); needs only Python's standard library, git and cargo.
@@ -183,6 +185,7 @@ def main() -> None:
     ap.add_argument("--base", help="a commit to measure side by side")
     ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds (default 3)")
     ap.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts")
+    ap.add_argument("--numba", metavar="PYTHON", help="a Python with numba: run bench-numba.py")
     a = ap.parse_args()
     if a.rounds < 1:
         ap.error("--rounds: at least 1")
@@ -221,6 +224,10 @@ def main() -> None:
                   "(target ≥ 1.9×)")
     print(f"\nthis version: runs.csv and points.json {'identical' if same else 'DIFFER'} "
           "on 1 and 2 threads")
+    if a.numba:
+        script = os.path.join(ROOT, "scripts", "bench-numba.py")
+        text = run([a.numba, script, str(max(a.rounds, 3))])
+        print("\nagainst numba (target: 10x):\n" + text.strip())
     if not same:
         sys.exit(1)
 
