@@ -233,4 +233,13 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except subprocess.CalledProcessError as e:
+        detail = (e.stderr or "").strip().splitlines()[-5:]
+        sys.exit(f"bench-targets: `{' '.join(map(str, e.cmd))}` failed with status {e.returncode}"
+                 + "".join("\n  " + line for line in detail))
+    except BrokenPipeError:
+        # the reader of the table went away (`| head`): nothing more to say
+        sys.stderr.close()
+        os._exit(1)
