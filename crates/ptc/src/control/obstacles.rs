@@ -193,24 +193,36 @@ pub fn closest_points_segments(
     q0: &Vector3<f64>,
     q1: &Vector3<f64>,
 ) -> (f64, f64) {
+    let d2 = q1 - q0;
+    closest_points_from(p0, p1, q0, &d2, d2.dot(&d2))
+}
+
+/// [`closest_points_segments`] with the second segment given by `q0`, its direction `d2 = q1 − q0`
+/// and `e = d2 · d2` (an obstacle's, formed once): the same operations in the same order.
+#[inline]
+fn closest_points_from(
+    p0: &Vector3<f64>,
+    p1: &Vector3<f64>,
+    q0: &Vector3<f64>,
+    d2: &Vector3<f64>,
+    e: f64,
+) -> (f64, f64) {
     const EPS: f64 = 1e-24;
     let d1 = p1 - p0;
-    let d2 = q1 - q0;
     let r = p0 - q0;
     let a = d1.dot(&d1);
-    let e = d2.dot(&d2);
-    let f = d2.dot(&r);
     if a <= EPS && e <= EPS {
         return (0.0, 0.0);
     }
     if a <= EPS {
-        return (0.0, (f / e).clamp(0.0, 1.0));
+        return (0.0, (d2.dot(&r) / e).clamp(0.0, 1.0));
     }
     let c = d1.dot(&r);
     if e <= EPS {
         return ((-c / a).clamp(0.0, 1.0), 0.0);
     }
-    let b = d1.dot(&d2);
+    let f = d2.dot(&r);
+    let b = d1.dot(d2);
     let denom = a * e - b * b;
     let mut s = if denom > EPS * a * e {
         ((b * f - c * e) / denom).clamp(0.0, 1.0)
@@ -226,6 +238,44 @@ pub fn closest_points_segments(
         s = ((b - c) / a).clamp(0.0, 1.0);
     }
     (s, t)
+}
+
+/// An obstacle's core segment `c0`–`c1` as the pair geometry reads it: `c0`, the direction
+/// `d2 = c1 − c0`, `e = d2 · d2` and the radius (formed once, when the term is built).
+#[derive(Debug, Clone, Copy)]
+struct Core {
+    c0: Vector3<f64>,
+    d2: Vector3<f64>,
+    e: f64,
+    radius: f64,
+}
+
+impl Core {
+    fn of(shape: &ObstacleShape) -> Self {
+        let (c0, c1, radius) = shape.core();
+        let d2 = c1 - c0;
+        Self {
+            c0,
+            d2,
+            e: d2.dot(&d2),
+            radius,
+        }
+    }
+}
+
+/// The closest points of an obstacle–segment pair at a configuration, before the clearance is
+/// compared with the influence distance.
+#[derive(Debug, Clone, Copy)]
+struct Closest {
+    /// Clearance `ρ` (m).
+    rho: f64,
+    /// The parameter of the link segment's closest point (`0` at `a`, `1` at `b`).
+    s: f64,
+    /// That point in the world.
+    p: Vector3<f64>,
+    /// The vector from the obstacle's closest point to it, and its length.
+    diff: Vector3<f64>,
+    d: f64,
 }
 
 /// Geometry of one obstacle–segment pair at a configuration.
@@ -257,6 +307,8 @@ pub struct ObstacleAvoidance {
     segments: Vec<LinkSegment>,
     /// (obstacle, segment) pairs that interact.
     pairs: Vec<(usize, usize)>,
+    /// The core of each obstacle ([`Core`]).
+    cores: Vec<Core>,
     /// The ends of each segment, `a` then `b`, segment after segment: first in the frames of their
     /// links, then (from index `2 × segments`) in the world at the last evaluated configuration.
     points: Vec<Vector3<f64>>,
@@ -348,6 +400,7 @@ impl ObstacleAvoidance {
         let mut points: Vec<Vector3<f64>> = segments.iter().flat_map(|s| [s.a, s.b]).collect();
         points.resize(4 * segments.len(), Vector3::zeros());
         let point_links = segments.iter().flat_map(|s| [s.link, s.link]).collect();
+        let cores = obstacles.iter().map(|o| Core::of(&o.shape)).collect();
         Ok(Self {
             n,
             points,
@@ -356,6 +409,7 @@ impl ObstacleAvoidance {
             segments,
             forces: Vec::with_capacity(pairs.len()),
             pairs,
+            cores,
             jac: DMatrix::zeros(3, n),
         })
     }
@@ -430,22 +484,34 @@ impl ObstacleAvoidance {
         model.points_on_links(q, &self.point_links, local, world);
     }
 
-    /// Clearance and direction of pair `(k, j)`; world segments must be up to date.
-    fn pair_geometry(&self, k: usize, j: usize) -> PairGeometry {
-        let (c0, c1, ro) = self.obstacles[k].shape.core();
-        let seg = &self.segments[j];
+    /// The closest points and the clearance of pair `(k, j)`; world segments must be up to date.
+    #[inline]
+    fn pair_closest(&self, k: usize, j: usize) -> Closest {
+        let core = &self.cores[k];
         let w = 2 * (self.segments.len() + j);
         let (p0, p1) = (&self.points[w], &self.points[w + 1]);
-        let (s, t) = closest_points_segments(p0, p1, &c0, &c1);
+        let (s, t) = closest_points_from(p0, p1, &core.c0, &core.d2, core.e);
         let p = p0 + (p1 - p0) * s;
-        let c = c0 + (c1 - c0) * t;
+        let c = core.c0 + core.d2 * t;
         let diff = p - c;
         let d = diff.norm();
-        let n = if d > 1e-12 {
-            diff / d
+        Closest {
+            rho: d - core.radius - self.segments[j].radius,
+            s,
+            p,
+            diff,
+            d,
+        }
+    }
+
+    /// Clearance and direction of pair `(k, j)` from its closest points `c`.
+    #[inline]
+    fn pair_geometry(&self, k: usize, j: usize, c: &Closest) -> PairGeometry {
+        let n = if c.d > 1e-12 {
+            c.diff / c.d
         } else {
             // Core segments touch: push along the normal of the obstacle's axis, or up.
-            let axis = c1 - c0;
+            let axis = self.cores[k].d2;
             let up = Vector3::z();
             let v = up - axis * (axis.dot(&up) / axis.norm_squared().max(1e-300));
             if v.norm() > 1e-9 {
@@ -454,11 +520,12 @@ impl ObstacleAvoidance {
                 Vector3::x()
             }
         };
+        let seg = &self.segments[j];
         PairGeometry {
-            rho: d - ro - seg.radius,
+            rho: c.rho,
             n,
-            local: seg.a + (seg.b - seg.a) * s,
-            world: p,
+            local: seg.a + (seg.b - seg.a) * c.s,
+            world: c.p,
         }
     }
 
@@ -481,8 +548,7 @@ impl ObstacleAvoidance {
         self.update_world(model, q);
         out.fill(f64::INFINITY);
         for &(k, j) in &self.pairs {
-            let g = self.pair_geometry(k, j);
-            out[k] = out[k].min(g.rho);
+            out[k] = out[k].min(self.pair_closest(k, j).rho);
         }
     }
 
@@ -491,7 +557,7 @@ impl ObstacleAvoidance {
         self.update_world(model, q);
         self.pairs
             .iter()
-            .map(|&(k, j)| self.obstacles[k].potential(self.pair_geometry(k, j).rho))
+            .map(|&(k, j)| self.obstacles[k].potential(self.pair_closest(k, j).rho))
             .sum()
     }
 
@@ -506,9 +572,10 @@ impl ObstacleAvoidance {
         let mut forces = core::mem::take(&mut self.forces);
         forces.clear();
         for &(k, j) in &self.pairs {
-            let g = self.pair_geometry(k, j);
+            let c = self.pair_closest(k, j);
             let o = &self.obstacles[k];
-            if g.rho < o.influence {
+            if c.rho < o.influence {
+                let g = self.pair_geometry(k, j, &c);
                 forces.push(PointForce {
                     link: self.segments[j].link,
                     local: g.local,
