@@ -220,12 +220,15 @@ type Pose = (Matrix3<f64>, Vector3<f64>);
 /// be up to date. Computed once per kinematics update and then read from `data`.
 #[inline]
 fn link_rt(model: &RobotModel, data: &mut RobotData, link: usize) -> Pose {
+    let lf = &model.link_frames[link];
+    if let (Some(b), true) = (lf.body, lf.is_body_frame) {
+        // the body's own frame: nothing to form or keep
+        return (data.rot[b], data.pos[b]);
+    }
     if data.link_epoch[link] == data.epoch {
         return data.link_rt[link];
     }
-    let lf = &model.link_frames[link];
     let rt = match lf.body {
-        Some(b) if lf.is_body_frame => (data.rot[b], data.pos[b]),
         Some(b) => (data.rot[b] * lf.rot, data.pos[b] + data.rot[b] * lf.trans),
         None => (lf.rot, lf.trans),
     };
@@ -352,21 +355,21 @@ pub fn points_on_links(
 ) {
     crate::plant::kinematics::check_points_on_links(links, local, world);
     update_kinematics(model, data, q);
-    // the pose of the previous point's link, kept while the link repeats
-    let mut pose: Option<(usize, Pose)> = None;
-    for ((w, l), &link) in world.iter_mut().zip(local).zip(links) {
-        let (r, p) = match pose {
-            Some((k, rp)) if k == link => rp,
-            _ => {
-                let rp = link_rt(model, data, link);
-                pose = Some((link, rp));
-                rp
+    // one pose for each run of points on the same link
+    let n = links.len().min(local.len()).min(world.len());
+    let mut i = 0;
+    while i < n {
+        let link = links[i];
+        let (r, p) = link_rt(model, data, link);
+        loop {
+            world[i] = p + r * local[i];
+            i += 1;
+            if i >= n || links[i] != link {
+                break;
             }
-        };
-        *w = p + r * l;
+        }
     }
 }
-
 /// Adds `Jᵀ f` to `out`: the joint torques of the world-frame force `f` at `point` (in the frame of
 /// link `link`), `J` the Jacobian of [`point_jacobian`], without forming `J`: only the joints on
 /// the link's path to the root contribute, `τ_k = (s_v,k + s_ω,k × x) · f`.
