@@ -27,6 +27,17 @@ use crate::error::{Error, Result};
 pub struct FractionalPolynomial {
     tau: f64,
     terms: Box<[(f64, f64, f64)]>,
+    /// `a·τ` of a single term with `b = c = 1` (the paper's example), whose `κ̇` and `κ̈` are in
+    /// closed form without powers: the value [`TimeScale::eval`] multiplies by.
+    power_one: Option<f64>,
+}
+
+/// [`FractionalPolynomial::power_one`] of these terms.
+fn power_one(tau: f64, terms: &[(f64, f64, f64)]) -> Option<f64> {
+    match *terms {
+        [(a, b, c)] if b == 1.0 && c == 1.0 => Some(a * tau),
+        _ => None,
+    }
 }
 
 impl FractionalPolynomial {
@@ -70,6 +81,7 @@ impl FractionalPolynomial {
         Ok(Self {
             tau,
             terms: terms.into(),
+            power_one: power_one(tau, terms),
         })
     }
 
@@ -105,6 +117,7 @@ impl FractionalPolynomial {
         Self {
             tau: 20.0,
             terms: Box::new([(20.0, 1.0, 1.0)]),
+            power_one: Some(20.0 * 20.0),
         }
     }
 
@@ -135,17 +148,15 @@ impl TimeScale for FractionalPolynomial {
         if let Some(e) = KappaEval::outside(t, self.tau) {
             return e;
         }
-        if let [(a, b, c)] = *self.terms {
-            if b == 1.0 && c == 1.0 {
-                // the paper's example: κ = a t/(τ − t), κ̇ = a τ/(τ − t)², κ̈ = 2 a τ/(τ − t)³
-                let ih = 1.0 / (self.tau - t);
-                let kd = a * self.tau * ih * ih;
-                return KappaEval {
-                    k: a * t * ih,
-                    kd,
-                    kdd: 2.0 * kd * ih,
-                };
-            }
+        if let (Some(a_tau), [(a, _, _)]) = (self.power_one, &*self.terms) {
+            // the paper's example: κ = a t/(τ − t), κ̇ = a τ/(τ − t)², κ̈ = 2 a τ/(τ − t)³
+            let ih = 1.0 / (self.tau - t);
+            let kd = a_tau * ih * ih;
+            return KappaEval {
+                k: a * t * ih,
+                kd,
+                kdd: 2.0 * kd * ih,
+            };
         }
         self.eval_sum(t)
     }

@@ -283,6 +283,24 @@ impl PiecewiseLinear {
         &self.d
     }
 
+    /// The value at `t` on segment `k` (`ta = t_k`, `tb = t_{k+1}`, `k + 1` a row of the table).
+    #[inline(always)]
+    fn interpolate(&self, k: usize, ta: f64, tb: f64, t: f64, out: &mut [f64]) {
+        let n = self.n;
+        let w = (t - ta) / (tb - ta);
+        let ab = &self.d[k * n..(k + 2) * n];
+        if let (2, [a0, a1, b0, b1], [o0, o1]) = (n, ab, &mut *out) {
+            *o0 = a0 + w * (b0 - a0);
+            *o1 = a1 + w * (b1 - a1);
+            return;
+        }
+        let (a, b) = ab.split_at(n);
+        // in bounds: `a` and `b` have `n` entries, and so has `out` (the trait's contract)
+        for i in 0..n {
+            out[i] = a[i] + w * (b[i] - a[i]);
+        }
+    }
+
     /// Index `k` with `t_k ≤ t < t_{k+1}` (clamped to the table).
     #[inline(always)]
     fn segment(&self, t: f64) -> usize {
@@ -335,6 +353,17 @@ impl Disturbance for PiecewiseLinear {
     // inlined into the closed loop's right-hand side, which calls it once per evaluation
     #[inline(always)]
     fn eval(&self, t: f64, out: &mut [f64]) {
+        // The common case first: `t` in the segment found last (`t_k ≤ t < t_{k+1}`), and not at
+        // the table's first time, where the value is the first row's rather than an
+        // interpolation. What follows gives the same there: neither end applies, and `segment`
+        // returns `k`.
+        let hint = self.hint.get();
+        if let (Some(&ta), Some(&tb)) = (self.t.get(hint), self.t.get(hint.wrapping_add(1))) {
+            if ta <= t && t < tb && (hint > 0 || t > ta) {
+                self.interpolate(hint, ta, tb, t, out);
+                return;
+            }
+        }
         let n = self.n;
         // Indices: `new` refuses an empty table and makes `d` hold `n` values per time, so
         // `last = t.len() − 1` and the rows `0` and `last` exist. Past the two ends below (a
@@ -350,18 +379,7 @@ impl Disturbance for PiecewiseLinear {
             return;
         }
         let k = self.segment(t);
-        let w = (t - self.t[k]) / (self.t[k + 1] - self.t[k]);
-        let ab = &self.d[k * n..(k + 2) * n];
-        if let (2, [a0, a1, b0, b1], [o0, o1]) = (n, ab, &mut *out) {
-            *o0 = a0 + w * (b0 - a0);
-            *o1 = a1 + w * (b1 - a1);
-            return;
-        }
-        let (a, b) = ab.split_at(n);
-        // in bounds: `a` and `b` have `n` entries, and so has `out` (the trait's contract)
-        for i in 0..n {
-            out[i] = a[i] + w * (b[i] - a[i]);
-        }
+        self.interpolate(k, self.t[k], self.t[k + 1], t, out);
     }
     fn next_kink(&self, t: f64) -> Option<f64> {
         // in bounds: `new` refuses an empty table; `segment` gives `k < last` for
