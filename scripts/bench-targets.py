@@ -2,7 +2,8 @@
 """The performance targets of the README's Performance table, measured in one go, optionally side
 by side with another version built from its commit.
 
-    scripts/bench-targets.py [--base COMMIT] [--rounds N] [--no-callgrind] [--numba PYTHON]
+    scripts/bench-targets.py [--base COMMIT] [--rounds N] [--no-callgrind] [--criterion]
+                             [--numba PYTHON]
 
 Builds this checkout's `ptc` command and profiling examples (release), and with `--base` the same
 from COMMIT in a worktree under `target/bench-targets/` (its own target directory, so the two
@@ -19,7 +20,10 @@ A version without one of the examples (or, for the ITC run, without `PTC_ITC` in
 skips those rows. Where `valgrind` is installed (and unless `--no-callgrind`), each quantity's
 instruction count is taken once per version under callgrind: per call as the difference of two
 counts, per run as the whole process. Last, it checks that this version's `ptc run --runs 1000`
-writes the same `runs.csv` and `points.json` on 1 and 2 threads. With `--numba PYTHON` (an
+writes the same `runs.csv` and `points.json` on 1 and 2 threads. With `--criterion` it also
+builds the criterion benches of these rows (`simulation`, `dynamics`, `obstacles`) for every
+version and takes their medians in the same interleaved rounds (1 s of warm-up and 3 s of
+measurement each, about a minute per version and round). With `--numba PYTHON` (an
 interpreter with numba and NumPy), it runs `scripts/bench-numba.py` with it too: the disturbed PTC
 run against a numba right-hand side in a hand-written Dormand-Prince loop, interleaved.
 
@@ -76,6 +80,49 @@ def build(v: Version) -> None:
     for ex in EXAMPLES:
         if os.path.exists(os.path.join(v.src, "crates", "ptc", "examples", ex + ".rs")):
             run(cargo + ["-p", "ptc", "--example", ex], env, v.src)
+
+
+# The criterion benches of the table's rows: (bench target, benchmark id, key).
+BENCHES = [
+    ("simulation", "closed_loop_rhs_paper_fig2", "c_rhs"),
+    ("simulation", "paper_fig2/ptc_disturbed_run", "c_ptc_run"),
+    ("simulation", "paper_fig2/itc_disturbed_run", "c_itc_run"),
+    ("dynamics", "panda9/M+nle", "c_panda_mnle"),
+    ("obstacles", "panda7/ptc_torque_with_obstacles", "c_panda_torque"),
+]
+UNITS = {"ps": 1e-12, "ns": 1e-9, "µs": 1e-6, "us": 1e-6, "ms": 1e-3, "s": 1.0}
+
+
+def build_benches(v: Version) -> dict[str, str]:
+    """The executables of the criterion benches of `BENCHES` that this version has."""
+    exes: dict[str, str] = {}
+    for bench in sorted({b for b, _, _ in BENCHES}):
+        if not os.path.exists(os.path.join(v.src, "crates", "ptc", "benches", bench + ".rs")):
+            continue
+        out = subprocess.run(
+            ["cargo", "bench", "--locked", "-p", "ptc", "--bench", bench, "--no-run"],
+            check=True, capture_output=True, text=True, cwd=v.src,
+            env=dict(os.environ, CARGO_TARGET_DIR=v.target),
+        )
+        m = re.search(r"Executable .*\((.+)\)", out.stderr)
+        if m:
+            exe = m.group(1)
+            exes[bench] = exe if os.path.isabs(exe) else os.path.join(v.src, exe)
+    return exes
+
+
+def criterion(exes: dict[str, str], cwd: str) -> dict[str, float]:
+    """The criterion median of every bench of `BENCHES` in `exes`, in seconds."""
+    r: dict[str, float] = {}
+    for bench, name, key in BENCHES:
+        if bench not in exes:
+            continue
+        text = run([exes[bench], "--bench", "^" + re.escape(name) + "$", "--warm-up-time", "1",
+                    "--measurement-time", "3", "--noplot"], cwd=cwd)
+        m = re.search(r"time:\s+\[\S+ \S+ (\S+) (\S+) \S+ \S+\]", text)
+        if m and m.group(2) in UNITS:
+            r[key] = float(m.group(1)) * UNITS[m.group(2)]
+    return r
 
 
 def base_version(commit: str) -> Version:
@@ -165,7 +212,13 @@ ROWS = [
     ("mc1", "its Monte Carlo part, 1 thread", "s", ""),
     ("panda_mnle", "Panda, 9 joints: `M + nle`", "µs", "≤ 0.5 µs"),
     ("panda_torque", "Panda, 7 joints: PTC torque with obstacles", "µs", "≤ 1 µs"),
+    ("c_rhs", "criterion `closed_loop_rhs_paper_fig2`", "ns", "≤ 45 ns"),
+    ("c_ptc_run", "criterion `paper_fig2/ptc_disturbed_run`", "ms", "≤ 1.5 ms"),
+    ("c_itc_run", "criterion `paper_fig2/itc_disturbed_run`", "ms", ""),
+    ("c_panda_mnle", "criterion `panda9/M+nle`", "µs", "≤ 0.5 µs"),
+    ("c_panda_torque", "criterion `panda7/ptc_torque_with_obstacles`", "µs", "≤ 1 µs"),
 ]
+SCALE = {"ns": 1e9, "µs": 1e6, "ms": 1e3, "s": 1.0}
 
 
 def cell(values: list[float], count: float | None, unit: str) -> str:
@@ -185,6 +238,8 @@ def main() -> None:
     ap.add_argument("--base", help="a commit to measure side by side")
     ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds (default 3)")
     ap.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts")
+    ap.add_argument("--criterion", action="store_true",
+                    help="the criterion benches of the rows too, in the same rounds")
     ap.add_argument("--numba", metavar="PYTHON", help="a Python with numba: run bench-numba.py")
     a = ap.parse_args()
     if a.rounds < 1:
@@ -194,14 +249,19 @@ def main() -> None:
         versions.append(base_version(a.base))
     for v in versions:
         build(v)
+    benches = [build_benches(v) if a.criterion else {} for v in versions]
     os.makedirs(WORK, exist_ok=True)
     out = os.path.join(WORK, "study")
     times: list[dict[str, list[float]]] = [{} for _ in versions]
+    unit_of = {key: unit for key, _, unit, _ in ROWS}
     for k in range(a.rounds):
-        for v, t in zip(versions, times):
+        for v, t, exes in zip(versions, times, benches):
             print(f"round {k + 1}/{a.rounds}: {v.name}", file=sys.stderr)
             for key, x in measure(v, out).items():
                 t.setdefault(key, []).append(x)
+            # the criterion medians, in the row's unit
+            for key, x in criterion(exes, WORK).items():
+                t.setdefault(key, []).append(x * SCALE[unit_of[key]])
     use_cg = not a.no_callgrind and shutil.which("valgrind") is not None
     cg = [counts(v) if use_cg else {} for v in versions]
     # the same files on 1 and 2 threads (this version)
