@@ -562,4 +562,60 @@ mod tests {
             }
         }
     }
+
+    /// The value from the last lookup's segment is the value from a search: bit for bit, in
+    /// the order an integrator asks and in random order, on two joints. At the table's first
+    /// time it is the first row itself, a `−0` included (where an interpolation would give
+    /// `+0`), whichever segment the previous lookup found.
+    #[test]
+    fn values_from_the_hint_equal_the_values_from_a_search() {
+        let times: Vec<f64> = (0..50).map(|k| 0.5 + 0.01 * f64::from(k)).collect();
+        let mut values = Vec::new();
+        for (k, t) in times.iter().enumerate() {
+            values.extend([
+                if k == 0 { -0.0 } else { (13.0 * t).sin() },
+                (7.0 * t).cos(),
+            ]);
+        }
+        let table = PiecewiseLinear::new(2, times.clone(), values.clone()).unwrap();
+        // the value of the segment containing `t` as the interpolation formula gives it
+        let reference = |t: f64| -> [f64; 2] {
+            let last = times.len() - 1;
+            if t <= times[0] {
+                return [values[0], values[1]];
+            }
+            if t >= times[last] {
+                return [values[2 * last], values[2 * last + 1]];
+            }
+            let k = times.partition_point(|&tk| tk <= t) - 1;
+            let w = (t - times[k]) / (times[k + 1] - times[k]);
+            let (a, b) = (&values[2 * k..2 * k + 2], &values[2 * k + 2..2 * k + 4]);
+            [a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1])]
+        };
+        let mut x = 0.7f64;
+        let mut queries = Vec::new();
+        for w in times.windows(2) {
+            for c in [0.0, 0.2, 0.5, 1.0] {
+                queries.push(w[0] + c * (w[1] - w[0]));
+            }
+        }
+        for _ in 0..500 {
+            x = (x * 5.77 + 0.311).fract();
+            queries.push(0.4 + 0.7 * x);
+        }
+        // the first time after a lookup in the first segment, and after others
+        queries.extend([0.505, times[0], 0.83, times[0], times[0] + 1e-12, times[0]]);
+        let mut out = [0.0; 2];
+        for &t in &queries {
+            table.eval(t, &mut out);
+            let want = reference(t);
+            assert_eq!(out.map(f64::to_bits), want.map(f64::to_bits), "t = {t}");
+        }
+        table.eval(0.505, &mut out);
+        table.eval(times[0], &mut out);
+        assert!(
+            out[0] == 0.0 && out[0].is_sign_negative(),
+            "the first row's −0"
+        );
+    }
 }

@@ -370,6 +370,7 @@ pub fn points_on_links(
         }
     }
 }
+
 /// Adds `Jᵀ f` to `out`: the joint torques of the world-frame force `f` at `point` (in the frame of
 /// link `link`), `J` the Jacobian of [`point_jacobian`], without forming `J`: only the joints on
 /// the link's path to the root contribute, `τ_k = (s_v,k + s_ω,k × x) · f`.
