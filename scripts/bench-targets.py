@@ -80,6 +80,10 @@ def build(v: Version) -> None:
     for ex in EXAMPLES:
         if os.path.exists(os.path.join(v.src, "crates", "ptc", "examples", ex + ".rs")):
             run(cargo + ["-p", "ptc", "--example", ex], env, v.src)
+        elif os.path.exists(v.exe(ex)):
+            # an example this version lacks, left in the shared target directory by another
+            # base: measuring it would measure that other version
+            os.remove(v.exe(ex))
 
 
 # The criterion benches of the table's rows: (bench target, benchmark id, key).
