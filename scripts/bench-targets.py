@@ -6,8 +6,9 @@ by side with another version built from its commit.
                              [--numba PYTHON]
 
 Builds this checkout's `ptc` command and profiling examples (release), and with `--base` the same
-from COMMIT in a worktree under `target/bench-targets/` (its own target directory, so the two
-builds do not disturb each other). Then, in `--rounds` rounds, each round measuring every version
+from COMMIT in a worktree under `target/bench-targets/` (with a target directory of its own, so
+the two builds do not disturb each other; the bases share it, and the examples a base lacks are
+removed from it before that base is measured). Then, in `--rounds` rounds, each round measuring every version
 in turn (interleaved, since the machine's speed drifts):
 
 - one closed-loop right-hand side of `paper-fig2` (`rhs_prof`, mean of 2·10⁶ calls);
