@@ -29,6 +29,13 @@ pub trait Disturbance: Send + Sync {
         let _ = (t, out);
         false
     }
+    /// The sample times `t` and the row-major values (`n` per time) of a disturbance that is
+    /// their linear interpolation (and the first or the last row outside them), so that a
+    /// simulator may integrate its effect exactly across several kinks; `None` (the default)
+    /// for any other.
+    fn table(&self) -> Option<(&[f64], &[f64])> {
+        None
+    }
 }
 
 /// No disturbance, `d = 0`.
@@ -413,6 +420,9 @@ impl Disturbance for PiecewiseLinear {
         }
         true
     }
+    fn table(&self) -> Option<(&[f64], &[f64])> {
+        Some((&self.t, &self.d))
+    }
 }
 
 /// How a random disturbance is built from white noise.
@@ -503,6 +513,9 @@ impl<T: Disturbance + ?Sized> Disturbance for Box<T> {
     }
     fn rate(&self, t: f64, out: &mut [f64]) -> bool {
         (**self).rate(t, out)
+    }
+    fn table(&self) -> Option<(&[f64], &[f64])> {
+        (**self).table()
     }
 }
 

@@ -212,10 +212,24 @@ where
     ///
     /// Stops within `stop_tolerance(t)` of `t` count as reached, so that two instants one rounding
     /// error apart (a switching time and a sample instant, say) do not force a step of 1e-16 s.
+    ///
+    /// A stepper that finds the disturbance's kinks itself ([`Stepper::spans_kinks`]) is given
+    /// the stop that follows when the next kink would be the stop, the others as they are (so
+    /// that its steps to that kink end where they would end without it).
     fn next_stop(&self) -> Option<f64> {
+        let (stop, on_kink) = self.next_stop_with(true);
+        if on_kink && self.stepper.spans_kinks() {
+            return self.next_stop_with(false).0;
+        }
+        stop
+    }
+
+    /// [`Self::next_stop`] with or without the disturbance's kinks, and whether the stop is
+    /// its next kink.
+    fn next_stop_with(&self, with_kinks: bool) -> (Option<f64>, bool) {
         let t = self.stepper.t();
         if t.is_nan() || t >= self.opts.t_end {
-            return None;
+            return (None, false);
         }
         let tol = super::stop_tolerance(t);
         let mut stop = self.opts.t_end;
@@ -229,15 +243,18 @@ where
         for &kt in &kinks[..k] {
             consider(kt);
         }
-        let mut next = self.sys.disturbance.next_kink(t);
-        while let Some(kt) = next {
-            if kt > t + tol {
-                break;
+        let mut next = None;
+        if with_kinks {
+            next = self.sys.disturbance.next_kink(t);
+            while let Some(kt) = next {
+                if kt > t + tol {
+                    break;
+                }
+                next = self.sys.disturbance.next_kink(kt);
             }
-            next = self.sys.disturbance.next_kink(kt);
-        }
-        if let Some(kt) = next {
-            consider(kt);
+            if let Some(kt) = next {
+                consider(kt);
+            }
         }
         // The end of the selector's trial window, unless it is within round-off of a kink,
         // which then stays the stop (a stop just before a kink would leave the kink within
@@ -262,7 +279,8 @@ where
             }
         }
         // t_end itself within round-off: done
-        (stop - t > tol).then_some(stop)
+        let on_kink = next.is_some_and(|k| k.to_bits() == stop.to_bits());
+        ((stop - t > tol).then_some(stop), on_kink)
     }
 
     /// The step and wall-clock budgets, before a step: `steps` accepted so far since `started`.
@@ -303,7 +321,15 @@ where
         self.stepper.step(&mut self.sys, stop)?;
         let (t_prev, t_new) = (self.stepper.t_prev(), self.stepper.t());
         if let Some(sel) = self.selector.as_mut() {
-            if t_new == stop {
+            // a stepper that spans kinks ends its steps on them: they count as stops
+            let on_kink = || {
+                let tol = super::stop_tolerance(t_new);
+                self.sys
+                    .disturbance
+                    .next_kink(t_new - tol)
+                    .is_some_and(|k| (k - t_new).abs() <= tol)
+            };
+            if t_new == stop || (self.stepper.spans_kinks() && on_kink()) {
                 sel.stopped += 1;
             }
         }

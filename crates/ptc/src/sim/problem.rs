@@ -246,6 +246,45 @@ impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
     fn time_scale(&self) -> Option<(&dyn crate::mapping::TimeScale, f64)> {
         self.controller.time_scale()
     }
+    /// The disturbance's table ([`Disturbance::table`]): `F(t, y) = f(y) + [0; M(q)⁻¹ d(t)]`
+    /// wherever the controller is time-invariant ([`OdeSystem::forcing_gain`] checks that).
+    fn forcing_table(&self) -> Option<(&[f64], &[f64])> {
+        self.disturbance.table()
+    }
+    /// `M(q)⁻¹` by columns, where the controller is time-invariant from `t` on.
+    fn forcing_gain(&mut self, t: f64, y: &[f64], b: &mut [f64]) -> bool {
+        let n = self.n();
+        if b.len() != n * n || y.len() != 2 * n || !self.controller.time_invariant_at(t) {
+            return false;
+        }
+        if let (Some((plant, _)), [q1, q2, ..]) = (&self.fused, y) {
+            let trig = if self.last_trig.0 == [q1.to_bits(), q2.to_bits()] {
+                self.last_trig.1
+            } else {
+                TwoLinkTrig::new(*q1, *q2)
+            };
+            let (Some(c1), Some(c2)) = (
+                plant.solve_mass(&trig, &[1.0, 0.0]),
+                plant.solve_mass(&trig, &[0.0, 1.0]),
+            ) else {
+                return false;
+            };
+            b.copy_from_slice(&[c1[0], c1[1], c2[0], c2[1]]);
+            return b.iter().all(|v| v.is_finite());
+        }
+        // `tau` is scratch between evaluations: the unit vectors
+        for j in 0..n {
+            self.tau.fill(0.0);
+            self.tau[j] = 1.0;
+            if !self
+                .fd
+                .solve_mass(self.plant, &y[..n], &self.tau, &mut b[j * n..(j + 1) * n])
+            {
+                return false;
+            }
+        }
+        b.iter().all(|v| v.is_finite())
+    }
     /// `∂F/∂t = [0; M(q)⁻¹·ḋ(t)]` where the controller is time-invariant
     /// ([`Simulated::time_invariant_at`]) and the disturbance gives its rate; else `false`.
     fn time_derivative(&mut self, t: f64, y: &[f64], dfdt: &mut [f64]) -> bool {

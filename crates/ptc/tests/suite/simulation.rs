@@ -254,6 +254,7 @@ fn disturbance_sample_instants_and_switching_are_step_boundaries() {
     let o = SimOptions {
         t_end: 21.0,
         keep_steps: true,
+        output_dt: 0.5,
         ..Default::default()
     };
     let sol = simulate(
@@ -266,7 +267,9 @@ fn disturbance_sample_instants_and_switching_are_step_boundaries() {
     )
     .unwrap();
     let steps = sol.steps.as_ref().unwrap().times();
-    for &tk in d.times() {
+    // while the gains grow every sample instant ends a step; after the switch `exprb2` steps
+    // across several samples, each step ending on one
+    for &tk in d.times().iter().filter(|&&tk| tk <= 19.0) {
         assert!(
             steps.contains(&tk),
             "sample instant {tk} is not a step boundary"
@@ -275,6 +278,20 @@ fn disturbance_sample_instants_and_switching_are_step_boundaries() {
     assert!(
         steps.contains(&19.0),
         "switching instant is not a step boundary"
+    );
+    let after: Vec<f64> = steps.iter().copied().filter(|&t| t > 19.0).collect();
+    // (the first sample's steps start from the initial step size)
+    for t in after.iter().filter(|&&t| t > 19.05 + 1e-9) {
+        assert!(
+            d.times().contains(t),
+            "step end {t} is not a sample instant"
+        );
+    }
+    let samples_after = d.times().iter().filter(|&&tk| tk > 19.0).count();
+    assert!(
+        after.len() * 2 < samples_after,
+        "{} steps for {samples_after} samples after the switch",
+        after.len()
     );
 }
 

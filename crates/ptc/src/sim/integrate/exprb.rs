@@ -93,6 +93,9 @@ pub(super) use exponential_prepare;
 /// interpolant of the last step, output instants as stops (`$stops_doc` says why).
 macro_rules! hermite_exponential_stepper {
     ($ty:ident, $stops_doc:literal) => {
+        hermite_exponential_stepper!($ty, $stops_doc, adaptive_step, |_: &$ty| false);
+    };
+    ($ty:ident, $stops_doc:literal, $step:path, $spans:expr) => {
         impl Stepper for $ty {
             fn reset(&mut self, sys: &mut dyn OdeSystem, t0: f64, y0: &[f64]) {
                 assert_eq!(
@@ -115,7 +118,7 @@ macro_rules! hermite_exponential_stepper {
             }
 
             fn step(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
-                adaptive_step(self, sys, t_limit)
+                $step(self, sys, t_limit)
             }
 
             fn t(&self) -> f64 {
@@ -151,6 +154,11 @@ macro_rules! hermite_exponential_stepper {
             #[doc = $stops_doc]
             fn prefers_output_stops(&self) -> bool {
                 true
+            }
+
+            #[allow(clippy::redundant_closure_call)]
+            fn spans_kinks(&self) -> bool {
+                ($spans)(self)
             }
         }
     };
@@ -255,6 +263,136 @@ pub struct Exprb32 {
     /// `true`: the order-3 solution `U + 2h·φ₃·D` is propagated (`exprb32`); `false`: `U`
     /// (`exprb2`).
     extrapolate: bool,
+    /// Steps across several kinks of a piecewise-linear forcing (`exprb2` only).
+    span: Span,
+    /// Counts the computations of `φ_k(h_φ J)`.
+    phi_generation: u64,
+}
+
+/// The work space of `exprb2`'s steps across `m = 2^p` samples of a forcing linear between its
+/// kinks ([`Exprb32::span_step`]).
+#[derive(Debug, Clone)]
+struct Span {
+    /// Spanning allowed.
+    enabled: bool,
+    /// `φ₀ … φ₃` at `2^levels·h_φ` and `φ₃` at `2^p·h_φ` for `p = 1 ..= levels`, valid for the
+    /// stored `φ_k(h_φ J)` of generation `generation`.
+    work: PhiFunctions,
+    phi3: Vec<DMatrix<f64>>,
+    levels: usize,
+    generation: u64,
+    /// `M(q)⁻¹` (column-major `n × n`) and `h_φ·φ₁`, `h_φ·φ₂` times it on the velocity rows
+    /// (column-major `2n × n`).
+    b: Vec<f64>,
+    p1: Vec<f64>,
+    p2: Vec<f64>,
+    /// The ends of the pieces of a step, `d` there (row-major) and the index of the first kink
+    /// after the current time in the forcing's table.
+    ends: Vec<f64>,
+    values: Vec<f64>,
+    kink: usize,
+    /// The step-size proposal of the last step across kinks, kept across steps that a stop
+    /// shortened (0 before one).
+    h_prop: f64,
+    /// `d` at the step's start, and at a piece's start and end less it.
+    d0: Vec<f64>,
+    da: Vec<f64>,
+    db: Vec<f64>,
+    /// `h_φ·φ₁·F` and the state's increment (2n each).
+    a: Vec<f64>,
+    w: Vec<f64>,
+    wn: Vec<f64>,
+}
+
+/// The longest step across kinks: `2^MAX_LEVEL` samples.
+const MAX_LEVEL: usize = 12;
+
+impl Span {
+    /// The pieces of [`Exprb32::span_step`]: `w` from `0` over the first `m` pieces (`dim = 2n`
+    /// states), and `da = d(t_m) − dₙ`.
+    fn pieces(&mut self, phi0: &DMatrix<f64>, m: usize, n: usize) {
+        let dim = 2 * n;
+        self.w.fill(0.0);
+        self.da.fill(0.0);
+        for j in 0..m {
+            for k in 0..n {
+                self.db[k] = self.values[j * n + k] - self.d0[k];
+            }
+            for i in 0..dim {
+                let mut s = self.a[i];
+                for k in 0..dim {
+                    s += phi0[(i, k)] * self.w[k];
+                }
+                for k in 0..n {
+                    s += self.p1[k * dim + i] * self.da[k]
+                        + self.p2[k * dim + i] * (self.db[k] - self.da[k]);
+                }
+                self.wn[i] = s;
+            }
+            std::mem::swap(&mut self.w, &mut self.wn);
+            std::mem::swap(&mut self.da, &mut self.db);
+        }
+    }
+
+    /// [`Self::pieces`] for 4 states (2 degrees of freedom) on stack arrays.
+    fn pieces4(&mut self, phi0: &[f64], m: usize) {
+        let (Ok(phi0), Ok(&a), Ok(&p1), Ok(&p2), Ok(&d0)) = (
+            <&[f64; 16]>::try_from(phi0),
+            <&[f64; 4]>::try_from(&self.a[..]),
+            <&[f64; 8]>::try_from(&self.p1[..]),
+            <&[f64; 8]>::try_from(&self.p2[..]),
+            <&[f64; 2]>::try_from(&self.d0[..]),
+        ) else {
+            self.w.fill(f64::NAN);
+            return;
+        };
+        let mut w = [0.0; 4];
+        let mut da = [0.0; 2];
+        for d in self.values[..2 * m].chunks_exact(2) {
+            let db = [d[0] - d0[0], d[1] - d0[1]];
+            let dd = [db[0] - da[0], db[1] - da[1]];
+            let mut wn = a;
+            for (k, &wk) in w.iter().enumerate() {
+                for (i, o) in wn.iter_mut().enumerate() {
+                    *o += phi0[4 * k + i] * wk;
+                }
+            }
+            for k in 0..2 {
+                for (i, o) in wn.iter_mut().enumerate() {
+                    *o += p1[4 * k + i] * da[k] + p2[4 * k + i] * dd[k];
+                }
+            }
+            w = wn;
+            da = db;
+        }
+        self.w.copy_from_slice(&w);
+        self.da.copy_from_slice(&da);
+    }
+
+    fn new(dim: usize) -> Self {
+        let n = dim / 2;
+        let v = |k: usize| vec![0.0; k];
+        Self {
+            enabled: false,
+            work: PhiFunctions::new(dim, 3),
+            phi3: (0..MAX_LEVEL).map(|_| DMatrix::zeros(dim, dim)).collect(),
+            levels: 0,
+            generation: u64::MAX,
+            b: v(n * n),
+            p1: v(dim * n),
+            p2: v(dim * n),
+            ends: Vec::with_capacity(1 << MAX_LEVEL),
+            values: Vec::with_capacity(n << MAX_LEVEL),
+            kink: 0,
+            h_prop: 0.0,
+            d0: v(n),
+            da: v(n),
+            db: v(n),
+            a: v(dim),
+            w: v(dim),
+            wn: v(dim),
+        }
+    }
 }
 
 impl Exprb32 {
@@ -290,6 +428,8 @@ impl Exprb32 {
             ytmp: v(),
             fac: 1.0,
             extrapolate: true,
+            span: Span::new(dim),
+            phi_generation: 0,
         })
     }
 
@@ -303,6 +443,7 @@ impl Exprb32 {
     #[must_use]
     pub fn with_local_extrapolation(mut self, on: bool) -> Self {
         self.extrapolate = on;
+        self.span.enabled = !on && self.n.is_multiple_of(2);
         self
     }
 
@@ -454,6 +595,267 @@ impl Exprb32 {
     }
 }
 
+impl Exprb32 {
+    /// One accepted step to at most `t_limit`: for `exprb2` on a system whose forcing is the
+    /// linear interpolation of a table ([`OdeSystem::forcing_table`]) a step across several of
+    /// its kinks ([`Self::span_step`]) where it can take one, else the adaptive step to
+    /// `t_limit` or to the next kink before it.
+    fn step_any(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
+        if !self.span.enabled {
+            return adaptive_step(self, sys, t_limit);
+        }
+        let t = self.ctl.t;
+        if self.ctl.h <= 0.0 {
+            // after a reset
+            self.span.h_prop = 0.0;
+        }
+        // the kinks ahead, up to `t_limit` and as many as the longest step can span
+        let tol = crate::sim::stop_tolerance(t);
+        let lim_tol = crate::sim::stop_tolerance(t_limit);
+        let span = &mut self.span;
+        span.ends.clear();
+        span.values.clear();
+        let Some((times, values)) = sys.forcing_table() else {
+            return adaptive_step(self, sys, t_limit);
+        };
+        let n = self.n / 2;
+        if values.len() != n * times.len() {
+            return adaptive_step(self, sys, t_limit);
+        }
+        // the first kink after `t` (one within round-off counts as passed, as in the driver),
+        // from the last step's when it is still ahead
+        let mut k = span.kink;
+        if k == 0 || k > times.len() || times[k - 1] > t + tol {
+            k = times.partition_point(|&x| x <= t + tol);
+        } else {
+            while k < times.len() && times[k] <= t + tol {
+                k += 1;
+            }
+        }
+        span.kink = k;
+        let Some(&k1) = times.get(k).filter(|&&x| x < t_limit) else {
+            return adaptive_step(self, sys, t_limit);
+        };
+        // the pieces of one sample period `h` each: their ends and `d` there (the start's row
+        // `k − 1`, on which the first piece starts)
+        let h = k1 - t;
+        let same = |len: f64| (len - h).abs() <= SAME_H * h;
+        if k > 0 && (times[k - 1] - t).abs() <= tol {
+            span.d0.copy_from_slice(&values[(k - 1) * n..k * n]);
+            let mut start = t;
+            for (j, &end) in times[k..].iter().enumerate().take(1 << MAX_LEVEL) {
+                if !same(end - start) || end > t_limit + lim_tol {
+                    break;
+                }
+                let row = &values[(k + j) * n..(k + j + 1) * n];
+                if end >= t_limit - lim_tol {
+                    span.ends.push(end.min(t_limit));
+                    span.values.extend_from_slice(row);
+                    break;
+                }
+                span.ends.push(end);
+                span.values.extend_from_slice(row);
+                start = end;
+            }
+        }
+        if self.span.ends.len() >= 2 && self.span_step(sys)? {
+            return Ok(());
+        }
+        adaptive_step(self, sys, k1)
+    }
+
+    /// A step of `exprb2` across `m = 2^p ≥ 2` pieces of the forcing from the current point,
+    /// ending on a kink (or on the limit within round-off of one): the pieces collected by
+    /// [`Self::step_any`], each of the sample period `h` of the stored `φ_k`. With
+    /// `w = y − yₙ`, `Fₙ = F(tₙ, yₙ)`, `φ_k = φ_k(hJ)` and `B = M(qₙ)⁻¹`, the linearisation
+    /// `ẇ = J w + Fₙ + [0; B (d(t) − dₙ)]` is integrated exactly piece by piece (`d` linear on
+    /// each):
+    ///
+    /// ```text
+    /// w_{j+1} = φ₀ w_j + h φ₁ Fₙ + h φ₁ [0; B (d_j − dₙ)] + h φ₂ [0; B (d_{j+1} − d_j)]
+    /// ```
+    ///
+    /// (for `m = 1` the step of `exprb2` itself), `U = yₙ + w_m` and, as in `exprb32`, the
+    /// defect `D = F(t_m, U) − Fₙ − J w_m − [0; B (d_m − dₙ)]` gives the error estimate
+    /// `2H·φ₃(HJ)·D` of the step `H = mh`, with `φ₃(HJ)` from `p` doublings of the stored
+    /// `φ_k` (kept for each `p` until they change). The step-size rule is `exprb32`'s, in
+    /// whole powers of two of samples, and a step shortened by the limit does not shrink the
+    /// next; a rejected step with a Jacobian from an earlier point renews it.
+    ///
+    /// `Ok(false)` (nothing done) where such a step does not apply: the stored `φ_k` are not of
+    /// the sample period, the proposal is below two samples, the controller is not
+    /// time-invariant, or a rejected step renewed the Jacobian (the adaptive step then takes
+    /// the next piece with the new `φ_k`).
+    fn span_step(&mut self, sys: &mut dyn OdeSystem) -> Result<bool, StepError> {
+        let t = self.ctl.t;
+        let h = self.span.ends[0] - t;
+        if self.h_phi.is_nan() || (h - self.h_phi).abs() > SAME_H * h || !self.f_valid {
+            return Ok(false);
+        }
+        if !self.jac_valid && !self.refresh_jacobian(sys) {
+            return Err(StepError::NonFinite { t });
+        }
+        if self.h_phi.is_nan() {
+            // the fresh Jacobian's `φ_k` come from the next adaptive step
+            return Ok(false);
+        }
+        let dim = self.n;
+        let n = dim / 2;
+        let h_max = self.ctl.h_max;
+        let max_level = |h_prop: f64| {
+            let m = (h_prop.min(h_max) / h).floor();
+            if m >= 2.0 {
+                (m.log2().floor() as usize).min(MAX_LEVEL)
+            } else {
+                0
+            }
+        };
+        // the proposal of the last step's error (the adaptive step keeps `h` where it lies in
+        // `[h, 2.5h)` and is held to the stops), or of the last step across kinks if a stop
+        // shortened the steps since
+        let level_proposed = max_level(
+            self.ctl
+                .h
+                .max((t - self.ctl.t_prev) * self.fac)
+                .max(self.span.h_prop),
+        );
+        let mut level = level_proposed.min(self.span.ends.len().ilog2() as usize);
+        if level == 0 {
+            return Ok(false);
+        }
+        let span = &mut self.span;
+        // `B = M(qₙ)⁻¹`, and `h φ₁`, `h φ₂` on the velocity rows times `B`
+        if !sys.forcing_gain(t, &self.y, &mut span.b) {
+            return Ok(false);
+        }
+        let [phi0, phi1, phi2, _] = &self.phi.phi[..] else {
+            unreachable!("PhiFunctions::new(dim, 3) stores four matrices")
+        };
+        for j in 0..n {
+            for i in 0..dim {
+                let (mut s1, mut s2) = (0.0, 0.0);
+                for k in 0..n {
+                    let bkj = span.b[j * n + k];
+                    s1 += phi1[(i, n + k)] * bkj;
+                    s2 += phi2[(i, n + k)] * bkj;
+                }
+                span.p1[j * dim + i] = h * s1;
+                span.p2[j * dim + i] = h * s2;
+            }
+        }
+        for i in 0..dim {
+            let mut s = 0.0;
+            for k in 0..dim {
+                s += phi1[(i, k)] * self.f[k];
+            }
+            span.a[i] = h * s;
+        }
+        loop {
+            let m = 1usize << level;
+            // the pieces: `w` and `da = d(t_m) − dₙ`
+            if dim == 4 {
+                span.pieces4(phi0.as_slice(), m);
+            } else {
+                span.pieces(phi0, m, n);
+            }
+            let t_new = span.ends[m - 1];
+            let big_h = t_new - t;
+            for i in 0..dim {
+                self.u[i] = self.y[i] + span.w[i];
+            }
+            sys.rhs(t_new, &self.u, &mut self.fnew);
+            self.ctl.stats.rhs_evaluations += 1;
+            // φ₃ at 2^level·h
+            if span.generation != self.phi_generation {
+                span.generation = self.phi_generation;
+                span.levels = 0;
+                for k in 0..4 {
+                    span.work.phi[k].copy_from(&self.phi.phi[k]);
+                }
+            }
+            while span.levels < level {
+                span.work.double();
+                span.phi3[span.levels].copy_from(&span.work.phi[3]);
+                span.levels += 1;
+                self.ctl.stats.matrix_functions += 1;
+            }
+            let phi3 = &span.phi3[level - 1];
+            // D = F(t_m, U) − Fₙ − J w − [0; B (d_m − dₙ)]
+            for i in 0..dim {
+                let mut jw = 0.0;
+                for k in 0..dim {
+                    jw += self.jac[(i, k)] * span.w[k];
+                }
+                let mut forcing = 0.0;
+                if i >= n {
+                    for k in 0..n {
+                        forcing += span.b[k * n + (i - n)] * span.da[k];
+                    }
+                }
+                self.d[i] = self.fnew[i] - self.f[i] - jw - forcing;
+            }
+            for i in 0..dim {
+                let mut s = 0.0;
+                for k in 0..dim {
+                    s += phi3[(i, k)] * self.d[k];
+                }
+                self.e[i] = 2.0 * big_h * s;
+            }
+            let err = if all_finite(&self.fnew) && all_finite(&self.u) {
+                let e = &self.e;
+                err_norm(dim, &self.ctl.tol, &self.y, &self.u, |i| e[i])
+            } else {
+                f64::NAN
+            };
+            if err <= 1.0 {
+                self.fac = step_ratio::<3>(err);
+                // a step shortened by the limit does not shrink the next proposal
+                let proposal = big_h * self.fac;
+                span.h_prop = if level < level_proposed {
+                    proposal.max(span.h_prop)
+                } else {
+                    proposal
+                };
+                let renew = !self.jac_here && self.fac < KEEP;
+                std::mem::swap(&mut self.y_prev, &mut self.y);
+                self.y.copy_from_slice(&self.u);
+                std::mem::swap(&mut self.f_prev, &mut self.f);
+                std::mem::swap(&mut self.f, &mut self.fnew);
+                self.jac_here = false;
+                if renew {
+                    self.jac_valid = false;
+                }
+                let c = &mut self.ctl;
+                c.t_prev = t;
+                c.t = t_new;
+                c.h = (big_h * self.fac).min(c.h_max);
+                c.last_accepted = (err, big_h);
+                c.stats.steps += 1;
+                return Ok(true);
+            }
+            self.ctl.stats.rejected += 1;
+            let ratio = if err.is_finite() {
+                reject_ratio::<3>(err)
+            } else {
+                FAC_MIN
+            };
+            self.ctl.h = big_h * ratio;
+            span.h_prop = self.ctl.h;
+            if !self.jac_here {
+                // renewed; its `φ_k` come from the next adaptive step
+                if !self.refresh_jacobian(sys) {
+                    return Err(StepError::NonFinite { t });
+                }
+                return Ok(false);
+            }
+            level = level.min(max_level(self.ctl.h));
+            if level == 0 {
+                return Ok(false);
+            }
+        }
+    }
+}
+
 /// `Σⱼ a[4j + i]·x[j]` for `i = 0..4`, `a` a column-major `4 × 4` matrix, as two SIMD lanes of
 /// rows `0, 1` and `2, 3`: each sum starts from `0.0` and adds the terms in the order of `j`, as
 /// the general loops do.
@@ -485,6 +887,7 @@ impl AdaptiveMethod for Exprb32 {
             if !self.phi.compute(&self.jac, h) {
                 return Attempt::Fail(StepError::NonFinite { t: self.ctl.t });
             }
+            self.phi_generation += 1;
             self.h_phi = h;
             self.ctl.stats.matrix_functions += 1;
         }
@@ -546,12 +949,152 @@ impl AdaptiveMethod for Exprb32 {
 hermite_exponential_stepper!(
     Exprb32,
     "`true`: the Hermite interpolant of a step of `|hλ| ≫ 1` with a mode of amplitude `A` left \
-     errs by about `A·|hλ|/4`, so outputs are computed as step ends instead."
+     errs by about `A·|hλ|/4`, so outputs are computed as step ends instead.",
+    Exprb32::step_any,
+    |s: &Exprb32| s.span.enabled
 );
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::integrate::Dopri5;
+
+    /// `q̈ = −K q − C q̇ + B d(t)` on two joints, `d` the linear interpolation of a table of
+    /// 10 ms samples: linear, so that `exprb2`'s steps across samples are exact.
+    struct LinearForced {
+        k: [f64; 2],
+        c: [f64; 2],
+        b: [f64; 4],
+        t: Vec<f64>,
+        d: Vec<f64>,
+        /// `false`: no table (a stepper then stops only where it is told).
+        table: bool,
+    }
+
+    impl LinearForced {
+        fn new(table: bool) -> Self {
+            let t: Vec<f64> = (0..=300).map(|k| k as f64 * 0.01).collect();
+            // a deterministic sequence in [−1, 1]
+            let mut x = 12345u64;
+            let d = (0..2 * t.len())
+                .map(|_| {
+                    x = x
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+                })
+                .collect();
+            Self {
+                k: [400.0, 2500.0],
+                c: [30.0, 90.0],
+                b: [0.5, 0.1, 0.1, 0.8],
+                t,
+                d,
+                table,
+            }
+        }
+        fn d_at(&self, t: f64) -> [f64; 2] {
+            let last = self.t.len() - 1;
+            let k = ((t / 0.01).floor() as usize).min(last - 1);
+            let w = ((t - self.t[k]) / 0.01).clamp(0.0, 1.0);
+            [0, 1].map(|i| self.d[2 * k + i] + w * (self.d[2 * k + 2 + i] - self.d[2 * k + i]))
+        }
+    }
+
+    impl OdeSystem for LinearForced {
+        fn dim(&self) -> usize {
+            4
+        }
+        fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+            let d = self.d_at(t);
+            dy[0] = y[2];
+            dy[1] = y[3];
+            for i in 0..2 {
+                let bd = self.b[i] * d[0] + self.b[2 + i] * d[1];
+                dy[2 + i] = -self.k[i] * y[i] - self.c[i] * y[2 + i] + bd;
+            }
+        }
+        fn jacobian(&mut self, _t: f64, _y: &[f64], jac: &mut DMatrix<f64>) -> bool {
+            jac.fill(0.0);
+            jac[(0, 2)] = 1.0;
+            jac[(1, 3)] = 1.0;
+            for i in 0..2 {
+                jac[(2 + i, i)] = -self.k[i];
+                jac[(2 + i, 2 + i)] = -self.c[i];
+            }
+            true
+        }
+        fn time_derivative(&mut self, t: f64, _y: &[f64], dfdt: &mut [f64]) -> bool {
+            let k = ((t * (1.0 + 1e-12) / 0.01).floor() as usize).min(self.t.len() - 2);
+            let r = [0, 1].map(|i| (self.d[2 * k + 2 + i] - self.d[2 * k + i]) / 0.01);
+            dfdt[0] = 0.0;
+            dfdt[1] = 0.0;
+            for i in 0..2 {
+                dfdt[2 + i] = self.b[i] * r[0] + self.b[2 + i] * r[1];
+            }
+            true
+        }
+        fn forcing_table(&self) -> Option<(&[f64], &[f64])> {
+            self.table.then_some((&self.t[..], &self.d[..]))
+        }
+        fn forcing_gain(&mut self, _t: f64, _y: &[f64], b: &mut [f64]) -> bool {
+            b.copy_from_slice(&self.b);
+            true
+        }
+    }
+
+    /// On a linear system with a piecewise-linear forcing, `exprb2`'s steps across several
+    /// samples give the exact solution: the same as Dormand–Prince at rtol 1e-13 stopped at
+    /// every sample, to 1e-11 of the solution's size, in far fewer steps than samples; and the
+    /// same as `exprb2` stopped at every sample.
+    #[test]
+    fn steps_across_samples_are_exact_for_a_linear_system() {
+        let tol = Tolerances {
+            rtol: 1e-8,
+            atol: 1e-10,
+        };
+        let y0 = [0.01, -0.02, 0.0, 0.1];
+        let mut sys = LinearForced::new(true);
+        let mut spanning = Exprb32::new(4, tol)
+            .unwrap()
+            .with_local_extrapolation(false);
+        assert!(spanning.spans_kinks());
+        spanning.reset(&mut sys, 0.0, &y0);
+        let mut steps = 0;
+        while spanning.t() < 3.0 {
+            spanning.step(&mut sys, 3.0).unwrap();
+            steps += 1;
+        }
+        // the reference and `exprb2` without the table, stopped at every sample
+        let mut plain = LinearForced::new(false);
+        let mut reference = Dopri5::new(
+            4,
+            Tolerances {
+                rtol: 1e-13,
+                atol: 1e-16,
+            },
+        )
+        .unwrap();
+        reference.reset(&mut plain, 0.0, &y0);
+        let mut per_sample = Exprb32::new(4, tol)
+            .unwrap()
+            .with_local_extrapolation(false);
+        per_sample.reset(&mut plain, 0.0, &y0);
+        for k in 1..=300 {
+            let tk = k as f64 * 0.01;
+            reference.advance_to(&mut plain, tk).unwrap();
+            per_sample.advance_to(&mut plain, tk).unwrap();
+        }
+        let size = reference.y().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        assert!(size > 1e-4, "the forcing moves the state: {size:e}");
+        for i in 0..4 {
+            let (a, b, c) = (spanning.y()[i], reference.y()[i], per_sample.y()[i]);
+            assert!((a - b).abs() <= 1e-11 * size, "y[{i}]: {a:e} against {b:e}");
+            assert!((a - c).abs() <= 1e-11 * size, "y[{i}]: {a:e} against {c:e}");
+        }
+        assert!(steps * 10 < 300, "{steps} steps for 300 samples");
+        assert!(per_sample.stats().steps >= 300);
+    }
 
     /// Below [`err_at_fac_max`] the step-size rule's `powf` would give [`FAC_MAX`] too, for both
     /// orders: on a grid from the smallest normal error to the bound itself (`powf` is

@@ -62,6 +62,19 @@ pub trait OdeSystem {
     fn time_scale(&self) -> Option<(&dyn crate::mapping::TimeScale, f64)> {
         None
     }
+    /// For a system `ẏ = f(y) + [0; B(y)·d(t)]` (a closed loop `y = [q; q̇]` with frozen gains
+    /// and `B = M(q)⁻¹`) whose `d` is the linear interpolation of a table: its sample times and
+    /// row-major values (`n` per time; the first or the last row outside the times). `None` (the
+    /// default) if the system is not of that form.
+    fn forcing_table(&self) -> Option<(&[f64], &[f64])> {
+        None
+    }
+    /// `B(y) = M(q)⁻¹` (column-major `n × n`) of a system of the form of
+    /// [`Self::forcing_table`], valid from `t` to its next stop; `false` (the default) if the
+    /// system is not of that form there.
+    fn forcing_gain(&mut self, _t: f64, _y: &[f64], _b: &mut [f64]) -> bool {
+        false
+    }
 }
 
 /// Error tolerances of an adaptive method: the local error of component `i` is kept below
@@ -167,6 +180,12 @@ pub trait Stepper: Send {
     /// not accurate inside long steps across which a stiff system is far from smooth (default
     /// `false`).
     fn prefers_output_stops(&self) -> bool {
+        false
+    }
+    /// `true` if the stepper finds the kinks of a forcing itself ([`OdeSystem::forcing_table`])
+    /// and may take steps across several of them, so that a driver does not make them stops
+    /// (default `false`).
+    fn spans_kinks(&self) -> bool {
         false
     }
 
