@@ -95,6 +95,30 @@ struct Recorder {
     max_u: Vec<f64>,
     /// Accepted steps, if kept.
     history: Option<StepHistory>,
+    /// For a stepper that spans the disturbance's kinks: for each output instant, the index of
+    /// the first at or after it that is not within round-off of a kink (the others are not
+    /// stops for it, its dense output being its state there). Formed when such a stepper starts.
+    off_kink: Option<Vec<usize>>,
+}
+
+/// [`Recorder::off_kink`] of the output instants `grid` and the kinks `times` (both
+/// increasing).
+fn off_kink_indices(grid: &[f64], times: &[f64]) -> Vec<usize> {
+    let mut next = vec![grid.len(); grid.len()];
+    let mut k = times.len();
+    let mut after = grid.len();
+    for (i, &tg) in grid.iter().enumerate().rev() {
+        let tol = super::stop_tolerance(tg);
+        while k > 0 && times[k - 1] >= tg - tol {
+            k -= 1;
+        }
+        let on_kink = times.get(k).is_some_and(|&tk| tk <= tg + tol);
+        if !on_kink {
+            after = i;
+        }
+        next[i] = after;
+    }
+    next
 }
 
 impl Recorder {
@@ -187,6 +211,7 @@ where
                 trajectory,
                 max_u: vec![0.0; n],
                 history: opts.keep_steps.then(|| StepHistory::new(dim)),
+                off_kink: None,
             },
             y,
             y_work: vec![0.0; dim],
@@ -200,6 +225,7 @@ where
         {
             run.selector = Some(Selector::growing(opts.t0, opts.t_end, run.stepper.stats()));
         }
+        run.note_kinks();
         run.keep_step(opts.t0);
         run.out.sample(&mut run.sys, opts.t0, &run.y);
         run.out.next = 1;
@@ -269,10 +295,17 @@ where
         // round-off of a kink, which then stays the stop.
         if self.stepper.prefers_output_stops() {
             let grid = &self.out.grid;
-            if let Some(&tg) = grid[self.out.next.min(grid.len())..]
+            let from = self.out.next.min(grid.len());
+            let first = grid[from..]
                 .iter()
-                .find(|&&x| x > t + tol)
-            {
+                .position(|&x| x > t + tol)
+                .map(|i| from + i);
+            // without the kinks, the first output instant that is not on one
+            let first = match (with_kinks, &self.out.off_kink) {
+                (false, Some(off)) => first.map(|i| off[i]),
+                _ => first,
+            };
+            if let Some(&tg) = first.and_then(|i| grid.get(i)) {
                 if tg < stop - super::stop_tolerance(stop) {
                     stop = tg;
                 }
@@ -281,6 +314,15 @@ where
         // t_end itself within round-off: done
         let on_kink = next.is_some_and(|k| k.to_bits() == stop.to_bits());
         ((stop - t > tol).then_some(stop), on_kink)
+    }
+
+    /// Forms [`Recorder::off_kink`] when the stepper spans the disturbance's kinks.
+    fn note_kinks(&mut self) {
+        if self.out.off_kink.is_none() && self.stepper.spans_kinks() {
+            if let Some((times, _)) = self.sys.disturbance.table() {
+                self.out.off_kink = Some(off_kink_indices(&self.out.grid, times));
+            }
+        }
     }
 
     /// The step and wall-clock budgets, before a step: `steps` accepted so far since `started`.
@@ -474,6 +516,7 @@ where
             if let Some(s) = self.selector.as_mut() {
                 s.at_start = self.stepper.stats();
             }
+            self.note_kinks();
         }
         Ok(())
     }
@@ -569,4 +612,33 @@ fn bisect_event<C: Simulated + ?Sized>(
         }
     }
     b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::off_kink_indices;
+
+    /// Output instants on a kink, within round-off of one, and between kinks: each index
+    /// points to the first instant at or after it that is off the kinks.
+    #[test]
+    fn output_instants_off_the_kinks() {
+        let times = [0.0, 0.01, 0.02, 0.03, 0.04];
+        let grid = [
+            0.0,
+            0.01 + 1e-17,
+            0.015,
+            0.02,
+            0.03 - 1e-16,
+            0.035,
+            0.04,
+            0.05,
+        ];
+        assert_eq!(
+            off_kink_indices(&grid, &times),
+            vec![2, 2, 2, 5, 5, 5, 7, 7]
+        );
+        // every instant on a kink: none off them
+        assert_eq!(off_kink_indices(&times, &times), vec![5; 5]);
+        assert_eq!(off_kink_indices(&grid, &[]), (0..8).collect::<Vec<_>>());
+    }
 }

@@ -688,6 +688,10 @@ fn auto_is_accurate_and_takes_one_step_per_disturbance_sample_as_the_gains_grow_
         steps <= 1.05 * samples,
         "{steps} steps for {samples} samples from {t_exp} s"
     );
+    // after switching `exprb2` steps across several samples: far fewer steps than the 3 100
+    // samples, with the outputs on the 10 ms grid read off its pieces (accurate as above)
+    let after = times.iter().filter(|&&t| t > 19.0).count();
+    assert!(after * 10 < 3100, "{after} steps after switching");
     assert_eq!(dopri.integrators, vec![(0.0, Integrator::Dopri5)]);
     // 1900 samples before switching, 3100 after: Dormand–Prince alone needs ~36 000 steps.
     assert!(

@@ -89,8 +89,9 @@ macro_rules! exponential_prepare {
 pub(super) use exponential_prepare;
 
 /// The `Stepper` impl of an exponential Rosenbrock method `$ty` (fields `n, ctl, y, y_prev, f,
-/// f_prev, f_valid, jac_valid, jac_here, h_phi`): the shared step loop, the cubic Hermite
-/// interpolant of the last step, output instants as stops (`$stops_doc` says why).
+/// f_prev, f_valid, jac_valid, jac_here, h_phi` and a `dense_output`): the shared step loop (or
+/// `$step`), output instants as stops (`$stops_doc` says why), steps across kinks where
+/// `$spans` says so.
 macro_rules! hermite_exponential_stepper {
     ($ty:ident, $stops_doc:literal) => {
         hermite_exponential_stepper!($ty, $stops_doc, adaptive_step, |_: &$ty| false);
@@ -134,17 +135,7 @@ macro_rules! hermite_exponential_stepper {
             }
 
             fn interpolate(&self, t: f64, out: &mut [f64]) {
-                let c = &self.ctl;
-                hermite(
-                    c.t_prev,
-                    c.t,
-                    &self.y_prev,
-                    &self.f_prev,
-                    &self.y,
-                    &self.f,
-                    t,
-                    out,
-                );
+                self.dense_output(t, out)
             }
 
             fn stats(&self) -> SolverStats {
@@ -298,6 +289,10 @@ struct Span {
     d0: Vec<f64>,
     da: Vec<f64>,
     db: Vec<f64>,
+    /// The increments `w_j` at the ends of the pieces of the last step across kinks
+    /// (`2n` values each), and how many (0: the last step was not one).
+    states: Vec<f64>,
+    last_m: usize,
     /// `h_φ·φ₁·F` and the state's increment (2n each).
     a: Vec<f64>,
     w: Vec<f64>,
@@ -306,6 +301,9 @@ struct Span {
 
 /// The longest step across kinks: `2^MAX_LEVEL` samples.
 const MAX_LEVEL: usize = 12;
+/// The most states whose dense output between the kinks of a step across them is the
+/// linearisation's (32 degrees of freedom).
+const DENSE_MAX: usize = 64;
 
 impl Span {
     /// The pieces of [`Exprb32::span_step`]: `w` from `0` over the first `m` pieces (`dim = 2n`
@@ -331,6 +329,7 @@ impl Span {
             }
             std::mem::swap(&mut self.w, &mut self.wn);
             std::mem::swap(&mut self.da, &mut self.db);
+            self.states.extend_from_slice(&self.w);
         }
     }
 
@@ -364,6 +363,7 @@ impl Span {
             }
             w = wn;
             da = db;
+            self.states.extend_from_slice(&w);
         }
         self.w.copy_from_slice(&w);
         self.da.copy_from_slice(&da);
@@ -383,6 +383,8 @@ impl Span {
             p2: v(dim * n),
             ends: Vec::with_capacity(1 << MAX_LEVEL),
             values: Vec::with_capacity(n << MAX_LEVEL),
+            states: Vec::with_capacity(dim << MAX_LEVEL),
+            last_m: 0,
             kink: 0,
             h_prop: 0.0,
             d0: v(n),
@@ -596,6 +598,99 @@ impl Exprb32 {
 }
 
 impl Exprb32 {
+    /// The state at `t ∈ [t_prev, t]`: after a step across kinks ([`Self::span_step`]) the
+    /// linearisation's state at the kinks, and between two kinks its cubic Hermite interpolant
+    /// (with the linearisation's derivatives); else the cubic Hermite interpolant of
+    /// `(yₙ, Fₙ)` and `(yₙ₊₁, Fₙ₊₁)`.
+    fn dense_output(&self, t: f64, out: &mut [f64]) {
+        let c = &self.ctl;
+        let span = &self.span;
+        let m = span.last_m;
+        if m == 0 || span.ends.get(m - 1).map(|e| e.to_bits()) != Some(c.t.to_bits()) {
+            hermite(
+                c.t_prev,
+                c.t,
+                &self.y_prev,
+                &self.f_prev,
+                &self.y,
+                &self.f,
+                t,
+                out,
+            );
+            return;
+        }
+        let dim = self.n;
+        let n = dim / 2;
+        // the piece `j` that holds `t`: `ends[j − 1] < t ≤ ends[j]`
+        let j = span.ends[..m].partition_point(|&e| e < t).min(m - 1);
+        let tol = crate::sim::stop_tolerance(span.ends[j]);
+        let state = |j: usize, out: &mut [f64]| {
+            for i in 0..dim {
+                out[i] = self.y_prev[i] + span.states[j * dim + i];
+            }
+        };
+        if (span.ends[j] - t).abs() <= tol {
+            state(j, out);
+            return;
+        }
+        // `ẇ = J w + Fₙ + [0; B (d − dₙ)]` at a piece's end (`Fₙ` at the step's start)
+        let rate = |j: Option<usize>, out: &mut [f64]| {
+            let Some(j) = j else {
+                out.copy_from_slice(&self.f_prev);
+                return;
+            };
+            let w = &span.states[j * dim..(j + 1) * dim];
+            for i in 0..dim {
+                let mut s = self.f_prev[i];
+                for k in 0..dim {
+                    s += self.jac[(i, k)] * w[k];
+                }
+                if i >= n {
+                    for k in 0..n {
+                        let dk = span.values[j * n + k] - span.d0[k];
+                        s += span.b[k * n + (i - n)] * dk;
+                    }
+                }
+                out[i] = s;
+            }
+        };
+        let mut y0 = [0.0; DENSE_MAX];
+        let mut f0 = [0.0; DENSE_MAX];
+        let mut y1 = [0.0; DENSE_MAX];
+        let mut f1 = [0.0; DENSE_MAX];
+        if dim > DENSE_MAX {
+            // (beyond the stack buffers: the step's own interpolant)
+            hermite(
+                c.t_prev,
+                c.t,
+                &self.y_prev,
+                &self.f_prev,
+                &self.y,
+                &self.f,
+                t,
+                out,
+            );
+            return;
+        }
+        let (y0, f0, y1, f1) = (
+            &mut y0[..dim],
+            &mut f0[..dim],
+            &mut y1[..dim],
+            &mut f1[..dim],
+        );
+        let t0 = if j == 0 {
+            y0.copy_from_slice(&self.y_prev);
+            c.t_prev
+        } else {
+            state(j - 1, y0);
+            span.ends[j - 1]
+        };
+        rate(j.checked_sub(1), f0);
+        state(j, y1);
+        rate(Some(j), f1);
+        hermite(t0, span.ends[j], y0, f0, y1, f1, t, out);
+    }
+
     /// One accepted step to at most `t_limit`: for `exprb2` on a system whose forcing is the
     /// linear interpolation of a table ([`OdeSystem::forcing_table`]) a step across several of
     /// its kinks ([`Self::span_step`]) where it can take one, else the adaptive step to
@@ -605,6 +700,7 @@ impl Exprb32 {
             return adaptive_step(self, sys, t_limit);
         }
         let t = self.ctl.t;
+        self.span.last_m = 0;
         if self.ctl.h <= 0.0 {
             // after a reset
             self.span.h_prop = 0.0;
@@ -753,6 +849,7 @@ impl Exprb32 {
         loop {
             let m = 1usize << level;
             // the pieces: `w` and `da = d(t_m) − dₙ`
+            span.states.clear();
             if dim == 4 {
                 span.pieces4(phi0.as_slice(), m);
             } else {
@@ -825,6 +922,7 @@ impl Exprb32 {
                 if renew {
                     self.jac_valid = false;
                 }
+                span.last_m = m;
                 let c = &mut self.ctl;
                 c.t_prev = t;
                 c.t = t_new;

@@ -157,6 +157,23 @@ fn matvec(n: usize, m: &[f64], x: &[f64], i: usize) -> f64 {
 }
 
 impl Exprb43 {
+    /// The cubic Hermite interpolant of `(yₙ, Fₙ)` and `(yₙ₊₁, Fₙ₊₁)` at `t`.
+    fn dense_output(&self, t: f64, out: &mut [f64]) {
+        let c = &self.ctl;
+        hermite(
+            c.t_prev,
+            c.t,
+            &self.y_prev,
+            &self.f_prev,
+            &self.y,
+            &self.f,
+            t,
+            out,
+        );
+    }
+}
+
+impl Exprb43 {
     /// A stepper for systems of dimension `dim` with tolerances `tol`.
     ///
     /// # Errors
