@@ -363,16 +363,22 @@ where
         self.stepper.step(&mut self.sys, stop)?;
         let (t_prev, t_new) = (self.stepper.t_prev(), self.stepper.t());
         if let Some(sel) = self.selector.as_mut() {
-            // a stepper that spans kinks ends its steps on them: they count as stops
-            let on_kink = || {
-                let tol = super::stop_tolerance(t_new);
-                self.sys
-                    .disturbance
-                    .next_kink(t_new - tol)
-                    .is_some_and(|k| (k - t_new).abs() <= tol)
-            };
-            if t_new == stop || (self.stepper.spans_kinks() && on_kink()) {
-                sel.stopped += 1;
+            // a stepper that spans kinks serves the stops they would be: those in the step count
+            let table = self.sys.disturbance.table().map(|(times, _)| times);
+            match table.filter(|_| self.stepper.spans_kinks()) {
+                Some(times) => {
+                    let after =
+                        |x: f64| times.partition_point(|&k| k <= x + super::stop_tolerance(x));
+                    let (from, to) = (after(t_prev), after(t_new));
+                    let on_kink =
+                        to > from && (times[to - 1] - t_new).abs() <= super::stop_tolerance(t_new);
+                    sel.stopped += (to - from) as u64 + u64::from(t_new == stop && !on_kink);
+                }
+                None => {
+                    if t_new == stop {
+                        sel.stopped += 1;
+                    }
+                }
             }
         }
         let event = event_before.and_then(|g0| self.locate_switching_event(g0, t_prev, t_new));

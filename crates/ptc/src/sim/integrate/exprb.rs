@@ -381,9 +381,9 @@ impl Span {
             b: v(n * n),
             p1: v(dim * n),
             p2: v(dim * n),
-            ends: Vec::with_capacity(1 << MAX_LEVEL),
-            values: Vec::with_capacity(n << MAX_LEVEL),
-            states: Vec::with_capacity(dim << MAX_LEVEL),
+            ends: Vec::new(),
+            values: Vec::new(),
+            states: Vec::new(),
             last_m: 0,
             kink: 0,
             h_prop: 0.0,
@@ -441,11 +441,20 @@ impl Exprb32 {
     /// `U` instead of `U + 2h·φ₃·D` (`exprb2`): `2h·φ₃·D` is then the estimate of its local error
     /// (order 2, leading term), so the error norms and the step sizes are the ones of `exprb32`,
     /// and `F(tₙ + h, U)` of the stage serves as the next step's `Fₙ`: one right-hand side per
-    /// step instead of two. The default is `true` (`exprb32`).
+    /// step instead of two. On a system whose forcing is a table of samples
+    /// ([`OdeSystem::forcing_table`]) its steps then span several samples where the proposal
+    /// allows. The default is `true` (`exprb32`).
     #[must_use]
     pub fn with_local_extrapolation(mut self, on: bool) -> Self {
         self.extrapolate = on;
         self.span.enabled = !on && self.n.is_multiple_of(2);
+        if self.span.enabled {
+            // the longest step's pieces, so that no step allocates
+            let span = &mut self.span;
+            span.ends.reserve(1 << MAX_LEVEL);
+            span.values.reserve((self.n / 2) << MAX_LEVEL);
+            span.states.reserve(self.n << MAX_LEVEL);
+        }
         self
     }
 
@@ -870,11 +879,12 @@ impl Exprb32 {
                     span.work.phi[k].copy_from(&self.phi.phi[k]);
                 }
             }
+            // (a doubling is `p + 1 = 4` matrix products, a fraction of an evaluation of the
+            // `φ_k`: not counted as one)
             while span.levels < level {
                 span.work.double();
                 span.phi3[span.levels].copy_from(&span.work.phi[3]);
                 span.levels += 1;
-                self.ctl.stats.matrix_functions += 1;
             }
             let phi3 = &span.phi3[level - 1];
             // D = F(t_m, U) − Fₙ − J w − [0; B (d_m − dₙ)]
