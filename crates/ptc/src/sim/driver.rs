@@ -142,6 +142,8 @@ struct Run<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
     opts: &'a SimOptions,
     sys: ClosedLoop<'a, Pl, C, D>,
     stepper: Box<dyn Stepper>,
+    /// The stepper's [`Stepper::spans_kinks`].
+    spans: bool,
     /// The selection policy of [`Method::Auto`], once the gains are frozen.
     selector: Option<Selector>,
     integrators: Vec<(f64, Integrator)>,
@@ -201,6 +203,7 @@ where
         let mut run = Self {
             opts,
             sys,
+            spans: stepper.spans_kinks(),
             stepper,
             selector: None,
             integrators: vec![(opts.t0, first)],
@@ -242,17 +245,19 @@ where
     /// A stepper that finds the disturbance's kinks itself ([`Stepper::spans_kinks`]) is given
     /// the stop that follows when the next kink would be the stop, the others as they are (so
     /// that its steps to that kink end where they would end without it).
+    #[inline]
     fn next_stop(&self) -> Option<f64> {
-        let (stop, on_kink) = self.next_stop_with(true);
-        if on_kink && self.stepper.spans_kinks() {
-            return self.next_stop_with(false).0;
+        let (stop, on_kink) = self.next_stop_with::<true>();
+        if on_kink && self.spans {
+            return self.next_stop_with::<false>().0;
         }
         stop
     }
 
-    /// [`Self::next_stop`] with or without the disturbance's kinks, and whether the stop is
-    /// its next kink.
-    fn next_stop_with(&self, with_kinks: bool) -> (Option<f64>, bool) {
+    /// [`Self::next_stop`] with or without (`KINKS`) the disturbance's kinks, and whether the
+    /// stop is its next kink.
+    #[inline(always)]
+    fn next_stop_with<const KINKS: bool>(&self) -> (Option<f64>, bool) {
         let t = self.stepper.t();
         if t.is_nan() || t >= self.opts.t_end {
             return (None, false);
@@ -270,7 +275,7 @@ where
             consider(kt);
         }
         let mut next = None;
-        if with_kinks {
+        if KINKS {
             next = self.sys.disturbance.next_kink(t);
             while let Some(kt) = next {
                 if kt > t + tol {
@@ -296,16 +301,15 @@ where
         if self.stepper.prefers_output_stops() {
             let grid = &self.out.grid;
             let from = self.out.next.min(grid.len());
-            let first = grid[from..]
-                .iter()
-                .position(|&x| x > t + tol)
-                .map(|i| from + i);
-            // without the kinks, the first output instant that is not on one
-            let first = match (with_kinks, &self.out.off_kink) {
-                (false, Some(off)) => first.map(|i| off[i]),
-                _ => first,
+            let first = match (KINKS, &self.out.off_kink) {
+                // without the kinks, the first output instant that is not on one
+                (false, Some(off)) => grid[from..]
+                    .iter()
+                    .position(|&x| x > t + tol)
+                    .and_then(|i| grid.get(off[from + i])),
+                _ => grid[from..].iter().find(|&&x| x > t + tol),
             };
-            if let Some(&tg) = first.and_then(|i| grid.get(i)) {
+            if let Some(&tg) = first {
                 if tg < stop - super::stop_tolerance(stop) {
                     stop = tg;
                 }
@@ -318,7 +322,7 @@ where
 
     /// Forms [`Recorder::off_kink`] when the stepper spans the disturbance's kinks.
     fn note_kinks(&mut self) {
-        if self.out.off_kink.is_none() && self.stepper.spans_kinks() {
+        if self.out.off_kink.is_none() && self.spans {
             if let Some((times, _)) = self.sys.disturbance.table() {
                 self.out.off_kink = Some(off_kink_indices(&self.out.grid, times));
             }
@@ -365,7 +369,7 @@ where
         if let Some(sel) = self.selector.as_mut() {
             // a stepper that spans kinks serves the stops they would be: those in the step count
             let table = self.sys.disturbance.table().map(|(times, _)| times);
-            match table.filter(|_| self.stepper.spans_kinks()) {
+            match table.filter(|_| self.spans) {
                 Some(times) => {
                     let after =
                         |x: f64| times.partition_point(|&k| k <= x + super::stop_tolerance(x));
@@ -516,6 +520,7 @@ where
             self.stats += self.stepper.stats();
             let (integrator, stepper) =
                 make_stepper(self.opts.method, choice, self.y.len(), self.opts)?;
+            self.spans = stepper.spans_kinks();
             self.stepper = stepper;
             self.integrators.push((t, integrator));
             self.stepper.reset(&mut self.sys, t, &self.y);
