@@ -255,10 +255,26 @@ impl SimOptions {
                 .copied()
                 .filter(|&t| t >= self.t0 && t <= self.t_end),
         );
+        // the first instant within round-off of each exact one, else a new one: the grid's
+        // increasing part by bisection, the instants added since one by one
+        let sorted = g.len();
         for t in exact {
             let tol = 1e-9 * t.abs().max(1.0);
-            match g.iter_mut().find(|x| (**x - t).abs() <= tol) {
-                Some(x) => *x = t,
+            let k = g[..sorted].partition_point(|&x| x < t - tol);
+            let near = |i: usize| i < sorted && (g[i] - t).abs() <= tol;
+            // (the one below too, for the rounding of `t − tol`)
+            let found = if k > 0 && near(k - 1) {
+                Some(k - 1)
+            } else if near(k) {
+                Some(k)
+            } else {
+                g[sorted..]
+                    .iter()
+                    .position(|x| (*x - t).abs() <= tol)
+                    .map(|i| sorted + i)
+            };
+            match found {
+                Some(i) => g[i] = t,
                 None => g.push(t),
             }
         }

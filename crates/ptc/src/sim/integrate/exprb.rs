@@ -293,6 +293,8 @@ struct Span {
     /// (`2n` values each), and how many (0: the last step was not one).
     states: Vec<f64>,
     last_m: usize,
+    /// The piece of the last dense output.
+    dense_hint: std::cell::Cell<usize>,
     /// `h_φ·φ₁·F` and the state's increment (2n each).
     a: Vec<f64>,
     w: Vec<f64>,
@@ -385,6 +387,7 @@ impl Span {
             values: Vec::new(),
             states: Vec::new(),
             last_m: 0,
+            dense_hint: std::cell::Cell::new(0),
             kink: 0,
             h_prop: 0.0,
             d0: v(n),
@@ -630,8 +633,17 @@ impl Exprb32 {
         }
         let dim = self.n;
         let n = dim / 2;
-        // the piece `j` that holds `t`: `ends[j − 1] < t ≤ ends[j]`
-        let j = span.ends[..m].partition_point(|&e| e < t).min(m - 1);
+        // the piece `j` that holds `t`: `ends[j − 1] < t ≤ ends[j]`; outputs come in order, so
+        // first the piece after the last one asked for
+        let ends = &span.ends[..m];
+        let holds = |j: usize| t <= ends[j] && (j == 0 || ends[j - 1] < t);
+        let next = span.dense_hint.get() + 1;
+        let j = if next < m && holds(next) {
+            next
+        } else {
+            ends.partition_point(|&e| e < t).min(m - 1)
+        };
+        span.dense_hint.set(j);
         let tol = crate::sim::stop_tolerance(span.ends[j]);
         let state = |j: usize, out: &mut [f64]| {
             for i in 0..dim {
