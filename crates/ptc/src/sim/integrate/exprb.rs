@@ -618,7 +618,8 @@ impl Exprb32 {
         let c = &self.ctl;
         let span = &self.span;
         let m = span.last_m;
-        if m == 0 || span.ends.get(m - 1).map(|e| e.to_bits()) != Some(c.t.to_bits()) {
+        // the step's own interpolant
+        let whole = |out: &mut [f64]| {
             hermite(
                 c.t_prev,
                 c.t,
@@ -628,7 +629,10 @@ impl Exprb32 {
                 &self.f,
                 t,
                 out,
-            );
+            )
+        };
+        if m == 0 || span.ends.get(m - 1).map(|e| e.to_bits()) != Some(c.t.to_bits()) {
+            whole(out);
             return;
         }
         let dim = self.n;
@@ -680,17 +684,8 @@ impl Exprb32 {
         let mut y1 = [0.0; DENSE_MAX];
         let mut f1 = [0.0; DENSE_MAX];
         if dim > DENSE_MAX {
-            // (beyond the stack buffers: the step's own interpolant)
-            hermite(
-                c.t_prev,
-                c.t,
-                &self.y_prev,
-                &self.f_prev,
-                &self.y,
-                &self.f,
-                t,
-                out,
-            );
+            // (beyond the stack buffers)
+            whole(out);
             return;
         }
         let (y0, f0, y1, f1) = (
