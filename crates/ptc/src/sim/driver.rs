@@ -247,8 +247,11 @@ where
     /// that its steps to that kink end where they would end without it).
     #[inline]
     fn next_stop(&self) -> Option<f64> {
+        if !self.spans {
+            return self.next_stop_with::<true>().0;
+        }
         let (stop, on_kink) = self.next_stop_with::<true>();
-        if on_kink && self.spans {
+        if on_kink {
             return self.next_stop_with::<false>().0;
         }
         stop
