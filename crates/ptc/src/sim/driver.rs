@@ -371,8 +371,12 @@ where
         let (t_prev, t_new) = (self.stepper.t_prev(), self.stepper.t());
         if let Some(sel) = self.selector.as_mut() {
             // a stepper that spans kinks serves the stops they would be: those in the step count
-            let table = self.sys.disturbance.table().map(|(times, _)| times);
-            match table.filter(|_| self.spans) {
+            let table = if self.spans {
+                self.sys.disturbance.table().map(|(times, _)| times)
+            } else {
+                None
+            };
+            match table {
                 Some(times) => {
                     let after =
                         |x: f64| times.partition_point(|&k| k <= x + super::stop_tolerance(x));

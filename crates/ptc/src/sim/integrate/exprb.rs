@@ -303,6 +303,17 @@ struct Span {
 
 /// The longest step across kinks: `2^MAX_LEVEL` samples.
 const MAX_LEVEL: usize = 12;
+
+/// The largest `p ≤ MAX_LEVEL` with `2^p ≥ 2` samples of length `h` within the proposal `h_prop`
+/// (at most `h_max`); `0` if not even two fit.
+fn span_level(h_prop: f64, h_max: f64, h: f64) -> usize {
+    let m = (h_prop.min(h_max) / h).floor();
+    if m >= 2.0 {
+        (m.log2().floor() as usize).min(MAX_LEVEL)
+    } else {
+        0
+    }
+}
 /// The most states whose dense output between the kinks of a step across them is the
 /// linearisation's (32 degrees of freedom).
 const DENSE_MAX: usize = 64;
@@ -751,11 +762,24 @@ impl Exprb32 {
         // the pieces of one sample period `h` each: their ends and `d` there (the start's row
         // `k − 1`, on which the first piece starts)
         let h = k1 - t;
+        // the proposal of the last step's error (the adaptive step keeps `h` where it lies in
+        // `[h, 2.5h)` and is held to the stops), or of the last step across kinks if a stop
+        // shortened the steps since; no pieces where the stored `φ_k` are not of one sample
+        let c = &self.ctl;
+        let level = if self.f_valid && (h - self.h_phi).abs() <= SAME_H * h {
+            span_level(
+                c.h.max((t - c.t_prev) * self.fac).max(span.h_prop),
+                c.h_max,
+                h,
+            )
+        } else {
+            0
+        };
         let same = |len: f64| (len - h).abs() <= SAME_H * h;
-        if k > 0 && (times[k - 1] - t).abs() <= tol {
+        if level > 0 && k > 0 && (times[k - 1] - t).abs() <= tol {
             span.d0.copy_from_slice(&values[(k - 1) * n..k * n]);
             let mut start = t;
-            for (j, &end) in times[k..].iter().enumerate().take(1 << MAX_LEVEL) {
+            for (j, &end) in times[k..].iter().enumerate().take(1 << level) {
                 if !same(end - start) || end > t_limit + lim_tol {
                     break;
                 }
@@ -770,7 +794,7 @@ impl Exprb32 {
                 start = end;
             }
         }
-        if self.span.ends.len() >= 2 && self.span_step(sys)? {
+        if self.span.ends.len() >= 2 && self.span_step(sys, level)? {
             return Ok(());
         }
         adaptive_step(self, sys, k1)
@@ -794,11 +818,18 @@ impl Exprb32 {
     /// whole powers of two of samples, and a step shortened by the limit does not shrink the
     /// next; a rejected step with a Jacobian from an earlier point renews it.
     ///
+    /// `level_proposed` is the `p` of the proposal ([`span_level`]), which [`Self::step_any`]
+    /// collected at most `2^p` pieces for.
+    ///
     /// `Ok(false)` (nothing done) where such a step does not apply: the stored `φ_k` are not of
-    /// the sample period, the proposal is below two samples, the controller is not
+    /// the sample period, fewer than two pieces are proposed or collected, the controller is not
     /// time-invariant, or a rejected step renewed the Jacobian (the adaptive step then takes
     /// the next piece with the new `φ_k`).
-    fn span_step(&mut self, sys: &mut dyn OdeSystem) -> Result<bool, StepError> {
+    fn span_step(
+        &mut self,
+        sys: &mut dyn OdeSystem,
+        level_proposed: usize,
+    ) -> Result<bool, StepError> {
         let t = self.ctl.t;
         let h = self.span.ends[0] - t;
         if self.h_phi.is_nan() || (h - self.h_phi).abs() > SAME_H * h || !self.f_valid {
@@ -813,24 +844,6 @@ impl Exprb32 {
         }
         let dim = self.n;
         let n = dim / 2;
-        let h_max = self.ctl.h_max;
-        let max_level = |h_prop: f64| {
-            let m = (h_prop.min(h_max) / h).floor();
-            if m >= 2.0 {
-                (m.log2().floor() as usize).min(MAX_LEVEL)
-            } else {
-                0
-            }
-        };
-        // the proposal of the last step's error (the adaptive step keeps `h` where it lies in
-        // `[h, 2.5h)` and is held to the stops), or of the last step across kinks if a stop
-        // shortened the steps since
-        let level_proposed = max_level(
-            self.ctl
-                .h
-                .max((t - self.ctl.t_prev) * self.fac)
-                .max(self.span.h_prop),
-        );
         let mut level = level_proposed.min(self.span.ends.len().ilog2() as usize);
         if level == 0 {
             return Ok(false);
@@ -963,7 +976,7 @@ impl Exprb32 {
                 }
                 return Ok(false);
             }
-            level = level.min(max_level(self.ctl.h));
+            level = level.min(span_level(self.ctl.h, self.ctl.h_max, h));
             if level == 0 {
                 return Ok(false);
             }
