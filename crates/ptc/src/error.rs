@@ -265,6 +265,19 @@ pub fn check_positive(field: &str, x: f64) -> Result<f64> {
 
 /// Checks that every entry of `v` is finite; the error names `field[i]`.
 pub fn check_all_finite(field: &str, v: &[f64]) -> Result<()> {
+    // `x − x` is `0` for a finite `x` and NaN otherwise, and a NaN stays in a sum: four sums
+    // without a branch (for long tables), then the search for the first offender only if one is
+    let mut acc = [0.0f64; 4];
+    let mut chunks = v.chunks_exact(4);
+    for c in &mut chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x - x;
+        }
+    }
+    let rest: f64 = chunks.remainder().iter().map(|x| x - x).sum();
+    if (acc[0] + acc[1]) + (acc[2] + acc[3]) + rest == 0.0 {
+        return Ok(());
+    }
     for (i, x) in v.iter().enumerate() {
         if !x.is_finite() {
             return Err(Error::param(format!("{field}[{i}]"), x, "a finite number"));
@@ -302,4 +315,28 @@ pub fn read_input_file(path: &std::path::Path) -> Result<String> {
     }
     let text = std::fs::read(path).map_err(|e| io(e.to_string()))?;
     String::from_utf8(text).map_err(|e| io(format!("not UTF-8 text: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn all_finite_names_the_first_offender_wherever_it_is() {
+        for len in [0usize, 1, 3, 4, 5, 9, 17] {
+            let ok: Vec<f64> = (0..len).map(|i| 1e300 * (i as f64 - 3.0)).collect();
+            assert!(check_all_finite("v", &ok).is_ok(), "len {len}");
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                for at in 0..len {
+                    let mut v = ok.clone();
+                    v[at] = bad;
+                    if at + 2 < len {
+                        v[at + 2] = f64::NAN;
+                    }
+                    let msg = check_all_finite("v", &v).unwrap_err().to_string();
+                    assert!(msg.contains(&format!("v[{at}]")), "len {len}, at {at}: {msg}");
+                }
+            }
+        }
+    }
 }

@@ -209,10 +209,15 @@ impl PiecewiseLinear {
         // in bounds: `t` has at least 2 entries in this branch
         let uniform = if t.len() >= 2 {
             let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-            let ok = t
-                .iter()
-                .enumerate()
-                .all(|(k, &tk)| (tk - (t[0] + k as f64 * h)).abs() <= 1e-9 * h);
+            // `k` counted in floating point (exact below 2^53): the value of `k as f64` without
+            // the conversion's instructions for each sample
+            let (t0, tol) = (t[0], 1e-9 * h);
+            let mut kf = 0.0f64;
+            let ok = t.iter().all(|&tk| {
+                let off = (tk - (t0 + kf * h)).abs();
+                kf += 1.0;
+                off <= tol
+            });
             ok.then_some((t[0], 1.0 / h))
         } else {
             None
@@ -490,12 +495,15 @@ pub fn integrated_noise(
     let mut cur = vec![0.0; n];
     t.push(t0);
     d.extend_from_slice(&cur);
-    for k in 1..=steps {
+    // `k` counted in floating point, as in `PiecewiseLinear::new`
+    let mut kf = 0.0f64;
+    for _ in 1..=steps {
         for c in cur.iter_mut() {
             let z: f64 = StandardNormal.sample(&mut rng);
             *c += scale * z;
         }
-        t.push(t0 + k as f64 * sample_period);
+        kf += 1.0;
+        t.push(t0 + kf * sample_period);
         d.extend_from_slice(&cur);
     }
     PiecewiseLinear::new(n, t, d)

@@ -243,10 +243,17 @@ impl SimOptions {
     #[must_use]
     pub(crate) fn output_grid(&self, instants: &[f64]) -> Vec<f64> {
         let n_out = ((self.t_end - self.t0) / self.output_dt).floor() as usize;
-        let mut g: Vec<f64> = (0..=n_out)
-            .map(|k| self.t0 + k as f64 * self.output_dt)
-            .filter(|&t| t <= self.t_end)
-            .collect();
+        // `k` counted in floating point (the value of `k as f64`), the room for the exact
+        // instants reserved
+        let mut g: Vec<f64> = Vec::with_capacity(n_out + 2 + instants.len() + self.extra_outputs.len());
+        let mut kf = 0.0f64;
+        for _ in 0..=n_out {
+            let t = self.t0 + kf * self.output_dt;
+            kf += 1.0;
+            if t <= self.t_end {
+                g.push(t);
+            }
+        }
         let mut exact = vec![self.t_end];
         exact.extend(
             instants
@@ -278,7 +285,9 @@ impl SimOptions {
                 None => g.push(t),
             }
         }
-        g.sort_by(|a, b| a.total_cmp(b));
+        if !g.is_sorted_by(|a, b| a.total_cmp(b).is_le()) {
+            g.sort_by(|a, b| a.total_cmp(b));
+        }
         g.dedup();
         g
     }
