@@ -264,6 +264,7 @@ pub fn check_positive(field: &str, x: f64) -> Result<f64> {
 }
 
 /// Checks that every entry of `v` is finite; the error names `field[i]`.
+#[allow(clippy::eq_op)] // `x − x` on purpose: `0` or NaN
 pub fn check_all_finite(field: &str, v: &[f64]) -> Result<()> {
     // `x − x` is `0` for a finite `x` and NaN otherwise, and a NaN stays in a sum: four sums
     // without a branch (for long tables), then the search for the first offender only if one is
@@ -334,7 +335,10 @@ mod tests {
                         v[at + 2] = f64::NAN;
                     }
                     let msg = check_all_finite("v", &v).unwrap_err().to_string();
-                    assert!(msg.contains(&format!("v[{at}]")), "len {len}, at {at}: {msg}");
+                    assert!(
+                        msg.contains(&format!("v[{at}]")),
+                        "len {len}, at {at}: {msg}"
+                    );
                 }
             }
         }

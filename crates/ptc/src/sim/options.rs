@@ -245,7 +245,8 @@ impl SimOptions {
         let n_out = ((self.t_end - self.t0) / self.output_dt).floor() as usize;
         // `k` counted in floating point (the value of `k as f64`), the room for the exact
         // instants reserved
-        let mut g: Vec<f64> = Vec::with_capacity(n_out + 2 + instants.len() + self.extra_outputs.len());
+        let mut g: Vec<f64> =
+            Vec::with_capacity(n_out + 2 + instants.len() + self.extra_outputs.len());
         let mut kf = 0.0f64;
         for _ in 0..=n_out {
             let t = self.t0 + kf * self.output_dt;

@@ -26,8 +26,6 @@ pub struct ClosedLoop<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
     /// A built-in two-link plant under a controller of a two-link nominal model that can be
     /// evaluated in one pass.
     fused: Option<(TwoLinkConstants, FusedLaw)>,
-    /// The `sin`/`cos` of the last fused evaluation and its `q` (for `∂F/∂t` at the same point).
-    last_trig: ([u64; 2], TwoLinkTrig),
 }
 
 impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
@@ -63,7 +61,6 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
             last_t: f64::NAN,
             last_y: vec![f64::NAN; 2 * n],
             fused,
-            last_trig: ([f64::NAN.to_bits(); 2], TwoLinkTrig::default()),
         })
     }
 
@@ -182,7 +179,6 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
             last_t,
             last_y,
             singular,
-            last_trig,
             ..
         } = self
         else {
@@ -201,7 +197,6 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         };
         let (q, qd) = ([q1, q2], [v1, v2]);
         let trig = TwoLinkTrig::new(q1, q2);
-        *last_trig = ([q1.to_bits(), q2.to_bits()], trig);
         *u = law.torque(gains, &trig, &q, &qd);
         disturbance.eval(t, d);
         *last_t = t;
@@ -258,11 +253,7 @@ impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
             return false;
         }
         if let (Some((plant, _)), [q1, q2, ..]) = (&self.fused, y) {
-            let trig = if self.last_trig.0 == [q1.to_bits(), q2.to_bits()] {
-                self.last_trig.1
-            } else {
-                TwoLinkTrig::new(*q1, *q2)
-            };
+            let trig = TwoLinkTrig::new(*q1, *q2);
             let (Some(c1), Some(c2)) = (
                 plant.solve_mass(&trig, &[1.0, 0.0]),
                 plant.solve_mass(&trig, &[0.0, 1.0]),
@@ -296,13 +287,8 @@ impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
         if let (Some((plant, _)), [q1, q2, ..], [r1, r2], [_, _, a1, a2]) =
             (&self.fused, y, &self.d_rate[..], &mut *dfdt)
         {
-            // M(q)⁻¹ ḋ from the constants of the two-link plant (the `sin`/`cos` of the last
-            // evaluation when it was at this `q`, as after an accepted step)
-            let trig = if self.last_trig.0 == [q1.to_bits(), q2.to_bits()] {
-                self.last_trig.1
-            } else {
-                TwoLinkTrig::new(*q1, *q2)
-            };
+            // M(q)⁻¹ ḋ from the constants of the two-link plant
+            let trig = TwoLinkTrig::new(*q1, *q2);
             [*a1, *a2] = plant.solve_mass(&trig, &[*r1, *r2]).unwrap_or_else(|| {
                 self.singular = true;
                 [f64::NAN; 2]
