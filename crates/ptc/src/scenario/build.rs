@@ -145,6 +145,9 @@ pub struct BuiltScenario {
     options: SimOptions,
     disturbance: DisturbanceSource,
     end_effector: Option<(usize, Vector3<f64>)>,
+    /// [`Self::ptc_controller_fractional`]'s controller as built once (checks included), cloned
+    /// for each run: a controller at its start is the same whether built or cloned.
+    ptc_fractional: Option<Box<PrescribedTime<AnyPlant, ScenarioItc, FractionalPolynomial>>>,
 }
 
 /// Adds the section to an error.
@@ -260,10 +263,16 @@ impl BuiltScenario {
             options,
             disturbance,
             end_effector,
+            ptc_fractional: None,
         };
         // The PTC's own checks: κ of class K1 (ptc.mapping), ε ∈ (0, τ), σ ≥ 0 (ptc.switching).
         built.ptc_controller()?;
         built.disturbance(0)?;
+        let mut built = built;
+        built.ptc_fractional = built
+            .build_ptc_fractional()
+            .and_then(Result::ok)
+            .map(Box::new);
         Ok(built)
     }
 
@@ -381,6 +390,17 @@ impl BuiltScenario {
     /// polynomial, not rescaled (`None` for the other maps), so that a simulation of it is
     /// monomorphised: the same controller, evaluated with the same operations.
     pub(crate) fn ptc_controller_fractional(
+        &self,
+    ) -> Option<Result<PrescribedTime<AnyPlant, ScenarioItc, FractionalPolynomial>>> {
+        match &self.ptc_fractional {
+            Some(ptc) => Some(Ok((**ptc).clone())),
+            None => self.build_ptc_fractional(),
+        }
+    }
+
+    /// [`Self::ptc_controller_fractional`] built (and checked: `κ` of class K1 on a grid of
+    /// some 2 000 instants).
+    fn build_ptc_fractional(
         &self,
     ) -> Option<Result<PrescribedTime<AnyPlant, ScenarioItc, FractionalPolynomial>>> {
         if self.spec.ptc.scale_to_k1 {
