@@ -169,30 +169,105 @@ impl Dopri5 {
     /// One attempt of size `h` from `(t, y)` ending at `t_new`; fills `ynew`, `k[1..7]` and
     /// returns the error norm (non-finite if a stage was).
     fn stages(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
-        match self.n {
-            4 => self.stages_n::<4>(sys, h, t_new),
-            _ => self.stages_n::<0>(sys, h, t_new),
+        if self.n == 4 {
+            if let (Ok(y), Ok(k1)) = (
+                <[f64; 4]>::try_from(&self.y[..]),
+                <[f64; 4]>::try_from(&self.k[..4]),
+            ) {
+                return self.stages4(sys, h, t_new, y, k1);
+            }
         }
+        self.stages_any(sys, h, t_new)
     }
 
-    /// [`Self::stages`] for dimension `N` known at compile time (`0`: the dimension `n` given at
-    /// run time), so that for the two-link loops (4 states) the stage combinations are unrolled
-    /// without bounds checks; the same operations in the same order either way.
+    /// [`Self::stages`] for 4 states (the two-link loops), from `y` and the first stage `k1`:
+    /// the stages and the states they are evaluated at on the stack, so that nothing is
+    /// re-sliced, bounds-checked or reloaded between the right-hand sides; their combinations
+    /// unrolled on SIMD pairs ([`combine4`]). The same operations in the same order as
+    /// [`Self::stages_any`] (the same bits). The stages and `ynew` are stored for the dense output
+    /// and the commit only for an error norm `≤ 1` (a step that is accepted).
     #[inline(always)]
-    fn stages_n<const N: usize>(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
-        let (t, n) = (self.ctl.t, if N == 0 { self.n } else { N });
+    fn stages4(
+        &mut self,
+        sys: &mut dyn OdeSystem,
+        h: f64,
+        t_new: f64,
+        y: [f64; 4],
+        k1: [f64; 4],
+    ) -> f64 {
+        let t = self.ctl.t;
+        let mut k = [[0.0f64; 4]; 7];
+        k[0] = k1;
+        let mut u = [0.0f64; 4];
+        let mut evals = 0u64;
+        // `u = y + h·Σ aⱼ kⱼ` (from `0.0` when `$zero`), then `k[$dst] = F($t, u)`
+        macro_rules! stage {
+            ($dst:expr, $t:expr, $zero:literal, $($a:expr => $j:expr),+) => {{
+                combine4::<$zero, _>(&mut u, &y, h, [$(($a, &k[$j][..])),+]);
+                sys.rhs($t, &u, &mut k[$dst]);
+                evals += 1;
+                if !all_finite(&k[$dst]) {
+                    self.ctl.stats.rhs_evaluations += evals;
+                    return f64::NAN;
+                }
+            }};
+        }
+        stage!(1, t + C2 * h, true, A21 => 0);
+        stage!(2, t + C3 * h, true, A31 => 0, A32 => 1);
+        stage!(3, t + C4 * h, true, A41 => 0, A42 => 1, A43 => 2);
+        stage!(4, t + C5 * h, true, A51 => 0, A52 => 1, A53 => 2, A54 => 3);
+        // Stage 6 is evaluated at t + h; written as `t_new` so that it is exactly `t_limit`.
+        stage!(5, t_new, false, A61 => 0, A62 => 1, A63 => 2, A64 => 3, A65 => 4);
+        let mut ynew = [0.0f64; 4];
+        combine4::<false, _>(
+            &mut ynew,
+            &y,
+            h,
+            [
+                (A71, &k[0][..]),
+                (A73, &k[2][..]),
+                (A74, &k[3][..]),
+                (A75, &k[4][..]),
+                (A76, &k[5][..]),
+            ],
+        );
+        sys.rhs(t_new, &ynew, &mut k[6]);
+        self.ctl.stats.rhs_evaluations += evals + 1;
+        if !all_finite(&k[6]) {
+            return f64::NAN;
+        }
+        // the estimate on two lanes, the norm's sum in the scalar order
+        let acc = sum4::<false, 6>([
+            (E1, &k[0][..]),
+            (E3, &k[2][..]),
+            (E4, &k[3][..]),
+            (E5, &k[4][..]),
+            (E6, &k[5][..]),
+            (E7, &k[6][..]),
+        ]);
+        let mut e = [0.0; 4];
+        store4(&mut e, acc.map(|a| f64x2::splat(h) * a));
+        let err = err_norm(4, &self.ctl.tol, &y, &ynew, |i| e[i]);
+        if err <= 1.0 {
+            if let (Some(stages), Some(out)) = (self.k.get_mut(4..28), self.ynew.get_mut(..4)) {
+                stages.copy_from_slice(k[1..].as_flattened());
+                out.copy_from_slice(&ynew);
+            }
+        }
+        err
+    }
+
+    /// [`Self::stages`] for any dimension `n`.
+    fn stages_any(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+        let (t, n) = (self.ctl.t, self.n);
         // The buffers re-sliced to `n` so that the loops over `0..n` need no bounds checks.
         macro_rules! stage {
             ($dst:expr, $c:expr, $($a:expr => $j:expr),+) => {{
                 {
-                    let k = rows::<N>(&self.k, n);
+                    let k = rows::<0>(&self.k, n);
                     let (y, ytmp) = (&self.y[..n], &mut self.ytmp[..n]);
-                    if N == 4 {
-                        combine4::<true, _>(ytmp, y, h, [$(($a, k[$j])),+]);
-                    } else {
-                        for i in 0..n {
-                            ytmp[i] = y[i] + h * (0.0 $(+ $a * k[$j][i])+);
-                        }
+                    for i in 0..n {
+                        ytmp[i] = y[i] + h * (0.0 $(+ $a * k[$j][i])+);
                     }
                 }
                 if !self.eval(sys, t + $c * h, $dst, false) {
@@ -206,73 +281,36 @@ impl Dopri5 {
         stage!(4, C5, A51 => 0, A52 => 1, A53 => 2, A54 => 3);
         // Stage 6 is evaluated at t + h; written as `t_new` so that it is exactly `t_limit`.
         {
-            let k = rows::<N>(&self.k, n);
+            let k = rows::<0>(&self.k, n);
             let (y, ytmp) = (&self.y[..n], &mut self.ytmp[..n]);
-            if N == 4 {
-                let terms = [
-                    (A61, k[0]),
-                    (A62, k[1]),
-                    (A63, k[2]),
-                    (A64, k[3]),
-                    (A65, k[4]),
-                ];
-                combine4::<false, _>(ytmp, y, h, terms);
-            } else {
-                for i in 0..n {
-                    ytmp[i] = y[i]
-                        + h * (A61 * k[0][i]
-                            + A62 * k[1][i]
-                            + A63 * k[2][i]
-                            + A64 * k[3][i]
-                            + A65 * k[4][i]);
-                }
+            for i in 0..n {
+                ytmp[i] = y[i]
+                    + h * (A61 * k[0][i]
+                        + A62 * k[1][i]
+                        + A63 * k[2][i]
+                        + A64 * k[3][i]
+                        + A65 * k[4][i]);
             }
         }
         if !self.eval(sys, t_new, 5, false) {
             return f64::NAN;
         }
         {
-            let k = rows::<N>(&self.k, n);
+            let k = rows::<0>(&self.k, n);
             let (y, ynew) = (&self.y[..n], &mut self.ynew[..n]);
-            if N == 4 {
-                let terms = [
-                    (A71, k[0]),
-                    (A73, k[2]),
-                    (A74, k[3]),
-                    (A75, k[4]),
-                    (A76, k[5]),
-                ];
-                combine4::<false, _>(ynew, y, h, terms);
-            } else {
-                for i in 0..n {
-                    ynew[i] = y[i]
-                        + h * (A71 * k[0][i]
-                            + A73 * k[2][i]
-                            + A74 * k[3][i]
-                            + A75 * k[4][i]
-                            + A76 * k[5][i]);
-                }
+            for i in 0..n {
+                ynew[i] = y[i]
+                    + h * (A71 * k[0][i]
+                        + A73 * k[2][i]
+                        + A74 * k[3][i]
+                        + A75 * k[4][i]
+                        + A76 * k[5][i]);
             }
         }
         if !self.eval(sys, t_new, 6, true) {
             return f64::NAN;
         }
-        let k = rows::<N>(&self.k, n);
-        if N == 4 {
-            // the estimate on two lanes, the norm's sum in the scalar order
-            let terms = [
-                (E1, k[0]),
-                (E3, k[2]),
-                (E4, k[3]),
-                (E5, k[4]),
-                (E6, k[5]),
-                (E7, k[6]),
-            ];
-            let acc = sum4::<false, 6>(terms);
-            let mut e = [0.0; 4];
-            store4(&mut e, acc.map(|a| f64x2::splat(h) * a));
-            return err_norm(4, &self.ctl.tol, &self.y, &self.ynew, |i| e[i]);
-        }
+        let k = rows::<0>(&self.k, n);
         err_norm(n, &self.ctl.tol, &self.y, &self.ynew, |i| {
             h * (E1 * k[0][i]
                 + E3 * k[2][i]
