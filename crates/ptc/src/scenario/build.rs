@@ -254,7 +254,7 @@ impl BuiltScenario {
                  for no disturbed runs)",
             ));
         }
-        let built = Self {
+        let mut built = Self {
             spec,
             plant,
             nominal,
@@ -268,7 +268,6 @@ impl BuiltScenario {
         // The PTC's own checks: κ of class K1 (ptc.mapping), ε ∈ (0, τ), σ ≥ 0 (ptc.switching).
         built.ptc_controller()?;
         built.disturbance(0)?;
-        let mut built = built;
         built.ptc_fractional = built
             .build_ptc_fractional()
             .and_then(Result::ok)
