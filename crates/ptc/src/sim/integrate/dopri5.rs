@@ -282,30 +282,16 @@ impl Dopri5 {
         // Stage 6 is evaluated at t + h; written as `t_new` so that it is exactly `t_limit`.
         {
             let k = rows::<0>(&self.k, n);
-            let (y, ytmp) = (&self.y[..n], &mut self.ytmp[..n]);
-            for i in 0..n {
-                ytmp[i] = y[i]
-                    + h * (A61 * k[0][i]
-                        + A62 * k[1][i]
-                        + A63 * k[2][i]
-                        + A64 * k[3][i]
-                        + A65 * k[4][i]);
-            }
+            let terms = [(A61, 0), (A62, 1), (A63, 2), (A64, 3), (A65, 4)];
+            combine5(&mut self.ytmp[..n], &self.y[..n], h, &k, terms);
         }
         if !self.eval(sys, t_new, 5, false) {
             return f64::NAN;
         }
         {
             let k = rows::<0>(&self.k, n);
-            let (y, ynew) = (&self.y[..n], &mut self.ynew[..n]);
-            for i in 0..n {
-                ynew[i] = y[i]
-                    + h * (A71 * k[0][i]
-                        + A73 * k[2][i]
-                        + A74 * k[3][i]
-                        + A75 * k[4][i]
-                        + A76 * k[5][i]);
-            }
+            let terms = [(A71, 0), (A73, 2), (A74, 3), (A75, 4), (A76, 5)];
+            combine5(&mut self.ynew[..n], &self.y[..n], h, &k, terms);
         }
         if !self.eval(sys, t_new, 6, true) {
             return f64::NAN;
@@ -404,6 +390,21 @@ impl AdaptiveMethod for Dopri5 {
     /// The estimate is the 4th-order solution's local error, `O(h⁵)`.
     fn error_power(&self) -> Option<i32> {
         Some(5)
+    }
+}
+
+/// `out = y + h·(a₁k_{j₁} + … + a₅k_{j₅})` for any dimension, the sum taken left to right from
+/// its first term (as the five-term stages of Dormand–Prince are written), the rows `k` as
+/// [`rows`] gives them.
+#[inline(always)]
+fn combine5(out: &mut [f64], y: &[f64], h: f64, k: &[&[f64]; 7], terms: [(f64, usize); 5]) {
+    let rows = terms.map(|(_, j)| k[j]);
+    for (i, (o, yi)) in out.iter_mut().zip(y).enumerate() {
+        let mut acc = terms[0].0 * rows[0][i];
+        for (&(a, _), row) in terms[1..].iter().zip(&rows[1..]) {
+            acc += a * row[i];
+        }
+        *o = yi + h * acc;
     }
 }
 
