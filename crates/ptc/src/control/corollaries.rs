@@ -127,6 +127,9 @@ macro_rules! controller_plumbing {
                 let phase = self.c.clock.phase(t);
                 self.eval(phase, q, qd, out);
             }
+            fn model(&self) -> Option<&dyn EulerLagrange> {
+                Some(&self.c.model)
+            }
             fn kinks(&self, out: &mut [f64; 2]) -> usize {
                 self.c.clock.kinks(out)
             }

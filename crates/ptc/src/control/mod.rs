@@ -239,6 +239,13 @@ pub trait Simulated: Controller {
     fn time_scale(&self) -> Option<(&dyn crate::mapping::TimeScale, f64)> {
         None
     }
+    /// The nominal model the law evaluates, if it has one. [`Simulated::torque_frozen`] at
+    /// `(t, q, q̇)` leaves it evaluated at `q`, so a closed loop whose plant is the same robot
+    /// takes over its kinematics ([`crate::plant::EulerLagrange::adopt_kinematics`]). `None`
+    /// (the default): nothing is shared.
+    fn model(&self) -> Option<&dyn crate::plant::EulerLagrange> {
+        None
+    }
 }
 
 impl<C: Controller + ?Sized> Controller for Box<C> {
@@ -283,5 +290,8 @@ impl<C: Simulated + ?Sized> Simulated for Box<C> {
     }
     fn time_scale(&self) -> Option<(&dyn crate::mapping::TimeScale, f64)> {
         (**self).time_scale()
+    }
+    fn model(&self) -> Option<&dyn crate::plant::EulerLagrange> {
+        (**self).model()
     }
 }

@@ -260,6 +260,9 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Simulated for PrescribedTime<P, 
         let phase = self.clock.phase(t);
         self.eval_phase(phase, q, qd, out);
     }
+    fn model(&self) -> Option<&dyn EulerLagrange> {
+        Some(&self.model)
+    }
     fn kinks(&self, out: &mut [f64; 2]) -> usize {
         self.clock.kinks(out)
     }
@@ -388,6 +391,9 @@ impl<P: EulerLagrange, F: Itc<P>> Controller for ItcController<P, F> {
 impl<P: EulerLagrange, F: Itc<P>> Simulated for ItcController<P, F> {
     fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.torque(t, q, qd, out);
+    }
+    fn model(&self) -> Option<&dyn EulerLagrange> {
+        Some(&self.model)
     }
     fn time_invariant_at(&self, _t: f64) -> bool {
         true

@@ -57,4 +57,10 @@ impl EulerLagrange for AnyPlant {
     fn two_link_constants(&self) -> Option<super::TwoLinkConstants> {
         dispatch!(self, p => p.two_link_constants())
     }
+    fn as_robot(&self) -> Option<&Robot> {
+        dispatch!(self, p => p.as_robot())
+    }
+    fn adopt_kinematics(&mut self, other: &dyn EulerLagrange, q: &[f64]) -> bool {
+        dispatch!(self, p => p.adopt_kinematics(other, q))
+    }
 }

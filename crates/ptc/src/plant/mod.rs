@@ -124,6 +124,22 @@ pub trait EulerLagrange: Send {
     fn two_link_constants(&self) -> Option<TwoLinkConstants> {
         None
     }
+    /// This model as a URDF robot, if it is one; `None` (the default) for every other model.
+    #[must_use]
+    fn as_robot(&self) -> Option<&urdf::Robot> {
+        None
+    }
+    /// Takes over what `other`, a model of the same robot (the same shared [`urdf::RobotModel`]),
+    /// holds for the configuration `q` (the bodies' poses and motion subspaces, and their masses,
+    /// centres of mass and inertias where computed), so that this model's next evaluation at `q`
+    /// does not compute them again; `true` if it did. The values are the ones this model would
+    /// compute itself, bit for bit (the same model, configuration and operations). A closed loop
+    /// whose plant and controller's nominal model are one robot evaluates its kinematics once
+    /// ([`crate::sim::ClosedLoop`]). The default takes nothing and returns `false`.
+    fn adopt_kinematics(&mut self, other: &dyn EulerLagrange, q: &[f64]) -> bool {
+        let _ = (other, q);
+        false
+    }
 }
 
 /// Per-thread scratch space of [`EulerLagrange`]'s default methods.
@@ -307,5 +323,11 @@ impl<T: EulerLagrange + ?Sized> EulerLagrange for Box<T> {
     }
     fn two_link_constants(&self) -> Option<TwoLinkConstants> {
         (**self).two_link_constants()
+    }
+    fn as_robot(&self) -> Option<&urdf::Robot> {
+        (**self).as_robot()
+    }
+    fn adopt_kinematics(&mut self, other: &dyn EulerLagrange, q: &[f64]) -> bool {
+        (**self).adopt_kinematics(other, q)
     }
 }

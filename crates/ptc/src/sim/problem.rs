@@ -26,6 +26,10 @@ pub struct ClosedLoop<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
     /// A built-in two-link plant under a controller of a two-link nominal model that can be
     /// evaluated in one pass.
     fused: Option<(TwoLinkConstants, FusedLaw)>,
+    /// The plant and the controller's nominal model are one robot (one shared URDF model): the
+    /// plant takes over the kinematics the law computed at `q`
+    /// ([`EulerLagrange::adopt_kinematics`]).
+    share_kinematics: bool,
 }
 
 impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
@@ -48,6 +52,13 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
             .two_link_constants()
             .zip(controller.fused_two_link())
             .filter(|_| n == 2);
+        let share_kinematics = match (
+            plant.as_robot(),
+            controller.model().and_then(|m| m.as_robot()),
+        ) {
+            (Some(a), Some(b)) => alloc::sync::Arc::ptr_eq(a.model(), b.model()),
+            _ => false,
+        };
         Ok(Self {
             plant,
             controller,
@@ -61,6 +72,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
             last_t: f64::NAN,
             last_y: vec![f64::NAN; 2 * n],
             fused,
+            share_kinematics,
         })
     }
 
@@ -119,6 +131,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         for i in 0..n {
             self.tau[i] = self.u[i] + self.d[i];
         }
+        self.adopt_kinematics(q);
         dy[..n].copy_from_slice(qd);
         if !self
             .fd
@@ -149,6 +162,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
             return self.rhs_dyn(t, y, dy);
         };
         let tau: [f64; N] = std::array::from_fn(|i| u[i] + d[i]);
+        self.adopt_kinematics(q);
         let (dq, dqd) = dy.split_at_mut(N);
         for (o, v) in dq.iter_mut().zip(qd) {
             *o = *v;
@@ -211,6 +225,17 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         });
         *dy = [v1, v2, a1, a2];
         true
+    }
+
+    /// The plant takes over the kinematics the controller's model holds for `q`, where they are one
+    /// robot ([`Self::share_kinematics`]): the same values, computed once.
+    #[inline]
+    fn adopt_kinematics(&mut self, q: &[f64]) {
+        if self.share_kinematics {
+            if let Some(m) = self.controller.model() {
+                self.plant.adopt_kinematics(m, q);
+            }
+        }
     }
 
     /// Forgets the last evaluation (the controller's state changed, e.g. a latched switch).

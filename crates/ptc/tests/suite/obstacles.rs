@@ -679,3 +679,78 @@ fn panda_obstacle_ptc_follows_the_itc_path_and_avoids_the_sphere() {
     assert!(err_at(&s_itc, &goal, tau) > 0.3);
     assert!(err_at(&s_itc, &goal, kappa_ts) < 1e-6);
 }
+
+/// A plant on the controller's own robot model takes over the kinematics the law computed at `q`
+/// (`EulerLagrange::adopt_kinematics`), and only then: not from another robot parsed from the
+/// same file, not twice, not at another configuration. What it takes gives the same `M(q)` and
+/// `C(q̇,q)q̇ + g(q)` as its own evaluation, bit for bit.
+#[test]
+fn a_plant_adopts_the_kinematics_of_its_own_model_only() {
+    let q = common::fixtures::PANDA7_NEAR[0];
+    let q_other = common::fixtures::PANDA7_NEAR[1];
+    let v = common::fixtures::PANDA7_V;
+    let r = panda();
+    let mut ptc = common::fixtures::panda_ptc(&r);
+    let mut u = [0.0; 7];
+    ptc.torque_frozen(0.3, &q, &v, &mut u);
+    let model = Simulated::model(&ptc).expect("a PTC has a nominal model");
+    let mut shared = r.clone();
+    let mut separate = panda();
+    assert!(
+        !separate.adopt_kinematics(model, &q),
+        "another robot's model"
+    );
+    assert!(
+        !shared.adopt_kinematics(model, &q_other),
+        "another configuration"
+    );
+    assert!(shared.adopt_kinematics(model, &q));
+    assert!(!shared.adopt_kinematics(model, &q), "already current");
+    let (mut m1, mut m2) = (DMatrix::zeros(7, 7), DMatrix::zeros(7, 7));
+    let (mut n1, mut n2) = ([0.0; 7], [0.0; 7]);
+    shared.mass_matrix(&q, &mut m1);
+    shared.nonlinear_effects(&q, &v, &mut n1);
+    separate.mass_matrix(&q, &mut m2);
+    separate.nonlinear_effects(&q, &v, &mut n2);
+    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(m1.as_slice()), bits(m2.as_slice()));
+    assert_eq!(bits(&n1), bits(&n2));
+}
+
+/// A disturbed Panda PTC run (`panda-obstacle`'s law) on a plant that shares the controller's
+/// model, and so its kinematics, gives the trajectory of a run on a plant parsed on its own, bit
+/// for bit, through Dormand–Prince, `exprb43` in the ITC's time and `exprb2`.
+#[test]
+fn sharing_the_kinematics_leaves_a_panda_run_unchanged() {
+    let q0 = [-0.9, 0.3, 0.0, -1.8, 0.0, 2.1, 0.785];
+    let d = ptc::sim::disturbance::integrated_noise(
+        ptc::sim::disturbance::NoiseModel::SampledIntegrated,
+        7,
+        0.1,
+        0.01,
+        0.0,
+        2.5,
+        3,
+    )
+    .unwrap();
+    let o = SimOptions {
+        t_end: 2.5,
+        ..SimOptions::default()
+    };
+    let r = panda();
+    let run = |plant: &mut Robot| {
+        let mut ptc = common::fixtures::panda_ptc(&r);
+        simulate(plant, &mut ptc, &d, &q0, &[0.0; 7], &o).unwrap()
+    };
+    let (a, b) = (run(&mut r.clone()), run(&mut panda()));
+    assert_eq!(a.status, Status::Completed);
+    let methods: Vec<_> = a.integrators.iter().map(|(_, m)| m.name()).collect();
+    assert!(methods.len() >= 3, "integrators {methods:?}");
+    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    let (ta, tb) = (&a.trajectory, &b.trajectory);
+    assert_eq!(bits(&ta.t), bits(&tb.t));
+    assert_eq!(bits(&ta.q), bits(&tb.q));
+    assert_eq!(bits(&ta.qd), bits(&tb.qd));
+    assert_eq!(bits(&ta.u), bits(&tb.u));
+    assert_eq!(a.stats, b.stats);
+}

@@ -93,6 +93,39 @@ impl RobotData {
         }
     }
 
+    /// Takes over `other`'s poses, motion subspaces and (where current) masses, first moments,
+    /// centres of mass and inertias, when `other` (a workspace of the same model) holds them for
+    /// `q` bit for bit and this one does not; `true` if it did. What is taken is what
+    /// `update_kinematics`, `update_first_moments` and `update_dynamics` would compute here, so
+    /// the results of every algorithm stay the same bits. The gravity torque and the links' poses
+    /// are left to be computed again.
+    pub(crate) fn adopt(&mut self, other: &RobotData, q: &[f64]) -> bool {
+        let same = |a: &[f64]| {
+            a.len() == q.len() && a.iter().zip(q).all(|(a, b)| a.to_bits() == b.to_bits())
+        };
+        if !other.kin_valid || !same(&other.kin_q) || (self.kin_valid && same(&self.kin_q)) {
+            return false;
+        }
+        if other.s.len() != self.s.len() {
+            return false;
+        }
+        self.rot.copy_from_slice(&other.rot);
+        self.pos.copy_from_slice(&other.pos);
+        self.s.copy_from_slice(&other.s);
+        self.sin_cos.copy_from_slice(&other.sin_cos);
+        self.kin_q.copy_from_slice(&other.kin_q);
+        self.kin_valid = true;
+        self.h_valid = other.h_valid;
+        self.y_valid = other.y_valid;
+        if other.h_valid || other.y_valid {
+            self.y.copy_from_slice(&other.y);
+            self.com.copy_from_slice(&other.com);
+        }
+        self.g_valid = false;
+        self.epoch += 1;
+        true
+    }
+
     /// Number of degrees of freedom this workspace was made for.
     #[must_use]
     pub fn dof(&self) -> usize {

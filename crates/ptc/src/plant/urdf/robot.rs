@@ -176,4 +176,17 @@ impl EulerLagrange for Robot {
     fn name(&self) -> &str {
         self.model.name()
     }
+
+    fn as_robot(&self) -> Option<&Robot> {
+        Some(self)
+    }
+
+    /// Takes over `other`'s kinematics at `q` where `other` is a [`Robot`] on the same shared
+    /// model (`Arc::ptr_eq`) that holds them for `q` bit for bit, and this one does not already.
+    fn adopt_kinematics(&mut self, other: &dyn EulerLagrange, q: &[f64]) -> bool {
+        match other.as_robot() {
+            Some(o) if Arc::ptr_eq(&self.model, &o.model) => self.data.adopt(&o.data, q),
+            _ => false,
+        }
+    }
 }
