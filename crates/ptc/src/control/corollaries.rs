@@ -127,8 +127,8 @@ macro_rules! controller_plumbing {
                 let phase = self.c.clock.phase(t);
                 self.eval(phase, q, qd, out);
             }
-            fn model(&self) -> Option<&dyn EulerLagrange> {
-                Some(&self.c.model)
+            fn model_mut(&mut self) -> Option<&mut dyn EulerLagrange> {
+                Some(&mut self.c.model)
             }
             fn kinks(&self, out: &mut [f64; 2]) -> usize {
                 self.c.clock.kinks(out)

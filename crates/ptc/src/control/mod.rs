@@ -243,7 +243,7 @@ pub trait Simulated: Controller {
     /// `(t, q, q̇)` leaves it evaluated at `q`, so a closed loop whose plant is the same robot
     /// takes over its kinematics ([`crate::plant::EulerLagrange::adopt_kinematics`]). `None`
     /// (the default): nothing is shared.
-    fn model(&self) -> Option<&dyn crate::plant::EulerLagrange> {
+    fn model_mut(&mut self) -> Option<&mut dyn crate::plant::EulerLagrange> {
         None
     }
 }
@@ -291,7 +291,7 @@ impl<C: Simulated + ?Sized> Simulated for Box<C> {
     fn time_scale(&self) -> Option<(&dyn crate::mapping::TimeScale, f64)> {
         (**self).time_scale()
     }
-    fn model(&self) -> Option<&dyn crate::plant::EulerLagrange> {
-        (**self).model()
+    fn model_mut(&mut self) -> Option<&mut dyn crate::plant::EulerLagrange> {
+        (**self).model_mut()
     }
 }

@@ -260,8 +260,8 @@ impl<P: EulerLagrange, F: Itc<P>, K: TimeScale> Simulated for PrescribedTime<P, 
         let phase = self.clock.phase(t);
         self.eval_phase(phase, q, qd, out);
     }
-    fn model(&self) -> Option<&dyn EulerLagrange> {
-        Some(&self.model)
+    fn model_mut(&mut self) -> Option<&mut dyn EulerLagrange> {
+        Some(&mut self.model)
     }
     fn kinks(&self, out: &mut [f64; 2]) -> usize {
         self.clock.kinks(out)
@@ -392,8 +392,8 @@ impl<P: EulerLagrange, F: Itc<P>> Simulated for ItcController<P, F> {
     fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.torque(t, q, qd, out);
     }
-    fn model(&self) -> Option<&dyn EulerLagrange> {
-        Some(&self.model)
+    fn model_mut(&mut self) -> Option<&mut dyn EulerLagrange> {
+        Some(&mut self.model)
     }
     fn time_invariant_at(&self, _t: f64) -> bool {
         true

@@ -167,8 +167,8 @@ impl<P: EulerLagrange, F: Itc<P> + ?Sized> Simulated for BorrowedItc<'_, P, F> {
     fn torque_frozen(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.torque(t, q, qd, out);
     }
-    fn model(&self) -> Option<&dyn EulerLagrange> {
-        Some(&self.model)
+    fn model_mut(&mut self) -> Option<&mut dyn EulerLagrange> {
+        Some(&mut self.model)
     }
     fn time_invariant_at(&self, _t: f64) -> bool {
         true

@@ -60,7 +60,10 @@ impl EulerLagrange for AnyPlant {
     fn as_robot(&self) -> Option<&Robot> {
         dispatch!(self, p => p.as_robot())
     }
-    fn adopt_kinematics(&mut self, other: &dyn EulerLagrange, q: &[f64]) -> bool {
+    fn as_robot_mut(&mut self) -> Option<&mut Robot> {
+        dispatch!(self, p => p.as_robot_mut())
+    }
+    fn adopt_kinematics(&mut self, other: &mut dyn EulerLagrange, q: &[f64]) -> bool {
         dispatch!(self, p => p.adopt_kinematics(other, q))
     }
 }

@@ -129,14 +129,21 @@ pub trait EulerLagrange: Send {
     fn as_robot(&self) -> Option<&urdf::Robot> {
         None
     }
-    /// Takes over what `other`, a model of the same robot (the same shared [`urdf::RobotModel`]),
-    /// holds for the configuration `q` (the bodies' poses and motion subspaces, and their masses,
-    /// centres of mass and inertias where computed), so that this model's next evaluation at `q`
-    /// does not compute them again; `true` if it did. The values are the ones this model would
-    /// compute itself, bit for bit (the same model, configuration and operations). A closed loop
-    /// whose plant and controller's nominal model are one robot evaluates its kinematics once
-    /// ([`crate::sim::ClosedLoop`]). The default takes nothing and returns `false`.
-    fn adopt_kinematics(&mut self, other: &dyn EulerLagrange, q: &[f64]) -> bool {
+    /// [`as_robot`](EulerLagrange::as_robot), mutably.
+    fn as_robot_mut(&mut self) -> Option<&mut urdf::Robot> {
+        None
+    }
+    /// Exchanges what this model and `other`, a model of the same robot (the same shared
+    /// [`urdf::RobotModel`]), hold for their last configurations, where `other` holds them for `q`
+    /// and this model does not: this model takes over the bodies' poses, motion subspaces, masses,
+    /// centres of mass and first moments (and inertias and gravity torque, where computed) at
+    /// `q`, and `other` keeps this model's previous ones, still valid for the configuration they
+    /// were computed at. Returns `true` if it did. Nothing is computed or copied; the values are
+    /// the ones each model would compute itself, bit for bit (the same model, configurations and
+    /// operations). A closed loop whose plant and controller's nominal model are one robot so
+    /// evaluates the kinematics once per evaluation ([`crate::sim::ClosedLoop`]). The default
+    /// exchanges nothing and returns `false`.
+    fn adopt_kinematics(&mut self, other: &mut dyn EulerLagrange, q: &[f64]) -> bool {
         let _ = (other, q);
         false
     }
@@ -327,7 +334,10 @@ impl<T: EulerLagrange + ?Sized> EulerLagrange for Box<T> {
     fn as_robot(&self) -> Option<&urdf::Robot> {
         (**self).as_robot()
     }
-    fn adopt_kinematics(&mut self, other: &dyn EulerLagrange, q: &[f64]) -> bool {
+    fn as_robot_mut(&mut self) -> Option<&mut urdf::Robot> {
+        (**self).as_robot_mut()
+    }
+    fn adopt_kinematics(&mut self, other: &mut dyn EulerLagrange, q: &[f64]) -> bool {
         (**self).adopt_kinematics(other, q)
     }
 }

@@ -54,7 +54,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
             .filter(|_| n == 2);
         let share_kinematics = match (
             plant.as_robot(),
-            controller.model().and_then(|m| m.as_robot()),
+            controller.model_mut().and_then(|m| m.as_robot()),
         ) {
             (Some(a), Some(b)) => alloc::sync::Arc::ptr_eq(a.model(), b.model()),
             _ => false,
@@ -232,7 +232,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
     #[inline]
     fn adopt_kinematics(&mut self, q: &[f64]) {
         if self.share_kinematics {
-            if let Some(m) = self.controller.model() {
+            if let Some(m) = self.controller.model_mut() {
                 self.plant.adopt_kinematics(m, q);
             }
         }

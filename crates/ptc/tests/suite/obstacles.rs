@@ -683,19 +683,25 @@ fn panda_obstacle_ptc_follows_the_itc_path_and_avoids_the_sphere() {
 /// A plant on the controller's own robot model takes over the kinematics the law computed at `q`
 /// (`EulerLagrange::adopt_kinematics`), and only then: not from another robot parsed from the
 /// same file, not twice, not at another configuration. What it takes gives the same `M(q)` and
-/// `C(q̇,q)q̇ + g(q)` as its own evaluation, bit for bit.
+/// `C(q̇,q)q̇ + g(q)` as its own evaluation, bit for bit, and what the model gets back in
+/// exchange (the plant's previous configuration's) gives the law's torque there unchanged.
 #[test]
 fn a_plant_adopts_the_kinematics_of_its_own_model_only() {
     let q = common::fixtures::PANDA7_NEAR[0];
     let q_other = common::fixtures::PANDA7_NEAR[1];
     let v = common::fixtures::PANDA7_V;
+    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
     let r = panda();
     let mut ptc = common::fixtures::panda_ptc(&r);
-    let mut u = [0.0; 7];
-    ptc.torque_frozen(0.3, &q, &v, &mut u);
-    let model = Simulated::model(&ptc).expect("a PTC has a nominal model");
+    let mut reference = common::fixtures::panda_ptc(&panda());
+    let (mut u, mut u_ref) = ([0.0; 7], [0.0; 7]);
+    // the plant evaluated at `q_other` first, then the law at `q`
     let mut shared = r.clone();
+    let mut m0 = DMatrix::zeros(7, 7);
+    shared.mass_matrix(&q_other, &mut m0);
+    ptc.torque_frozen(0.3, &q, &v, &mut u);
     let mut separate = panda();
+    let model = Simulated::model_mut(&mut ptc).expect("a PTC has a nominal model");
     assert!(
         !separate.adopt_kinematics(model, &q),
         "another robot's model"
@@ -712,9 +718,13 @@ fn a_plant_adopts_the_kinematics_of_its_own_model_only() {
     shared.nonlinear_effects(&q, &v, &mut n1);
     separate.mass_matrix(&q, &mut m2);
     separate.nonlinear_effects(&q, &v, &mut n2);
-    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(m1.as_slice()), bits(m2.as_slice()));
     assert_eq!(bits(&n1), bits(&n2));
+    // the law, now holding the plant's kinematics at `q_other`, evaluates there as a law on a
+    // robot of its own does
+    ptc.torque_frozen(0.3, &q_other, &v, &mut u);
+    reference.torque_frozen(0.3, &q_other, &v, &mut u_ref);
+    assert_eq!(bits(&u), bits(&u_ref));
 }
 
 /// A disturbed Panda PTC run (`panda-obstacle`'s law) on a plant that shares the controller's

@@ -93,36 +93,38 @@ impl RobotData {
         }
     }
 
-    /// Takes over `other`'s poses, motion subspaces and (where current) masses, first moments,
-    /// centres of mass and inertias, when `other` (a workspace of the same model) holds them for
-    /// `q` bit for bit and this one does not; `true` if it did. What is taken is what
-    /// `update_kinematics`, `update_first_moments` and `update_dynamics` would compute here, so
-    /// the results of every algorithm stay the same bits. The gravity torque and the links' poses
-    /// are left to be computed again.
-    pub(crate) fn adopt(&mut self, other: &RobotData, q: &[f64]) -> bool {
+    /// Exchanges the configuration-dependent state (poses, motion subspaces, `sin`/`cos`, masses,
+    /// first moments, centres of mass, inertias, gravity torque, their configuration and flags)
+    /// with `other`, a workspace of the same model, when `other` holds it for `q` bit for bit and
+    /// this one does not; `true` if it did. Each workspace then holds what
+    /// `update_kinematics`, `update_first_moments`, `update_dynamics` and the gravity torque would
+    /// compute at its configuration, so the results of every algorithm stay the same bits; the
+    /// links' poses are computed again on demand (both epochs move on).
+    pub(crate) fn exchange(&mut self, other: &mut RobotData, q: &[f64]) -> bool {
         let same = |a: &[f64]| {
             a.len() == q.len() && a.iter().zip(q).all(|(a, b)| a.to_bits() == b.to_bits())
         };
-        if !other.kin_valid || !same(&other.kin_q) || (self.kin_valid && same(&self.kin_q)) {
+        if !other.kin_valid
+            || !same(&other.kin_q)
+            || (self.kin_valid && same(&self.kin_q))
+            || other.s.len() != self.s.len()
+        {
             return false;
         }
-        if other.s.len() != self.s.len() {
-            return false;
-        }
-        self.rot.copy_from_slice(&other.rot);
-        self.pos.copy_from_slice(&other.pos);
-        self.s.copy_from_slice(&other.s);
-        self.sin_cos.copy_from_slice(&other.sin_cos);
-        self.kin_q.copy_from_slice(&other.kin_q);
-        self.kin_valid = true;
-        self.h_valid = other.h_valid;
-        self.y_valid = other.y_valid;
-        if other.h_valid || other.y_valid {
-            self.y.copy_from_slice(&other.y);
-            self.com.copy_from_slice(&other.com);
-        }
-        self.g_valid = false;
+        core::mem::swap(&mut self.rot, &mut other.rot);
+        core::mem::swap(&mut self.pos, &mut other.pos);
+        core::mem::swap(&mut self.s, &mut other.s);
+        core::mem::swap(&mut self.y, &mut other.y);
+        core::mem::swap(&mut self.com, &mut other.com);
+        core::mem::swap(&mut self.kin_q, &mut other.kin_q);
+        core::mem::swap(&mut self.sin_cos, &mut other.sin_cos);
+        core::mem::swap(&mut self.g, &mut other.g);
+        core::mem::swap(&mut self.kin_valid, &mut other.kin_valid);
+        core::mem::swap(&mut self.y_valid, &mut other.y_valid);
+        core::mem::swap(&mut self.h_valid, &mut other.h_valid);
+        core::mem::swap(&mut self.g_valid, &mut other.g_valid);
         self.epoch += 1;
+        other.epoch += 1;
         true
     }
 

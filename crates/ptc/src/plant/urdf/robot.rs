@@ -181,11 +181,15 @@ impl EulerLagrange for Robot {
         Some(self)
     }
 
-    /// Takes over `other`'s kinematics at `q` where `other` is a [`Robot`] on the same shared
+    fn as_robot_mut(&mut self) -> Option<&mut Robot> {
+        Some(self)
+    }
+
+    /// Exchanges the kinematics with `other` where `other` is a [`Robot`] on the same shared
     /// model (`Arc::ptr_eq`) that holds them for `q` bit for bit, and this one does not already.
-    fn adopt_kinematics(&mut self, other: &dyn EulerLagrange, q: &[f64]) -> bool {
-        match other.as_robot() {
-            Some(o) if Arc::ptr_eq(&self.model, &o.model) => self.data.adopt(&o.data, q),
+    fn adopt_kinematics(&mut self, other: &mut dyn EulerLagrange, q: &[f64]) -> bool {
+        match other.as_robot_mut() {
+            Some(o) if Arc::ptr_eq(&self.model, &o.model) => self.data.exchange(&mut o.data, q),
             _ => false,
         }
     }
