@@ -13,6 +13,9 @@ use super::spatial::{Force, Motion, SpatialInertia};
 ///
 /// All quantities are expressed in the world frame at the world origin. Create it once with
 /// [`RobotData::new`]; the algorithms then never allocate.
+///
+/// Every field that depends on the configuration `kin_q` and outlives one algorithm's call (a
+/// cache) is exchanged by [`RobotData::exchange`]; a new one must be added there too.
 #[derive(Debug, Clone)]
 pub struct RobotData {
     /// World rotation of each body frame.
