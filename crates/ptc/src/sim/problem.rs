@@ -112,12 +112,52 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
     /// Evaluates `u` and `d` at `(t, y)` into the internal buffers.
     #[inline(never)]
     fn eval_inputs(&mut self, t: f64, y: &[f64]) {
+        if self.fused_inputs(t, y) {
+            return;
+        }
         let n = self.n();
         self.controller
             .torque_frozen(t, &y[..n], &y[n..], &mut self.u);
         self.disturbance.eval(t, &mut self.d);
         self.last_t = t;
         self.last_y.copy_from_slice(y);
+    }
+
+    /// [`Self::eval_inputs`] for a fused two-link loop ([`Self::rhs_two_link`]): the law from
+    /// the fused gains and one set of `sin`/`cos` values, the same bits as the controller's
+    /// `torque_frozen`. `false` (nothing written) where the loop is not fused, the controller
+    /// gives no fused branch at `t` or a length is not 2.
+    #[inline]
+    fn fused_inputs(&mut self, t: f64, y: &[f64]) -> bool {
+        let Self {
+            fused: Some((_, law)),
+            controller,
+            disturbance,
+            u,
+            d,
+            last_t,
+            last_y,
+            ..
+        } = self
+        else {
+            return false;
+        };
+        let (Ok(&[q1, q2, v1, v2]), Ok(u), Ok(last)) = (
+            <&[f64; 4]>::try_from(y),
+            <&mut [f64; 2]>::try_from(&mut u[..]),
+            <&mut [f64; 4]>::try_from(&mut last_y[..]),
+        ) else {
+            return false;
+        };
+        let Some(gains) = controller.fused_gains(t) else {
+            return false;
+        };
+        let trig = TwoLinkTrig::new(q1, q2);
+        *u = law.torque(gains, &trig, &[q1, q2], &[v1, v2]);
+        disturbance.eval(t, d);
+        *last_t = t;
+        *last = [q1, q2, v1, v2];
+        true
     }
 
     /// `F(t, y)` for any `n`.
@@ -508,6 +548,15 @@ mod tests {
                         "t = {t}, y = {y:?}"
                     );
                     assert!(a.iter().all(|v| v.is_finite()));
+                    assert_eq!(sys.controller.status_of(), sys_ref.controller.status_of());
+                    // the inputs `u` and `d` alone, at a point not evaluated before
+                    let y_new = states(k + 1000);
+                    let (u_new, d_new) = sys.inputs(t, &y_new);
+                    let got = [u_new, d_new].concat();
+                    let (u_old, d_old) = sys_ref.inputs(t, &y_new);
+                    let want = [u_old, d_old].concat();
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&got), bits(&want), "t = {t}, y = {y_new:?}");
                     assert_eq!(sys.controller.status_of(), sys_ref.controller.status_of());
                     // the controller's own torque, in the simulation and in real time
                     sys.controller.torque_frozen(t, &y[..2], &y[2..], &mut u);
