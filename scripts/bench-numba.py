@@ -164,19 +164,27 @@ def main():
     y, nfev, steps = run(dist, 0.01, 50.0, 1e-8, 1e-10)  # compiles
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     exe = os.path.join(root, "target", "release", "examples", "fig2_run")
-    best_numba, best_ptc = math.inf, math.inf
+    def ptc_min(*mode):
+        out = subprocess.run([exe, str(repeats), *mode], check=True, capture_output=True,
+                             text=True).stdout
+        line = next(l for l in out.splitlines() if l.startswith("min seconds per run:"))
+        return float(line.split(":")[1])
+
+    best_numba, best_ptc, best_end = math.inf, math.inf, math.inf
     for _ in range(rounds):
         for _ in range(repeats):
             t0 = time.perf_counter()
             run(dist, 0.01, 50.0, 1e-8, 1e-10)
             best_numba = min(best_numba, time.perf_counter() - t0)
-        out = subprocess.run([exe, str(repeats)], check=True, capture_output=True, text=True).stdout
-        line = next(l for l in out.splitlines() if l.startswith("min seconds per run:"))
-        best_ptc = min(best_ptc, float(line.split(":")[1]))
+        best_ptc = min(best_ptc, ptc_min())
+        best_end = min(best_end, ptc_min("end"))
     print(f"numba rhs + DP5(4) loop: {best_numba * 1e3:.2f} ms per run ({steps} steps, {nfev} rhs "
           f"evaluations, {best_numba / nfev * 1e9:.0f} ns per evaluation incl. the loop); "
           f"q(50) = {y[:2]}")
-    print(f"ptc (fig2_run): {best_ptc * 1e3:.2f} ms per run; ratio {best_numba / best_ptc:.1f}x")
+    print(f"ptc (fig2_run, 5 001 output rows with their torques): {best_ptc * 1e3:.2f} ms per run; "
+          f"ratio {best_numba / best_ptc:.1f}x")
+    print(f"ptc (fig2_run end, the final state as the loop above keeps it): {best_end * 1e3:.2f} ms "
+          f"per run; ratio {best_numba / best_end:.1f}x")
 
 
 if __name__ == "__main__":

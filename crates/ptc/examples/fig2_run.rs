@@ -4,7 +4,9 @@
 //! 10 ms disturbance sample, by second. For profiling (`valgrind --tool=callgrind`):
 //! `cargo run --release -p ptc --example fig2_run -- [repeats] [steps|scenario]` (`steps`: also
 //! the accepted steps per sample, from a second run that keeps its steps; `scenario`: the case
-//! built from the scenario file as `ptc run` builds it, timed only).
+//! built from the scenario file as `ptc run` builds it, timed only; `end`: the same run with
+//! outputs only at `0`, `19`, `20` and `50` s, as the study's Monte Carlo runs and
+//! `scripts/bench-numba.py`'s loop keep them, timed).
 
 use ptc::control::*;
 use ptc::plant::TwoLinkPaper;
@@ -18,12 +20,23 @@ fn run(keep_steps: bool) -> Solution {
     run_with(keep_steps, None)
 }
 
+/// [`run`] with outputs only at `0`, `19`, `20` and `50` s (no output rows on the grid).
+fn run_end_only() -> Solution {
+    run_opts(false, None, 50.0)
+}
+
 /// [`run`] with another method and tolerances (`(method, rtol, atol)`).
 fn run_with(keep_steps: bool, method: Option<(Method, f64, f64)>) -> Solution {
+    run_opts(keep_steps, method, 0.01)
+}
+
+/// [`run_with`] on an output grid of spacing `output_dt` (s).
+fn run_opts(keep_steps: bool, method: Option<(Method, f64, f64)>, output_dt: f64) -> Solution {
     let d = paper_disturbance(1);
     let mut plant = TwoLinkPaper::default();
     let mut opts = SimOptions {
         t_end: 50.0,
+        output_dt,
         extra_outputs: vec![19.0, 20.0],
         keep_steps,
         ..SimOptions::default()
@@ -106,11 +119,13 @@ fn main() {
         );
         return;
     }
+    let end_only = mode.as_deref() == Some("end");
+    let one = || if end_only { run_end_only() } else { run(false) };
     let mut best = f64::INFINITY;
-    let mut sol = run(false);
+    let mut sol = one();
     for _ in 1..repeats {
         let start = std::time::Instant::now();
-        sol = run(false);
+        sol = one();
         best = best.min(start.elapsed().as_secs_f64());
     }
     if repeats > 1 {

@@ -24,8 +24,11 @@ where
     F: Fn(usize, u64) -> T + Sync,
     G: Fn() + Sync,
 {
+    // one run per task, so that an idle thread can always take the next run (rayon otherwise
+    // runs long stretches of runs as one sequential piece, and the study's end waits on it)
     (0..runs)
         .into_par_iter()
+        .with_max_len(1)
         .map(|i| {
             let r = run(i, run_seed(seed, i as u64));
             progress();

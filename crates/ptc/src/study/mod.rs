@@ -349,8 +349,12 @@ pub fn run(built: &BuiltScenario, opts: &StudyOptions) -> Result<StudyResult> {
         }
         Some(r)
     };
+    // one group per task, so that an idle thread can always take the next group: rayon otherwise
+    // runs long stretches of groups as one sequential piece that no other thread can take a part
+    // of, and the study's end waits on it
     let results: Vec<Option<Result<CaseRun>>> = groups
         .par_iter()
+        .with_max_len(1)
         .flat_map_iter(|group| {
             let mut shared = None;
             group

@@ -210,8 +210,10 @@ impl Sweep {
             .map(|(p, &n)| n.then(|| self.build_point(p)).transpose())
             .collect::<Result<_>>()?;
         let cancelled = || cancel.is_some_and(CancelFlag::is_cancelled);
+        // one run per task (as in `study::run`)
         let rows: Vec<Option<RunRow>> = runs
             .par_iter()
+            .with_max_len(1)
             .map(|&r| {
                 if cancelled() {
                     return None;
