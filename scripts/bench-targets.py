@@ -12,7 +12,8 @@ removed from it before that base is measured). Then, in `--rounds` rounds, each 
 in turn (interleaved, since the machine's speed drifts):
 
 - one closed-loop right-hand side of `paper-fig2` (`rhs_prof`, mean of 2·10⁶ calls);
-- one disturbed PTC run and one disturbed ITC run of `paper-fig2` (`fig2_run`, minimum of 40);
+- one disturbed PTC run and one disturbed ITC run of `paper-fig2` (`fig2_run`, minimum of 40),
+  and the PTC run with its final state only (`fig2_run 40 end`, as numba's loop keeps it);
 - `ptc run --runs 1000` on 2 threads and on 1 (wall time, and the Monte Carlo part from
   `summary.json`);
 - the Panda's `M + nle` and one PTC torque with obstacle avoidance (`panda_prof`, mean of 10⁶).
@@ -66,6 +67,10 @@ class Version:
         src = os.path.join(self.src, "crates", "ptc", "examples", "fig2_run.rs")
         return self.has("fig2_run") and "PTC_ITC" in open(src, encoding="utf-8").read()
 
+    def has_end_run(self) -> bool:
+        src = os.path.join(self.src, "crates", "ptc", "examples", "fig2_run.rs")
+        return self.has("fig2_run") and "run_end_only" in open(src, encoding="utf-8").read()
+
 
 def run(cmd: list[str], env: dict | None = None, cwd: str | None = None) -> str:
     full = dict(os.environ, **(env or {}))
@@ -92,6 +97,7 @@ BENCHES = [
     ("simulation", "closed_loop_rhs_paper_fig2", "c_rhs"),
     ("simulation", "paper_fig2/ptc_disturbed_run", "c_ptc_run"),
     ("simulation", "paper_fig2/itc_disturbed_run", "c_itc_run"),
+    ("simulation", "paper_fig2/scenario_ptc_disturbed_run", "c_ptc_run_end"),
     ("dynamics", "panda9/M+nle", "c_panda_mnle"),
     ("obstacles", "panda7/ptc_torque_with_obstacles", "c_panda_torque"),
 ]
@@ -165,6 +171,8 @@ def measure(v: Version, out: str) -> dict[str, float]:
     run_time = r"(?m)^min seconds per run: ([0-9.e+-]+)"
     if v.has("fig2_run"):
         r["ptc_run"] = 1e3 * number(run_time, run([v.exe("fig2_run"), "40"]))
+    if v.has_end_run():
+        r["ptc_run_end"] = 1e3 * number(run_time, run([v.exe("fig2_run"), "40", "end"]))
     if v.has_itc_run():
         r["itc_run"] = 1e3 * number(run_time, run([v.exe("fig2_run"), "40"], {"PTC_ITC": "1"}))
     r["study2"], r["mc2"] = study(v, 2, out)
@@ -199,6 +207,8 @@ def counts(v: Version) -> dict[str, float]:
         c["rhs"] = per_call(v.exe("rhs_prof"), 110000, 10000)
     if v.has("fig2_run"):
         c["ptc_run"] = instructions([v.exe("fig2_run"), "1"])
+    if v.has_end_run():
+        c["ptc_run_end"] = instructions([v.exe("fig2_run"), "1", "end"])
     if v.has_itc_run():
         c["itc_run"] = instructions([v.exe("fig2_run"), "1"], {"PTC_ITC": "1"})
     if v.has("panda_prof"):
@@ -210,6 +220,7 @@ def counts(v: Version) -> dict[str, float]:
 ROWS = [
     ("rhs", "one closed-loop right-hand side, `paper-fig2`", "ns", "≤ 45 ns"),
     ("ptc_run", "one disturbed PTC run, `paper-fig2`", "ms", "≤ 1.5 ms"),
+    ("ptc_run_end", "the same run, the final state only (`fig2_run end`)", "ms", ""),
     ("itc_run", "one disturbed ITC run, `paper-fig2`", "ms", ""),
     ("study2", "`ptc run --runs 1000`, 2 threads", "s", "≤ 2 s"),
     ("mc2", "its Monte Carlo part, 2 threads", "s", ""),
@@ -219,6 +230,7 @@ ROWS = [
     ("panda_torque", "Panda, 7 joints: PTC torque with obstacles", "µs", "≤ 1 µs"),
     ("c_rhs", "criterion `closed_loop_rhs_paper_fig2`", "ns", "≤ 45 ns"),
     ("c_ptc_run", "criterion `paper_fig2/ptc_disturbed_run`", "ms", "≤ 1.5 ms"),
+    ("c_ptc_run_end", "criterion `paper_fig2/scenario_ptc_disturbed_run`", "ms", ""),
     ("c_itc_run", "criterion `paper_fig2/itc_disturbed_run`", "ms", ""),
     ("c_panda_mnle", "criterion `panda9/M+nle`", "µs", "≤ 0.5 µs"),
     ("c_panda_torque", "criterion `panda7/ptc_torque_with_obstacles`", "µs", "≤ 1 µs"),

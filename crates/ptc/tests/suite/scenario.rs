@@ -320,6 +320,51 @@ fn only_a_plain_computed_torque_itc_has_an_exact_linear_closed_loop() {
     assert!(limited.itc().exact_closed_loop_matrix().is_none());
 }
 
+/// While one thread is held in disturbed run 0 (the first group of cases) until the runs of every
+/// other group have finished, the other thread takes them all: no run waits behind another in a
+/// sequential piece of work (which would leave the last runs of a study to one thread while the
+/// other idles).
+#[test]
+fn a_study_lets_an_idle_thread_take_every_run_not_yet_started() {
+    let mut sc = builtin("paper-fig2");
+    sc.monte_carlo.runs = 30;
+    sc.cases.nominal = false;
+    let built = sc.build().unwrap();
+    let total = study::cases(&built).len();
+    let finished = crate::common::Finished::default();
+    let first = std::sync::atomic::AtomicBool::new(true);
+    let waited = std::sync::Mutex::new(None);
+    // called for the cases of disturbed run 0 (the only written ones here), before `progress`
+    let on_written = |_: &study::CaseRun| {
+        if first.swap(false, std::sync::atomic::Ordering::SeqCst) {
+            // the held case and its group's other case cannot finish meanwhile
+            *waited.lock().unwrap() = Some(finished.wait_for(total - 2));
+        }
+    };
+    let progress = || finished.add();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let result = pool.install(|| {
+        study::run(
+            &built,
+            &StudyOptions {
+                progress: Some(&progress),
+                on_written: Some(&on_written),
+                ..StudyOptions::default()
+            },
+        )
+        .unwrap()
+    });
+    assert_eq!(result.cases.len(), total);
+    assert_eq!(
+        *waited.lock().unwrap(),
+        Some(true),
+        "the held thread waited in vain: runs were held behind it"
+    );
+}
+
 #[test]
 fn a_study_is_the_same_on_one_and_two_threads() {
     let mut sc = builtin("paper-fig2");

@@ -209,6 +209,38 @@ fn wiener_disturbance_also_rejected() {
     assert!(err_at(&ptc, 20.0) < 1e-4);
 }
 
+/// While one thread is held in run 0 until every other run has finished, the other thread takes
+/// them all: no run waits behind another in a sequential piece of work (which would leave the
+/// last runs of a study to one thread while the other idles).
+#[test]
+fn monte_carlo_lets_an_idle_thread_take_every_run_not_yet_started() {
+    let runs = 64;
+    let finished = common::Finished::default();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let out = pool.install(|| {
+        monte_carlo(
+            runs,
+            3,
+            |i, _| {
+                if i == 0 {
+                    finished.wait_for(runs - 1)
+                } else {
+                    finished.add();
+                    true
+                }
+            },
+            || (),
+        )
+    });
+    assert!(
+        out[0],
+        "run 0 waited in vain: runs were held behind it on its thread"
+    );
+}
+
 #[test]
 fn monte_carlo_identical_with_one_and_two_threads() {
     let run = |_: usize, seed: u64| {

@@ -63,3 +63,33 @@ pub use fixtures::{paper_itc, paper_ptc_with as paper_ptc, DEG};
 
 /// The paper's goal `q_d = [90°, 0]`.
 pub const GOAL: [f64; 2] = [90.0 * DEG, 0.0];
+
+/// A count of finished runs that one run can wait on: for the tests that a study lets an idle
+/// thread take every run not yet started while another thread is held in one run.
+#[derive(Default)]
+pub struct Finished {
+    count: std::sync::Mutex<usize>,
+    changed: std::sync::Condvar,
+}
+
+impl Finished {
+    /// Counts one finished run.
+    pub fn add(&self) {
+        *self.count.lock().unwrap() += 1;
+        self.changed.notify_all();
+    }
+
+    /// Waits until at least `n` runs have finished, or 60 s have passed; whether they did.
+    pub fn wait_for(&self, n: usize) -> bool {
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+        let mut count = self.count.lock().unwrap();
+        while *count < n {
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            if left.is_zero() {
+                return false;
+            }
+            count = self.changed.wait_timeout(count, left).unwrap().0;
+        }
+        true
+    }
+}
