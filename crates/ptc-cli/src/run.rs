@@ -64,11 +64,22 @@ pub fn run(built: &BuiltScenario, opts: &RunOptions) -> Result<StudyResult> {
             }
         }
     };
+    // Fig. 2, drawn by the thread that finishes the last of its cases while the other runs go on
+    let early_figure = sc
+        .output
+        .figure
+        .then(|| crate::figures::EarlyFig2::new(built, out));
+    let on_full_output = |c: &CaseRun| {
+        if let Some(f) = &early_figure {
+            f.add(c);
+        }
+    };
     let result = study::run(
         built,
         &StudyOptions {
             progress: Some(&tick),
             on_written: Some(&on_written),
+            on_full_output: Some(&on_full_output),
             cancel: Some(opts.cancel),
             ..StudyOptions::default()
         },
@@ -77,6 +88,13 @@ pub fn run(built: &BuiltScenario, opts: &RunOptions) -> Result<StudyResult> {
     let written = std::mem::take(&mut *lock(&written));
     for f in &written {
         manifest.add(f);
+    }
+    let figure = early_figure
+        .as_ref()
+        .and_then(crate::figures::EarlyFig2::take);
+    if matches!(figure, Some(Ok(()))) {
+        manifest.add("figure.png");
+        manifest.add("figure.svg");
     }
     if let Some(e) = lock(&write_error).take() {
         manifest.save()?;
@@ -108,6 +126,7 @@ pub fn run(built: &BuiltScenario, opts: &RunOptions) -> Result<StudyResult> {
         out,
         &mut manifest,
         opts.quiet,
+        figure,
     )?;
     manifest.save()?;
     Ok(result)
@@ -126,7 +145,9 @@ fn set_csv_names(result: &mut StudyResult, written: &[String]) {
 /// The files of a finished study besides its case CSVs: `summary.json` (naming the case CSVs
 /// in `written`), its run table (`runs.parquet`, `runs.csv`, `points.json`), Fig. 2, the
 /// obstacle outputs, and the report on standard output unless `quiet`. Shared by `ptc run` and
-/// by `ptc merge` of a study without `[sweep]`.
+/// by `ptc merge` of a study without `[sweep]`. `figure`: the outcome of Fig. 2 where it was
+/// already written while the study ran ([`crate::figures::EarlyFig2`]); `None` draws it here.
+#[allow(clippy::too_many_arguments)]
 pub fn write_study(
     built: &BuiltScenario,
     result: &mut StudyResult,
@@ -135,13 +156,17 @@ pub fn write_study(
     out: &Path,
     manifest: &mut files::Manifest,
     quiet: bool,
+    figure: Option<Result<()>>,
 ) -> Result<()> {
     set_csv_names(result, written);
     files::write_json(&out.join("summary.json"), &result.summary)?;
     manifest.add("summary.json");
     crate::sweep_cmd::write_table(table, out, false, manifest)?;
     if built.spec().output.figure {
-        crate::figures::write_fig2(built, result, out)?;
+        match figure {
+            Some(written) => written?,
+            None => crate::figures::write_fig2(built, result, out)?,
+        }
         manifest.add("figure.png");
         manifest.add("figure.svg");
     }

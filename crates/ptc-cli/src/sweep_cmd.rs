@@ -166,6 +166,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, quiet: bool) -> Result<()> {
             out,
             &mut manifest,
             quiet,
+            None,
         )?;
     }
     manifest.save()?;

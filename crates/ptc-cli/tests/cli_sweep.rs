@@ -151,7 +151,7 @@ fn a_plain_scenario_shards_too_and_bad_shards_are_refused() {
     let dir = tmp("plain");
     for (k, d) in ["a", "b"].iter().enumerate() {
         ok(ptc()
-            .args(["run", "paper-fig2", "--runs", "2", "--quiet"])
+            .args(["run", "paper-fig2", "--runs", "22", "--quiet"])
             .args(["--shard", &format!("{k}/2"), "--out"])
             .arg(dir.join(d))
             .output()
@@ -166,9 +166,10 @@ fn a_plain_scenario_shards_too_and_bad_shards_are_refused() {
         .output()
         .unwrap());
     // the unsharded run: the merge writes every one of its files, the same bytes (summary.json:
-    // the same apart from the wall-clock times)
+    // the same apart from the wall-clock times). 22 runs, of which the figure draws 20: the run
+    // draws it as soon as they are in, while the other runs go on, the merge after the study
     ok(ptc()
-        .args(["run", "paper-fig2", "--runs", "2", "--quiet", "--out"])
+        .args(["run", "paper-fig2", "--runs", "22", "--quiet", "--out"])
         .arg(dir.join("w"))
         .output()
         .unwrap());
@@ -202,7 +203,7 @@ fn a_plain_scenario_shards_too_and_bad_shards_are_refused() {
     };
     let (sw, sm) = (summary(&w), summary(&m));
     assert_eq!(sw, sm);
-    assert_eq!(sw["monte_carlo"]["runs"], 2);
+    assert_eq!(sw["monte_carlo"]["runs"], 22);
     assert!(sw["cases"].as_array().unwrap().len() == 4, "{sw}");
     for bad in ["2/2", "1/0", "x"] {
         let out = ptc()

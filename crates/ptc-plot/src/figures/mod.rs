@@ -6,6 +6,6 @@ mod study;
 
 pub use assess::assess;
 pub use obstacles::obstacles;
-pub use study::study_fig2;
+pub use study::{study_fig2, study_fig2_draws, study_fig2_of};
 mod sweep;
 pub use sweep::{heatmap, sweep};

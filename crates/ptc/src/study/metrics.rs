@@ -201,6 +201,19 @@ struct McRun {
     failed: bool,
 }
 
+/// The switching time of a study ([`Summary::t_switch`]): `t0 + τ − ε` for time switching, else
+/// the latched switch of the first PTC case among `cases` (in case order; the nominal PTC case, or
+/// disturbed run 0's), if it switched.
+#[must_use]
+pub fn switch_time(built: &BuiltScenario, cases: &[CaseRun]) -> Option<f64> {
+    built.t_epsilon().or_else(|| {
+        cases
+            .iter()
+            .find(|c| c.case.controller == ControllerKind::Ptc)
+            .and_then(|c| c.solution.t_switch)
+    })
+}
+
 impl Summary {
     /// The metrics of `cases` (as [`super::run`] returns them).
     #[must_use]
@@ -253,12 +266,7 @@ impl Summary {
         let sc = built.spec();
         let goal = built.goal();
         let t_tau = built.t_tau();
-        let t_switch = built.t_epsilon().or_else(|| {
-            cases
-                .iter()
-                .find(|c| c.case.controller == ControllerKind::Ptc)
-                .and_then(|c| c.solution.t_switch)
-        });
+        let t_switch = switch_time(built, cases);
         let summaries = cases
             .iter()
             .filter(|c| c.case.is_written())

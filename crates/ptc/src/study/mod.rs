@@ -16,8 +16,8 @@ pub mod table;
 
 pub use assess::{assess_scenario, ScenarioAssessment};
 pub use metrics::{
-    error_at, peak_torque_split, percentiles, CaseSummary, IntegratorUse, MonteCarloSummary,
-    Percentiles, Summary,
+    error_at, peak_torque_split, percentiles, switch_time, CaseSummary, IntegratorUse,
+    MonteCarloSummary, Percentiles, Summary,
 };
 pub use shard::{merge, Sweep};
 pub use table::{RunRow, RunTable, Shard};
@@ -109,6 +109,10 @@ pub struct StudyOptions<'a> {
     /// Called with each written case (nominal, and disturbed run 0; see [`Case::is_written`]) as
     /// soon as it finishes, from the worker threads: to write its files while the others run.
     pub on_written: Option<&'a (dyn Fn(&CaseRun) + Sync)>,
+    /// Called with each case that records the whole output grid (the nominal cases and disturbed
+    /// runs `0..full_output_runs`) as soon as it finishes, from the worker threads (after
+    /// [`Self::on_written`] for a written one): to draw figures from them while the others run.
+    pub on_full_output: Option<&'a (dyn Fn(&CaseRun) + Sync)>,
     /// Cancellation: once set, no further run starts and the runs in progress stop before their
     /// next step ([`crate::sim::Failure::Cancelled`]); [`run`] returns the finished runs with
     /// [`StudyResult::interrupted`] set (the stopped ones are not among them).
@@ -341,6 +345,11 @@ pub fn run(built: &BuiltScenario, opts: &StudyOptions) -> Result<StudyResult> {
         }
         if let (Ok(run), Some(f)) = (&r, opts.on_written) {
             if c.is_written() {
+                f(run);
+            }
+        }
+        if let (Ok(run), Some(f)) = (&r, opts.on_full_output) {
+            if full {
                 f(run);
             }
         }
