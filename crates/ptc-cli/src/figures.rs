@@ -1,5 +1,6 @@
 //! The figures a run writes.
 
+use crate::run::lock;
 use anyhow::Result;
 use ptc::scenario::BuiltScenario;
 use ptc::study::{Case, CaseRun, StudyResult};
@@ -86,9 +87,4 @@ impl<'a> EarlyFig2<'a> {
     pub fn take(&self) -> Option<Result<()>> {
         lock(&self.state).written.take()
     }
-}
-
-/// Locks a mutex, also one a panicking thread left poisoned.
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }

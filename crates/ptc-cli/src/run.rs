@@ -179,8 +179,9 @@ pub fn write_study(
     Ok(())
 }
 
-/// Locks a mutex, also one a panicking thread left poisoned (its data is a list of names).
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+/// Locks a mutex, also one a panicking thread left poisoned (its data stays usable: a list of
+/// names, a figure's state).
+pub(crate) fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
