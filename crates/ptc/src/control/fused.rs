@@ -87,12 +87,14 @@ impl FusedItc {
         }
     }
 
-    /// `f(v, q)` of the nominal model `model` with `sin`/`cos` values `t` and `g = g(q)`.
+    /// `f(v, q)` of the nominal model `model` with `sin`/`cos` values `t`, `[M11, M12, M22] =
+    /// m` of `M(q)` and `g = g(q)`.
     #[inline(always)]
     fn torque(
         &self,
         model: &TwoLinkConstants,
         t: &TwoLinkTrig,
+        m: &[f64; 3],
         g: &[f64; 2],
         q: &[f64; 2],
         v: &[f64; 2],
@@ -121,9 +123,9 @@ impl FusedItc {
                 let mut a = [0.0; 2];
                 add_mat_vec2(&mut a, p, &e);
                 add_mat_vec2(&mut a, d, v);
-                let [m11, m12, m22] = model.mass(t);
+                let [m11, m12, m22] = *m;
                 add_mat_vec2(&mut o, &[m11, m12, m12, m22], &a);
-                let nle = model.nonlinear_effects(t, v);
+                let nle = model.nonlinear_effects_given(t, g, v);
                 for i in 0..2 {
                     o[i] += nle[i];
                 }
@@ -189,14 +191,31 @@ impl FusedLaw {
         q: &[f64; 2],
         qd: &[f64; 2],
     ) -> [f64; 2] {
-        let g = self.model.gravity(t);
+        let (m, g) = (self.model.mass(t), self.model.gravity(t));
+        self.torque_given(gains, t, &m, &g, q, qd)
+    }
+
+    /// [`Self::torque`] with the nominal model's `[M11, M12, M22] = m` of `M(q)` and `g = g(q)`
+    /// given (as [`TwoLinkConstants::mass`] and [`TwoLinkConstants::gravity`] compute them), e.g.
+    /// from a plant with the same constants: the same bits.
+    #[inline(always)]
+    #[must_use]
+    pub fn torque_given(
+        &self,
+        gains: FusedGains,
+        t: &TwoLinkTrig,
+        m: &[f64; 3],
+        g: &[f64; 2],
+        q: &[f64; 2],
+        qd: &[f64; 2],
+    ) -> [f64; 2] {
         match gains {
-            FusedGains::Itc => self.itc.torque(&self.model, t, &g, q, qd),
+            FusedGains::Itc => self.itc.torque(&self.model, t, m, g, q, qd),
             FusedGains::Scaled { kd, ratio } => {
                 let qs = super::prescribed::scaled_velocity(kd, qd);
-                let mut out = self.itc.torque(&self.model, t, &g, q, &qs);
-                let [m11, m12, m22] = self.model.mass(t);
-                super::prescribed::eq19_fixed(kd, ratio, qd, &[m11, m12, m12, m22], &g, &mut out);
+                let mut out = self.itc.torque(&self.model, t, m, g, q, &qs);
+                let [m11, m12, m22] = *m;
+                super::prescribed::eq19_fixed(kd, ratio, qd, &[m11, m12, m12, m22], g, &mut out);
                 out
             }
         }

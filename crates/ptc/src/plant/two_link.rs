@@ -215,14 +215,7 @@ impl TwoLinkConstants {
     #[inline]
     #[must_use]
     pub fn solve_mass(&self, t: &TwoLinkTrig, b: &[f64; 2]) -> Option<[f64; 2]> {
-        let [m11, m12, m22] = self.mass(t);
-        let det = m11 * m22 - m12 * m12;
-        (m11 > 0.0 && det > 0.0).then(|| {
-            [
-                (m22 * b[0] - m12 * b[1]) / det,
-                (m11 * b[1] - m12 * b[0]) / det,
-            ]
-        })
+        solve_mass_given(&self.mass(t), b)
     }
 
     /// `q̈ = M(q)⁻¹ (τ − C(q̇,q)q̇ − g(q))` (eq. 2 with `τ = u + d`) as
@@ -231,18 +224,59 @@ impl TwoLinkConstants {
     #[inline]
     #[must_use]
     pub fn acceleration(&self, t: &TwoLinkTrig, qd: &[f64; 2], tau: &[f64; 2]) -> Option<[f64; 2]> {
-        let nle = self.nonlinear_effects(t, qd);
-        self.solve_mass(t, &[tau[0] - nle[0], tau[1] - nle[1]])
+        self.acceleration_given(t, &self.mass(t), &self.gravity(t), qd, tau)
+    }
+
+    /// [`Self::acceleration`] with `[M11, M12, M22] = m` of `M(q)` and `g = g(q)` given, as
+    /// [`Self::mass`] and [`Self::gravity`] compute them (the same bits).
+    #[inline]
+    #[must_use]
+    pub fn acceleration_given(
+        &self,
+        t: &TwoLinkTrig,
+        m: &[f64; 3],
+        g: &[f64; 2],
+        qd: &[f64; 2],
+        tau: &[f64; 2],
+    ) -> Option<[f64; 2]> {
+        let nle = self.nonlinear_effects_given(t, g, qd);
+        solve_mass_given(m, &[tau[0] - nle[0], tau[1] - nle[1]])
     }
 
     /// `C(q̇,q)q̇ + g(q)`.
     #[inline]
     #[must_use]
     pub fn nonlinear_effects(&self, t: &TwoLinkTrig, qd: &[f64; 2]) -> [f64; 2] {
+        self.nonlinear_effects_given(t, &self.gravity(t), qd)
+    }
+
+    /// [`Self::nonlinear_effects`] with `g = g(q)` given, as [`Self::gravity`] computes it.
+    #[inline]
+    #[must_use]
+    pub fn nonlinear_effects_given(
+        &self,
+        t: &TwoLinkTrig,
+        g: &[f64; 2],
+        qd: &[f64; 2],
+    ) -> [f64; 2] {
         let c = self.coriolis_times_velocity(t, qd);
-        let g = self.gravity(t);
         [c[0] + g[0], c[1] + g[1]]
     }
+}
+
+/// Solves `M x = b` for `[M11, M12, M22] = m` as [`super::ForwardDynamics::solve_mass`] does for
+/// two degrees of freedom (the same operations); `None` if `M` is not positive definite.
+#[inline]
+#[must_use]
+fn solve_mass_given(m: &[f64; 3], b: &[f64; 2]) -> Option<[f64; 2]> {
+    let [m11, m12, m22] = *m;
+    let det = m11 * m22 - m12 * m12;
+    (m11 > 0.0 && det > 0.0).then(|| {
+        [
+            (m22 * b[0] - m12 * b[1]) / det,
+            (m11 * b[1] - m12 * b[0]) / det,
+        ]
+    })
 }
 
 /// The `EulerLagrange` methods that both built-in two-link models evaluate through their

@@ -7,6 +7,15 @@ use crate::control::{FusedLaw, Simulated};
 use crate::error::{Error, Result};
 use crate::plant::{EulerLagrange, ForwardDynamics, TwoLinkConstants, TwoLinkTrig};
 
+/// A fused two-link loop ([`ClosedLoop::rhs_two_link`]): the plant's constants and the law.
+#[derive(Clone, Copy)]
+struct Fused {
+    plant: TwoLinkConstants,
+    law: FusedLaw,
+    /// The law's nominal model is the plant (the same constants).
+    same_model: bool,
+}
+
 /// The closed loop as an ODE `y = [q; q̇]`, `ẏ = [q̇; M⁻¹(h + d − C q̇ − g)]`.
 pub struct ClosedLoop<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
     plant: &'a mut Pl,
@@ -25,7 +34,7 @@ pub struct ClosedLoop<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
     last_y: Vec<f64>,
     /// A built-in two-link plant under a controller of a two-link nominal model that can be
     /// evaluated in one pass.
-    fused: Option<(TwoLinkConstants, FusedLaw)>,
+    fused: Option<Fused>,
     /// The plant and the controller's nominal model are one robot (one shared URDF model): the
     /// plant takes over the kinematics the law computed at `q`
     /// ([`EulerLagrange::adopt_kinematics`]).
@@ -51,7 +60,12 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         let fused = plant
             .two_link_constants()
             .zip(controller.fused_two_link())
-            .filter(|_| n == 2);
+            .filter(|_| n == 2)
+            .map(|(plant, law)| Fused {
+                plant,
+                law,
+                same_model: plant == law.model,
+            });
         let share_kinematics = match (
             plant.as_robot(),
             controller.model_mut().and_then(|m| m.as_robot()),
@@ -130,7 +144,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
     #[inline]
     fn fused_inputs(&mut self, t: f64, y: &[f64]) -> bool {
         let Self {
-            fused: Some((_, law)),
+            fused: Some(Fused { law, .. }),
             controller,
             disturbance,
             u,
@@ -225,7 +239,12 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
     fn rhs_two_link(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> bool {
         // the fields borrowed apart, so that the constants are read in place
         let Self {
-            fused: Some((plant, law)),
+            fused:
+                Some(Fused {
+                    plant,
+                    law,
+                    same_model,
+                }),
             controller,
             disturbance,
             u,
@@ -251,7 +270,14 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         };
         let (q, qd) = ([q1, q2], [v1, v2]);
         let trig = TwoLinkTrig::new(q1, q2);
-        *u = law.torque(gains, &trig, &q, &qd);
+        // the plant's `M(q)` and `g(q)`, the nominal model's too where it is the plant (the
+        // same constants: the same bits, computed once)
+        let (m, g) = (plant.mass(&trig), plant.gravity(&trig));
+        *u = if *same_model {
+            law.torque_given(gains, &trig, &m, &g, &q, &qd)
+        } else {
+            law.torque(gains, &trig, &q, &qd)
+        };
         disturbance.eval(t, d);
         *last_t = t;
         *last = [q1, q2, v1, v2];
@@ -259,10 +285,12 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
             return false;
         };
         let tau = [u[0] + d[0], u[1] + d[1]];
-        let [a1, a2] = plant.acceleration(&trig, &qd, &tau).unwrap_or_else(|| {
-            *singular = true;
-            [f64::NAN; 2]
-        });
+        let [a1, a2] = plant
+            .acceleration_given(&trig, &m, &g, &qd, &tau)
+            .unwrap_or_else(|| {
+                *singular = true;
+                [f64::NAN; 2]
+            });
         *dy = [v1, v2, a1, a2];
         true
     }
@@ -317,7 +345,7 @@ impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
         if b.len() != n * n || y.len() != 2 * n || !self.controller.time_invariant_at(t) {
             return false;
         }
-        if let (Some((plant, _)), [q1, q2, ..]) = (&self.fused, y) {
+        if let (Some(Fused { plant, .. }), [q1, q2, ..]) = (&self.fused, y) {
             let trig = TwoLinkTrig::new(*q1, *q2);
             let (Some(c1), Some(c2)) = (
                 plant.solve_mass(&trig, &[1.0, 0.0]),
@@ -349,7 +377,7 @@ impl<Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Sized>
             return false;
         }
         dfdt[..n].fill(0.0);
-        if let (Some((plant, _)), [q1, q2, ..], [r1, r2], [_, _, a1, a2]) =
+        if let (Some(Fused { plant, .. }), [q1, q2, ..], [r1, r2], [_, _, a1, a2]) =
             (&self.fused, y, &self.d_rate[..], &mut *dfdt)
         {
             // M(q)⁻¹ ḋ from the constants of the two-link plant
@@ -523,7 +551,7 @@ mod tests {
         ) -> ItcController<P, F> {
             ItcController::new(model, itc).unwrap()
         }
-        let (mut fused_runs, mut time_derivatives) = (0, 0);
+        let (mut fused_runs, mut same_models, mut time_derivatives) = (0, 0, 0);
         macro_rules! compare {
             ($plant:expr, $make:ident, $model:expr, $itc:expr, $switching:expr) => {{
                 let (mut plant, mut plant_ref) = ($plant, $plant);
@@ -534,6 +562,8 @@ mod tests {
                 let mut sys_ref = ClosedLoop::new(&mut plant_ref, &mut c_ref, &d).unwrap();
                 assert!(sys.fused.is_some() && sys_ref.fused.is_none());
                 fused_runs += 1;
+                // the nominal model is the plant: its `M` and `g` are the plant's
+                same_models += usize::from(sys.fused.is_some_and(|f| f.same_model));
                 let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
                 let (mut u, mut u_ref) = ([0.0; 2], [0.0; 2]);
                 for k in 0..300 {
@@ -622,7 +652,12 @@ mod tests {
         compare!(paper(), ptc, planar(), ct().plus(lim()), time());
         compare!(planar(), ptc, paper(), ct(), Switching::none());
         compare!(planar(), itc_only, planar(), ct().plus(lim()), time());
-        assert_eq!(fused_runs, 22);
+        // the same model with another gravity: not the plant's `M` and `g`
+        let moon = || TwoLinkPaper::new(1.62).unwrap();
+        compare!(paper(), ptc, moon(), pd(true).plus(lim()), time());
+        compare!(moon(), itc_only, paper(), ct(), time());
+        assert_eq!(fused_runs, 24);
+        assert_eq!(same_models, 12);
         assert!(time_derivatives > 1000, "{time_derivatives}");
         // what cannot be written as PD (+ g) then joint limits is not fused
         let mut plant = TwoLinkPaper::default();
