@@ -6,7 +6,9 @@
 use super::auto::Selector;
 use super::disturbance::Disturbance;
 use super::failure::{Failure, StateComponent};
-use super::integrate::{Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, SolverStats, Stepper, TimeScaled};
+use super::integrate::{
+    Dopri5, Exprb32, OdeSystem, Rk4, Rodas4, SolverStats, StepError, Stepper, TimeScaled,
+};
 use super::options::{CancelFlag, Integrator, Method, SimOptions};
 use super::problem::ClosedLoop;
 use super::solution::{Solution, Status, StepHistory, Trajectory};
@@ -141,7 +143,7 @@ impl Recorder {
 struct Run<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
     opts: &'a SimOptions,
     sys: ClosedLoop<'a, Pl, C, D>,
-    stepper: Box<dyn Stepper>,
+    stepper: Engine,
     /// The stepper's [`Stepper::spans_kinks`].
     spans: bool,
     /// The selection policy of [`Method::Auto`], once the gains are frozen.
@@ -367,7 +369,7 @@ where
                 .controller
                 .switching_event(self.stepper.t(), &y[..n], &y[n..])
         };
-        self.stepper.step(&mut self.sys, stop)?;
+        self.stepper.step_typed(&mut self.sys, stop)?;
         let (t_prev, t_new) = (self.stepper.t_prev(), self.stepper.t());
         if let Some(sel) = self.selector.as_mut() {
             // a stepper that spans kinks serves the stops they would be: those in the step count
@@ -414,7 +416,7 @@ where
             .switching_event(t_new, &y[..n], &y[n..])?;
         (g0 >= 0.0 && g1 < 0.0).then(|| {
             bisect_event(
-                self.stepper.as_ref(),
+                &*self.stepper,
                 &*self.sys.controller,
                 t_prev,
                 t_new,
@@ -577,35 +579,74 @@ fn make_stepper(
     choice: Integrator,
     dim: usize,
     opts: &SimOptions,
-) -> Result<(Integrator, Box<dyn Stepper>)> {
+) -> Result<(Integrator, Engine)> {
     let h_max = opts.max_step.unwrap_or(f64::INFINITY);
+    let boxed = |s: Box<dyn Stepper>| Engine::Dyn(s);
     Ok(match (method, choice) {
-        (Method::Rk4 { h }, _) => (Integrator::Rk4, Box::new(Rk4::new(dim, h)?)),
+        (Method::Rk4 { h }, _) => (Integrator::Rk4, boxed(Box::new(Rk4::new(dim, h)?))),
         (Method::Dopri5, _) | (Method::Auto, Integrator::Dopri5 | Integrator::Rk4) => (
             Integrator::Dopri5,
-            Box::new(Dopri5::new(dim, opts.tol)?.with_max_step(h_max)),
+            Engine::Dopri5(Box::new(Dopri5::new(dim, opts.tol)?.with_max_step(h_max))),
         ),
         (Method::Rodas4, _) | (Method::Auto, Integrator::Rodas4) => (
             Integrator::Rodas4,
-            Box::new(Rodas4::new(dim, opts.tol)?.with_max_step(h_max)),
+            boxed(Box::new(Rodas4::new(dim, opts.tol)?.with_max_step(h_max))),
         ),
         (Method::Auto, Integrator::Exprb43) => (
             Integrator::Exprb43,
-            Box::new(TimeScaled::new(dim, opts.tol)?),
+            boxed(Box::new(TimeScaled::new(dim, opts.tol)?)),
         ),
         (Method::Exprb32, _) | (Method::Auto, Integrator::Exprb32) => (
             Integrator::Exprb32,
-            Box::new(Exprb32::new(dim, opts.tol)?.with_max_step(h_max)),
+            boxed(Box::new(Exprb32::new(dim, opts.tol)?.with_max_step(h_max))),
         ),
         (Method::Exprb2, _) | (Method::Auto, Integrator::Exprb2) => (
             Integrator::Exprb2,
-            Box::new(
+            boxed(Box::new(
                 Exprb32::new(dim, opts.tol)?
                     .with_max_step(h_max)
                     .with_local_extrapolation(false),
-            ),
+            )),
         ),
     })
+}
+
+/// The stepper of a run: Dormand–Prince held by value, so that its steps call the closed loop's
+/// right-hand side directly ([`Dopri5::step_typed`], compiled for the loop's types), or any
+/// other stepper behind a trait object.
+enum Engine {
+    Dopri5(Box<Dopri5>),
+    Dyn(Box<dyn Stepper>),
+}
+
+impl Engine {
+    /// One accepted step to at most `t_limit` ([`Stepper::step`]).
+    #[inline]
+    fn step_typed<S: OdeSystem>(&mut self, sys: &mut S, t_limit: f64) -> Result<(), StepError> {
+        match self {
+            Self::Dopri5(d) => d.step_typed(sys, t_limit),
+            Self::Dyn(s) => s.step(sys, t_limit),
+        }
+    }
+}
+
+impl core::ops::Deref for Engine {
+    type Target = dyn Stepper;
+    fn deref(&self) -> &Self::Target {
+        match self {
+            Self::Dopri5(d) => d.as_ref(),
+            Self::Dyn(s) => s.as_ref(),
+        }
+    }
+}
+
+impl core::ops::DerefMut for Engine {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        match self {
+            Self::Dopri5(d) => d.as_mut(),
+            Self::Dyn(s) => s.as_mut(),
+        }
+    }
 }
 
 /// Finds the first `t ∈ (a, b]` where the controller's switching event becomes negative, by

@@ -80,13 +80,6 @@ pub(crate) enum Attempt {
 pub(crate) trait AdaptiveMethod {
     /// The step-size control state.
     fn control(&mut self) -> &mut StepControl;
-    /// Prepares a step from the current point (`F(t, y)`, and for linearly implicit or
-    /// exponential methods `∂F/∂y` and `∂F/∂t`), unless still valid from before.
-    fn prepare(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError>;
-    /// Hairer's automatic initial step from the current point, at most `h_max` (see [`hinit`]).
-    fn initial_step(&mut self, sys: &mut dyn OdeSystem, h_max: f64) -> f64;
-    /// Attempts a step of size `h` from the current point ending at `t_new`.
-    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> Attempt;
     /// The step-size controller after an accepted attempt of size `h` with error `err ≤ 1`: the
     /// size of the next step before the limits.
     fn accepted(&mut self, err: f64, h: f64) -> f64;
@@ -100,9 +93,6 @@ pub(crate) trait AdaptiveMethod {
     /// What [`Self::accepted`] does for an error `err` apart from its proposal (the controller's
     /// memory of past errors), where [`Self::accepted_bound`] made the proposal unnecessary.
     fn accepted_unproposed(&mut self, _err: f64) {}
-    /// The step-size controller after a rejected attempt of size `h` with error `err > 1`: the
-    /// size of the retry.
-    fn rejected(&mut self, sys: &mut dyn OdeSystem, err: f64, h: f64) -> Result<f64, StepError>;
     /// Makes the last attempt (of size `h`) the current step (dense output, state, stages) and
     /// returns the size proposed for the next step, given the limited proposal `h_next`.
     fn commit(&mut self, h: f64, h_next: f64) -> f64;
@@ -112,6 +102,21 @@ pub(crate) trait AdaptiveMethod {
     fn error_power(&self) -> Option<i32> {
         None
     }
+}
+
+/// The stages of an [`AdaptiveMethod`] on a system of type `S` (a trait object, or a type known
+/// at compile time, whose right-hand side the stages then call directly).
+pub(crate) trait AdaptiveStages<S: OdeSystem + ?Sized>: AdaptiveMethod {
+    /// Prepares a step from the current point (`F(t, y)`, and for linearly implicit or
+    /// exponential methods `∂F/∂y` and `∂F/∂t`), unless still valid from before.
+    fn prepare(&mut self, sys: &mut S, t_limit: f64) -> Result<(), StepError>;
+    /// Hairer's automatic initial step from the current point, at most `h_max` (see [`hinit`]).
+    fn initial_step(&mut self, sys: &mut S, h_max: f64) -> f64;
+    /// Attempts a step of size `h` from the current point ending at `t_new`.
+    fn attempt(&mut self, sys: &mut S, h: f64, t_new: f64) -> Attempt;
+    /// The step-size controller after a rejected attempt of size `h` with error `err > 1`: the
+    /// size of the retry.
+    fn rejected(&mut self, sys: &mut S, err: f64, h: f64) -> Result<f64, StepError>;
 }
 
 /// The longest stretch of a proposed step to a stop ahead of it ([`adaptive_step`]).
@@ -142,9 +147,9 @@ fn stretches(q: Option<i32>, c: &StepControl, d: f64, h: f64) -> bool {
 /// the step after a singular iteration matrix (at most 5 times). The next step is limited to
 /// `h_max`, to no growth after a rejection, and is not shrunk by a stop that shortened this step.
 /// Fails when the step size falls below `1e-14·max(1, |t|)`.
-pub(crate) fn adaptive_step<M: AdaptiveMethod>(
+pub(crate) fn adaptive_step<S: OdeSystem + ?Sized, M: AdaptiveStages<S>>(
     m: &mut M,
-    sys: &mut dyn OdeSystem,
+    sys: &mut S,
     t_limit: f64,
 ) -> Result<(), StepError> {
     let t = m.control().t;
@@ -423,8 +428,8 @@ pub(crate) fn err_norm(
 /// estimates the second derivative, and `h = min(100·h₀, (0.01/max(‖f'‖, ‖f‖))^(1/order), h_max)`.
 /// `f0 = F(t, y)`; `ytmp` and `f1` are work vectors. Costs one right-hand-side evaluation.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn hinit(
-    sys: &mut dyn OdeSystem,
+pub(crate) fn hinit<S: OdeSystem + ?Sized>(
+    sys: &mut S,
     t: f64,
     y: &[f64],
     f0: &[f64],
@@ -484,8 +489,8 @@ pub(crate) fn fd_delta(x: f64) -> f64 {
 /// forward differences with `δⱼ = sqrt(ε)·max(|yⱼ|, 1)` (`n` evaluations). `f0 = F(t, y)`;
 /// `ytmp` and `ftmp` are work vectors. Returns `false` if an entry is non-finite.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn jacobian(
-    sys: &mut dyn OdeSystem,
+pub(crate) fn jacobian<S: OdeSystem + ?Sized>(
+    sys: &mut S,
     t: f64,
     y: &[f64],
     f0: &[f64],
@@ -519,8 +524,8 @@ pub(crate) fn jacobian(
 /// may sit at `t_limit`; the derivative is the one from the right of `t`). `f0 = F(t, y)`; `ftmp`
 /// is a work vector. Returns `false` if an entry is non-finite.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn time_derivative(
-    sys: &mut dyn OdeSystem,
+pub(crate) fn time_derivative<S: OdeSystem + ?Sized>(
+    sys: &mut S,
     t: f64,
     t_limit: f64,
     y: &[f64],

@@ -12,7 +12,7 @@ use std::cell::RefCell;
 
 use super::common::{
     adaptive_step, all_finite, err_norm, hinit, pow_lower_bound, step_size_options, validate,
-    AdaptiveMethod, Attempt, StepControl,
+    AdaptiveMethod, AdaptiveStages, Attempt, StepControl,
 };
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 use wide::f64x2;
@@ -149,6 +149,16 @@ impl Dopri5 {
 
     step_size_options!(Dopri5, 5);
 
+    /// [`Stepper::step`] for a system whose type is known at compile time: the same step, the
+    /// same bits, with the right-hand side called directly rather than through a trait object.
+    ///
+    /// # Errors
+    /// As [`Stepper::step`].
+    #[inline]
+    pub fn step_typed<S: OdeSystem>(&mut self, sys: &mut S, t_limit: f64) -> Result<(), StepError> {
+        adaptive_step(self, sys, t_limit)
+    }
+
     /// `facold^β` if cached for the current `facold`.
     #[inline]
     fn cached_facold_pow(&self) -> Option<f64> {
@@ -157,7 +167,13 @@ impl Dopri5 {
 
     /// Evaluates `F(t, y)` into `k[dst]`; `y` is `ytmp` (or `ynew` for the last stage).
     #[inline]
-    fn eval(&mut self, sys: &mut dyn OdeSystem, t: f64, dst: usize, from_ynew: bool) -> bool {
+    fn eval<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        dst: usize,
+        from_ynew: bool,
+    ) -> bool {
         let src = if from_ynew { &self.ynew } else { &self.ytmp };
         let n = self.n;
         let k = &mut self.k[dst * n..(dst + 1) * n];
@@ -168,7 +184,7 @@ impl Dopri5 {
 
     /// One attempt of size `h` from `(t, y)` ending at `t_new`; fills `ynew`, `k[1..7]` and
     /// returns the error norm (non-finite if a stage was).
-    fn stages(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+    fn stages<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, h: f64, t_new: f64) -> f64 {
         if self.n == 4 {
             if let (Ok(y), Ok(k1)) = (
                 <[f64; 4]>::try_from(&self.y[..]),
@@ -187,9 +203,9 @@ impl Dopri5 {
     /// [`Self::stages_any`] (the same bits). The stages and `ynew` are stored for the dense output
     /// and the commit only for an error norm `≤ 1` (a step that is accepted).
     #[inline(always)]
-    fn stages4(
+    fn stages4<S: OdeSystem + ?Sized>(
         &mut self,
-        sys: &mut dyn OdeSystem,
+        sys: &mut S,
         h: f64,
         t_new: f64,
         y: [f64; 4],
@@ -258,7 +274,7 @@ impl Dopri5 {
     }
 
     /// [`Self::stages`] for any dimension `n`.
-    fn stages_any(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+    fn stages_any<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, h: f64, t_new: f64) -> f64 {
         let (t, n) = (self.ctl.t, self.n);
         // The buffers re-sliced to `n` so that the loops over `0..n` need no bounds checks.
         macro_rules! stage {
@@ -313,42 +329,6 @@ impl AdaptiveMethod for Dopri5 {
         &mut self.ctl
     }
 
-    fn prepare(&mut self, sys: &mut dyn OdeSystem, _t_limit: f64) -> Result<(), StepError> {
-        if !self.k1_valid {
-            let t = self.ctl.t;
-            let k1 = &mut self.k[..self.n];
-            sys.rhs(t, &self.y, k1);
-            self.ctl.stats.rhs_evaluations += 1;
-            if !all_finite(k1) {
-                return Err(StepError::NonFinite { t });
-            }
-            self.k1_valid = true;
-        }
-        Ok(())
-    }
-
-    fn initial_step(&mut self, sys: &mut dyn OdeSystem, h_max: f64) -> f64 {
-        let n = self.n;
-        let (k1, rest) = self.k.split_at_mut(n);
-        let f1 = &mut rest[5 * n..6 * n];
-        hinit(
-            sys,
-            self.ctl.t,
-            &self.y,
-            k1,
-            &self.ctl.tol,
-            h_max,
-            5,
-            &mut self.ytmp,
-            f1,
-            &mut self.ctl.stats,
-        )
-    }
-
-    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> Attempt {
-        Attempt::Error(self.stages(sys, h, t_new))
-    }
-
     /// `DOPRI5`'s PI controller: `h·SAFE/(err^EXPO1 / facold^β)`, the ratio within `[0.2, 10]`.
     fn accepted(&mut self, err: f64, h: f64) -> f64 {
         let fac11 = err.powf(EXPO1);
@@ -378,10 +358,6 @@ impl AdaptiveMethod for Dopri5 {
         self.facold = err.max(1e-4);
     }
 
-    fn rejected(&mut self, _sys: &mut dyn OdeSystem, err: f64, h: f64) -> Result<f64, StepError> {
-        Ok(h / (1.0 / FAC_MIN).min(err.powf(EXPO1) / SAFE))
-    }
-
     fn commit(&mut self, h: f64, h_next: f64) -> f64 {
         self.commit_step(h);
         h_next
@@ -390,6 +366,48 @@ impl AdaptiveMethod for Dopri5 {
     /// The estimate is the 4th-order solution's local error, `O(h⁵)`.
     fn error_power(&self) -> Option<i32> {
         Some(5)
+    }
+}
+
+impl<S: OdeSystem + ?Sized> AdaptiveStages<S> for Dopri5 {
+    fn prepare(&mut self, sys: &mut S, _t_limit: f64) -> Result<(), StepError> {
+        if !self.k1_valid {
+            let t = self.ctl.t;
+            let k1 = &mut self.k[..self.n];
+            sys.rhs(t, &self.y, k1);
+            self.ctl.stats.rhs_evaluations += 1;
+            if !all_finite(k1) {
+                return Err(StepError::NonFinite { t });
+            }
+            self.k1_valid = true;
+        }
+        Ok(())
+    }
+
+    fn initial_step(&mut self, sys: &mut S, h_max: f64) -> f64 {
+        let n = self.n;
+        let (k1, rest) = self.k.split_at_mut(n);
+        let f1 = &mut rest[5 * n..6 * n];
+        hinit(
+            sys,
+            self.ctl.t,
+            &self.y,
+            k1,
+            &self.ctl.tol,
+            h_max,
+            5,
+            &mut self.ytmp,
+            f1,
+            &mut self.ctl.stats,
+        )
+    }
+
+    fn attempt(&mut self, sys: &mut S, h: f64, t_new: f64) -> Attempt {
+        Attempt::Error(self.stages(sys, h, t_new))
+    }
+
+    fn rejected(&mut self, _sys: &mut S, err: f64, h: f64) -> Result<f64, StepError> {
+        Ok(h / (1.0 / FAC_MIN).min(err.powf(EXPO1) / SAFE))
     }
 }
 

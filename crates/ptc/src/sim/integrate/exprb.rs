@@ -30,7 +30,7 @@ use nalgebra::DMatrix;
 
 use super::common::{
     adaptive_step, all_finite, err_norm, hermite, hinit, jacobian, step_size_options,
-    time_derivative, validate, AdaptiveMethod, Attempt, StepControl,
+    time_derivative, validate, AdaptiveMethod, AdaptiveStages, Attempt, StepControl,
 };
 use super::phi::PhiFunctions;
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
@@ -41,7 +41,7 @@ use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 macro_rules! exponential_prepare {
     ($order:literal) => {
         /// `F`, unless kept from the last step; `J`, unless stored; `∂F/∂t`, always.
-        fn prepare(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
+        fn prepare(&mut self, sys: &mut S, t_limit: f64) -> Result<(), StepError> {
             let t = self.ctl.t;
             if !self.f_valid {
                 sys.rhs(t, &self.y, &mut self.f);
@@ -70,7 +70,7 @@ macro_rules! exponential_prepare {
             Ok(())
         }
 
-        fn initial_step(&mut self, sys: &mut dyn OdeSystem, h_max: f64) -> f64 {
+        fn initial_step(&mut self, sys: &mut S, h_max: f64) -> f64 {
             hinit(
                 sys,
                 self.ctl.t,
@@ -473,7 +473,7 @@ impl Exprb32 {
     }
 
     /// Evaluates the Jacobian at the current point and forgets the stored `φ_k`.
-    fn refresh_jacobian(&mut self, sys: &mut dyn OdeSystem) -> bool {
+    fn refresh_jacobian<S: OdeSystem + ?Sized>(&mut self, sys: &mut S) -> bool {
         let ok = jacobian(
             sys,
             self.ctl.t,
@@ -492,7 +492,7 @@ impl Exprb32 {
 
     /// One attempt of size `h` ending at `t_new` with the stored `φ_k(hJ)`: fills `ynew` and `e`,
     /// returns the error norm (NaN if the stage is non-finite).
-    fn stages(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+    fn stages<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, h: f64, t_new: f64) -> f64 {
         let n = self.n;
         if n == 4 {
             return self.stages4(sys, h, t_new);
@@ -566,7 +566,7 @@ impl Exprb32 {
     /// lanes ([`mat_vec4`]): each lane does the general loops' operations in their order (the
     /// same bits), and the stage and the new point are stored 16 bytes at a time, the width at
     /// which the two-link right-hand side loads its state.
-    fn stages4(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+    fn stages4<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, h: f64, t_new: f64) -> f64 {
         use wide::f64x2;
         let [_, phi1, phi2, phi3] = &self.phi.phi[..] else {
             unreachable!("PhiFunctions::new(dim, 3) stores four matrices")
@@ -825,9 +825,9 @@ impl Exprb32 {
     /// the sample period, fewer than two pieces are proposed or collected, the controller is not
     /// time-invariant, or a rejected step renewed the Jacobian (the adaptive step then takes
     /// the next piece with the new `φ_k`).
-    fn span_step(
+    fn span_step<S: OdeSystem + ?Sized>(
         &mut self,
-        sys: &mut dyn OdeSystem,
+        sys: &mut S,
         level_proposed: usize,
     ) -> Result<bool, StepError> {
         let t = self.ctl.t;
@@ -1005,12 +1005,40 @@ impl AdaptiveMethod for Exprb32 {
         &mut self.ctl
     }
 
+    /// `h_new/h = 0.9·err^(−1/3)` within `[0.2, 5]`.
+    fn accepted(&mut self, err: f64, h: f64) -> f64 {
+        self.fac = step_ratio::<3>(err);
+        h * self.fac
+    }
+
+    /// Keeps the step of the stored `φ_k` if the proposal lies in `[h_φ, 2.5·h_φ)`.
+    fn commit(&mut self, _h: f64, h_next: f64) -> f64 {
+        let mut h_next = h_next;
+        if h_next >= self.h_phi && h_next < KEEP * self.h_phi {
+            h_next = self.h_phi;
+        }
+        // A Jacobian from an earlier point that keeps the step from growing is renewed at
+        // the next step (else small steps, each accepted, would never renew it).
+        let renew = !self.jac_here && self.fac < KEEP;
+        std::mem::swap(&mut self.y_prev, &mut self.y);
+        std::mem::swap(&mut self.y, &mut self.ynew);
+        std::mem::swap(&mut self.f_prev, &mut self.f);
+        std::mem::swap(&mut self.f, &mut self.fnew);
+        self.jac_here = false;
+        if renew {
+            self.jac_valid = false;
+        }
+        h_next
+    }
+}
+
+impl<S: OdeSystem + ?Sized> AdaptiveStages<S> for Exprb32 {
     exponential_prepare!(3);
 
     /// Computes `φ_k(hJ)` unless stored for this `h`, the stages, and for an error `≤ 1` also
     /// `F` at the new point (non-finite: the attempt counts as non-finite); without local
     /// extrapolation the new point is the stage, whose `F` is known.
-    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> Attempt {
+    fn attempt(&mut self, sys: &mut S, h: f64, t_new: f64) -> Attempt {
         if (h - self.h_phi).abs() > SAME_H * h || self.h_phi.is_nan() {
             if !self.phi.compute(&self.jac, h) {
                 return Attempt::Fail(StepError::NonFinite { t: self.ctl.t });
@@ -1033,15 +1061,9 @@ impl AdaptiveMethod for Exprb32 {
         Attempt::Error(err)
     }
 
-    /// `h_new/h = 0.9·err^(−1/3)` within `[0.2, 5]`.
-    fn accepted(&mut self, err: f64, h: f64) -> f64 {
-        self.fac = step_ratio::<3>(err);
-        h * self.fac
-    }
-
     /// The same step with a fresh Jacobian if the stored one is from an earlier point, else
     /// `h·0.9·err^(−1/3)` within `[0.2h, h]`.
-    fn rejected(&mut self, sys: &mut dyn OdeSystem, err: f64, h: f64) -> Result<f64, StepError> {
+    fn rejected(&mut self, sys: &mut S, err: f64, h: f64) -> Result<f64, StepError> {
         if !self.jac_here {
             // The Jacobian is from an earlier point: renew it and retry the same step.
             if !self.refresh_jacobian(sys) {
@@ -1051,26 +1073,6 @@ impl AdaptiveMethod for Exprb32 {
         } else {
             Ok(h * reject_ratio::<3>(err))
         }
-    }
-
-    /// Keeps the step of the stored `φ_k` if the proposal lies in `[h_φ, 2.5·h_φ)`.
-    fn commit(&mut self, _h: f64, h_next: f64) -> f64 {
-        let mut h_next = h_next;
-        if h_next >= self.h_phi && h_next < KEEP * self.h_phi {
-            h_next = self.h_phi;
-        }
-        // A Jacobian from an earlier point that keeps the step from growing is renewed at
-        // the next step (else small steps, each accepted, would never renew it).
-        let renew = !self.jac_here && self.fac < KEEP;
-        std::mem::swap(&mut self.y_prev, &mut self.y);
-        std::mem::swap(&mut self.y, &mut self.ynew);
-        std::mem::swap(&mut self.f_prev, &mut self.f);
-        std::mem::swap(&mut self.f, &mut self.fnew);
-        self.jac_here = false;
-        if renew {
-            self.jac_valid = false;
-        }
-        h_next
     }
 }
 

@@ -27,7 +27,7 @@ use nalgebra::{Const, DMatrix, SMatrix};
 
 use super::common::{
     adaptive_step, all_finite, hermite, hinit, jacobian, step_size_options, time_derivative,
-    validate, AdaptiveMethod, Attempt, StepControl,
+    validate, AdaptiveMethod, AdaptiveStages, Attempt, StepControl,
 };
 use super::eigen_phi::{EigenPhi4, C64};
 use super::exprb::{exponential_prepare, hermite_exponential_stepper, reject_ratio, step_ratio};
@@ -235,7 +235,7 @@ impl Exprb43 {
     }
 
     /// Evaluates the Jacobian at the current point and forgets the stored `φ_k`.
-    fn refresh_jacobian(&mut self, sys: &mut dyn OdeSystem) -> bool {
+    fn refresh_jacobian<S: OdeSystem + ?Sized>(&mut self, sys: &mut S) -> bool {
         let ok = jacobian(
             sys,
             self.ctl.t,
@@ -294,7 +294,7 @@ impl Exprb43 {
 
     /// One attempt of size `h` ending at `t_new` with the stored `φ_k`: fills `ynew` and `e`,
     /// returns the error norm (NaN if a stage is non-finite).
-    fn stages(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+    fn stages<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, h: f64, t_new: f64) -> f64 {
         if self.eig_ok {
             return self.stages_modal(sys, h, t_new);
         }
@@ -368,7 +368,7 @@ impl Exprb43 {
     /// remainders are formed there (`V⁻¹J·x = Λ·V⁻¹x`), every `φ_k` is a diagonal, and the stages
     /// and the solution return with one product by `V` each: four products by `V⁻¹` and four by
     /// `V` a step, where the matrices' form takes seven and five, and two by `J`.
-    fn stages_modal(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+    fn stages_modal<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, h: f64, t_new: f64) -> f64 {
         let Some(e) = self.eig.as_deref() else {
             return f64::NAN;
         };
@@ -465,13 +465,35 @@ impl AdaptiveMethod for Exprb43 {
         &mut self.ctl
     }
 
+    /// `h_new/h = 0.9·err^(−1/4)` within `[0.2, 5]`.
+    fn accepted(&mut self, err: f64, h: f64) -> f64 {
+        h * step_ratio::<4>(err)
+    }
+
+    /// Makes the attempt the current step; the Jacobian is renewed before the next step while
+    /// the back-off says so.
+    fn commit(&mut self, _h: f64, h_next: f64) -> f64 {
+        if self.renew_for > 0 {
+            self.renew_for -= 1;
+            self.jac_valid = false;
+        }
+        std::mem::swap(&mut self.y_prev, &mut self.y);
+        std::mem::swap(&mut self.y, &mut self.ynew);
+        std::mem::swap(&mut self.f_prev, &mut self.f);
+        std::mem::swap(&mut self.f, &mut self.fnew);
+        self.jac_here = false;
+        h_next
+    }
+}
+
+impl<S: OdeSystem + ?Sized> AdaptiveStages<S> for Exprb43 {
     exponential_prepare!(4);
 
     /// Computes the `φ_k` unless stored for this `h` and the stages; if the error exceeds 1 with
     /// a Jacobian from an earlier point, renews it and redoes the attempt (counted as a rejected
     /// step, but not one that limits the next step's growth). For an error `≤ 1` also `F` at the
     /// new point (non-finite: the attempt counts as non-finite).
-    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> Attempt {
+    fn attempt(&mut self, sys: &mut S, h: f64, t_new: f64) -> Attempt {
         if let Err(e) = self.ensure_phi(h) {
             return Attempt::Fail(e);
         }
@@ -500,30 +522,10 @@ impl AdaptiveMethod for Exprb43 {
         Attempt::Error(err)
     }
 
-    /// `h_new/h = 0.9·err^(−1/4)` within `[0.2, 5]`.
-    fn accepted(&mut self, err: f64, h: f64) -> f64 {
-        h * step_ratio::<4>(err)
-    }
-
     /// `h·0.9·err^(−1/4)` within `[0.2h, h]` (a stale Jacobian was already renewed by
     /// [`AdaptiveMethod::attempt`]).
-    fn rejected(&mut self, _sys: &mut dyn OdeSystem, err: f64, h: f64) -> Result<f64, StepError> {
+    fn rejected(&mut self, _sys: &mut S, err: f64, h: f64) -> Result<f64, StepError> {
         Ok(h * reject_ratio::<4>(err))
-    }
-
-    /// Makes the attempt the current step; the Jacobian is renewed before the next step while
-    /// the back-off says so.
-    fn commit(&mut self, _h: f64, h_next: f64) -> f64 {
-        if self.renew_for > 0 {
-            self.renew_for -= 1;
-            self.jac_valid = false;
-        }
-        std::mem::swap(&mut self.y_prev, &mut self.y);
-        std::mem::swap(&mut self.y, &mut self.ynew);
-        std::mem::swap(&mut self.f_prev, &mut self.f);
-        std::mem::swap(&mut self.f, &mut self.fnew);
-        self.jac_here = false;
-        h_next
     }
 }
 

@@ -15,7 +15,7 @@ use nalgebra::DMatrix;
 
 use super::common::{
     adaptive_step, all_finite, err_norm, hinit, jacobian, lu_factor, lu_solve, step_size_options,
-    time_derivative, validate, AdaptiveMethod, Attempt, StepControl,
+    time_derivative, validate, AdaptiveMethod, AdaptiveStages, Attempt, StepControl,
 };
 use super::{OdeSystem, SolverStats, StepError, Stepper, Tolerances};
 
@@ -301,7 +301,7 @@ impl Rodas4 {
     }
 
     /// `F(t, y)`, `∂F/∂y` and `∂F/∂t` at the current point; `false` if any is non-finite.
-    fn evaluate_at_point(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> bool {
+    fn evaluate_at_point<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t_limit: f64) -> bool {
         let t = self.ctl.t;
         sys.rhs(t, &self.y, &mut self.dy1);
         self.ctl.stats.rhs_evaluations += 1;
@@ -364,7 +364,7 @@ impl Rodas4 {
 
     /// Evaluates `F` into `dy`; `false` if non-finite.
     #[inline]
-    fn eval(&mut self, sys: &mut dyn OdeSystem, t: f64, from_ynew: bool) -> bool {
+    fn eval<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t: f64, from_ynew: bool) -> bool {
         let src = if from_ynew { &self.ynew } else { &self.ytmp };
         sys.rhs(t, src, &mut self.dy);
         self.ctl.stats.rhs_evaluations += 1;
@@ -373,7 +373,7 @@ impl Rodas4 {
 
     /// One attempt of size `h` ending at `t_new`, with the iteration matrix already factored;
     /// fills `ynew` and `ak`, returns the error norm (NaN if a stage was non-finite).
-    fn stages(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> f64 {
+    fn stages<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, h: f64, t_new: f64) -> f64 {
         let t = self.ctl.t;
         let k = self.coef;
         let ih = 1.0 / h;
@@ -439,49 +439,6 @@ impl AdaptiveMethod for Rodas4 {
         &mut self.ctl
     }
 
-    fn prepare(&mut self, sys: &mut dyn OdeSystem, t_limit: f64) -> Result<(), StepError> {
-        if !self.jac_valid {
-            if !self.evaluate_at_point(sys, t_limit) {
-                return Err(StepError::NonFinite { t: self.ctl.t });
-            }
-            self.jac_valid = true;
-        }
-        Ok(())
-    }
-
-    fn initial_step(&mut self, sys: &mut dyn OdeSystem, h_max: f64) -> f64 {
-        let [_, _, _, _, _, f1] = &mut self.ak;
-        hinit(
-            sys,
-            self.ctl.t,
-            &self.y,
-            &self.dy1,
-            &self.ctl.tol,
-            h_max,
-            4,
-            &mut self.ytmp,
-            f1,
-            &mut self.ctl.stats,
-        )
-    }
-
-    /// Factors the iteration matrix `I/(hγ) − J` in place, then computes the stages.
-    fn attempt(&mut self, sys: &mut dyn OdeSystem, h: f64, t_new: f64) -> Attempt {
-        let n = self.n;
-        let fac = 1.0 / (h * self.coef.gamma);
-        for i in 0..n {
-            for j in 0..n {
-                self.e[i * n + j] = -self.jac[(i, j)];
-            }
-            self.e[i * n + i] += fac;
-        }
-        if !lu_factor(n, &mut self.e, &mut self.piv) {
-            return Attempt::Singular;
-        }
-        self.ctl.stats.lu_decompositions += 1;
-        Attempt::Error(self.stages(sys, h, t_new))
-    }
-
     /// `RODAS`'s controller with Gustafsson's predictive correction from the second accepted
     /// step after a reset.
     fn accepted(&mut self, err: f64, h: f64) -> f64 {
@@ -496,10 +453,6 @@ impl AdaptiveMethod for Rodas4 {
         self.hacc = h;
         self.erracc = err.max(1e-2);
         h / fac
-    }
-
-    fn rejected(&mut self, _sys: &mut dyn OdeSystem, err: f64, h: f64) -> Result<f64, StepError> {
-        Ok(h / Self::factor(err))
     }
 
     fn commit(&mut self, _h: f64, h_next: f64) -> f64 {
@@ -522,6 +475,55 @@ impl AdaptiveMethod for Rodas4 {
         std::mem::swap(&mut self.y, &mut self.ynew);
         self.jac_valid = false;
         h_next
+    }
+}
+
+impl<S: OdeSystem + ?Sized> AdaptiveStages<S> for Rodas4 {
+    fn prepare(&mut self, sys: &mut S, t_limit: f64) -> Result<(), StepError> {
+        if !self.jac_valid {
+            if !self.evaluate_at_point(sys, t_limit) {
+                return Err(StepError::NonFinite { t: self.ctl.t });
+            }
+            self.jac_valid = true;
+        }
+        Ok(())
+    }
+
+    fn initial_step(&mut self, sys: &mut S, h_max: f64) -> f64 {
+        let [_, _, _, _, _, f1] = &mut self.ak;
+        hinit(
+            sys,
+            self.ctl.t,
+            &self.y,
+            &self.dy1,
+            &self.ctl.tol,
+            h_max,
+            4,
+            &mut self.ytmp,
+            f1,
+            &mut self.ctl.stats,
+        )
+    }
+
+    /// Factors the iteration matrix `I/(hγ) − J` in place, then computes the stages.
+    fn attempt(&mut self, sys: &mut S, h: f64, t_new: f64) -> Attempt {
+        let n = self.n;
+        let fac = 1.0 / (h * self.coef.gamma);
+        for i in 0..n {
+            for j in 0..n {
+                self.e[i * n + j] = -self.jac[(i, j)];
+            }
+            self.e[i * n + i] += fac;
+        }
+        if !lu_factor(n, &mut self.e, &mut self.piv) {
+            return Attempt::Singular;
+        }
+        self.ctl.stats.lu_decompositions += 1;
+        Attempt::Error(self.stages(sys, h, t_new))
+    }
+
+    fn rejected(&mut self, _sys: &mut S, err: f64, h: f64) -> Result<f64, StepError> {
+        Ok(h / Self::factor(err))
     }
 }
 
