@@ -14,6 +14,11 @@ struct Fused {
     law: FusedLaw,
     /// The law's nominal model is the plant (the same constants).
     same_model: bool,
+    /// `u`, `d` and the state of the last evaluation when the fused path made it
+    /// ([`ClosedLoop::last_fused`]), in place of the loop's buffers of any length.
+    u: [f64; 2],
+    d: [f64; 2],
+    last_y: [f64; 4],
 }
 
 /// The closed loop as an ODE `y = [q; q̇]`, `ẏ = [q̇; M⁻¹(h + d − C q̇ − g)]`.
@@ -35,6 +40,9 @@ pub struct ClosedLoop<'a, Pl: ?Sized, C: ?Sized, D: ?Sized> {
     /// A built-in two-link plant under a controller of a two-link nominal model that can be
     /// evaluated in one pass.
     fused: Option<Fused>,
+    /// The last evaluation's `u`, `d` and state are the fused loop's ([`Fused::u`]), not those
+    /// of the buffers `u`, `d` and `last_y`.
+    last_fused: bool,
     /// The plant and the controller's nominal model are one robot (one shared URDF model): the
     /// plant takes over the kinematics the law computed at `q`
     /// ([`EulerLagrange::adopt_kinematics`]).
@@ -65,6 +73,9 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
                 plant,
                 law,
                 same_model: plant == law.model,
+                u: [0.0; 2],
+                d: [0.0; 2],
+                last_y: [f64::NAN; 4],
             });
         let share_kinematics = match (
             plant.as_robot(),
@@ -86,6 +97,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
             last_t: f64::NAN,
             last_y: vec![f64::NAN; 2 * n],
             fused,
+            last_fused: false,
             share_kinematics,
         })
     }
@@ -101,7 +113,10 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         if !self.at_last_point(t, y) {
             self.eval_inputs(t, y);
         }
-        (&self.u, &self.d)
+        match &self.fused {
+            Some(f) if self.last_fused => (&f.u, &f.d),
+            _ => (&self.u, &self.d),
+        }
     }
 
     /// Whether `(t, y)` is the last evaluation's point, bit for bit (4 states compared at once).
@@ -111,15 +126,16 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         if !same(t, self.last_t) {
             return false;
         }
-        match (y, &self.last_y[..]) {
+        let last = match &self.fused {
+            Some(f) if self.last_fused => &f.last_y[..],
+            _ => &self.last_y[..],
+        };
+        match (y, last) {
             (&[a, b, c, d], &[e, f, g, h]) => {
                 // `&` rather than `&&`: one branch for the four comparisons
                 same(a, e) & same(b, f) & same(c, g) & same(d, h)
             }
-            _ => {
-                y.len() == self.last_y.len()
-                    && y.iter().zip(&self.last_y).all(|(a, b)| same(*a, *b))
-            }
+            _ => y.len() == last.len() && y.iter().zip(last).all(|(a, b)| same(*a, *b)),
         }
     }
 
@@ -135,6 +151,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         self.disturbance.eval(t, &mut self.d);
         self.last_t = t;
         self.last_y.copy_from_slice(y);
+        self.last_fused = false;
     }
 
     /// [`Self::eval_inputs`] for a fused two-link loop ([`Self::rhs_two_link`]): the law from
@@ -144,23 +161,19 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
     #[inline]
     fn fused_inputs(&mut self, t: f64, y: &[f64]) -> bool {
         let Self {
-            fused: Some(Fused { law, .. }),
+            fused: Some(Fused {
+                law, u, d, last_y, ..
+            }),
             controller,
             disturbance,
-            u,
-            d,
             last_t,
-            last_y,
+            last_fused,
             ..
         } = self
         else {
             return false;
         };
-        let (Ok(&[q1, q2, v1, v2]), Ok(u), Ok(last)) = (
-            <&[f64; 4]>::try_from(y),
-            <&mut [f64; 2]>::try_from(&mut u[..]),
-            <&mut [f64; 4]>::try_from(&mut last_y[..]),
-        ) else {
+        let Ok(&[q1, q2, v1, v2]) = <&[f64; 4]>::try_from(y) else {
             return false;
         };
         let Some(gains) = controller.fused_gains(t) else {
@@ -170,7 +183,8 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         *u = law.torque(gains, &trig, &[q1, q2], &[v1, v2]);
         disturbance.eval(t, d);
         *last_t = t;
-        *last = [q1, q2, v1, v2];
+        *last_y = [q1, q2, v1, v2];
+        *last_fused = true;
         true
     }
 
@@ -182,6 +196,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         self.disturbance.eval(t, &mut self.d);
         self.last_t = t;
         self.last_y.copy_from_slice(y);
+        self.last_fused = false;
         for i in 0..n {
             self.tau[i] = self.u[i] + self.d[i];
         }
@@ -209,6 +224,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         for (l, v) in self.last_y.iter_mut().zip(y) {
             *l = *v;
         }
+        self.last_fused = false;
         let (Ok(u), Ok(d)) = (
             <&[f64; N]>::try_from(&self.u[..]),
             <&[f64; N]>::try_from(&self.d[..]),
@@ -244,25 +260,23 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
                     plant,
                     law,
                     same_model,
+                    u,
+                    d,
+                    last_y,
                 }),
             controller,
             disturbance,
-            u,
-            d,
             last_t,
-            last_y,
+            last_fused,
             singular,
             ..
         } = self
         else {
             return false;
         };
-        let (Ok(&[q1, q2, v1, v2]), Ok(dy), Ok(u), Ok(last)) = (
-            <&[f64; 4]>::try_from(y),
-            <&mut [f64; 4]>::try_from(dy),
-            <&mut [f64; 2]>::try_from(&mut u[..]),
-            <&mut [f64; 4]>::try_from(&mut last_y[..]),
-        ) else {
+        let (Ok(&[q1, q2, v1, v2]), Ok(dy)) =
+            (<&[f64; 4]>::try_from(y), <&mut [f64; 4]>::try_from(dy))
+        else {
             return false;
         };
         let Some(gains) = controller.fused_gains(t) else {
@@ -280,10 +294,8 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         };
         disturbance.eval(t, d);
         *last_t = t;
-        *last = [q1, q2, v1, v2];
-        let Ok(d) = <&[f64; 2]>::try_from(&d[..]) else {
-            return false;
-        };
+        *last_y = [q1, q2, v1, v2];
+        *last_fused = true;
         let tau = [u[0] + d[0], u[1] + d[1]];
         let [a1, a2] = plant
             .acceleration_given(&trig, &m, &g, &qd, &tau)
@@ -579,13 +591,27 @@ mod tests {
                     );
                     assert!(a.iter().all(|v| v.is_finite()));
                     assert_eq!(sys.controller.status_of(), sys_ref.controller.status_of());
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    // the inputs at the point just evaluated: those of that evaluation
+                    assert!(sys.at_last_point(t, &y) && sys.last_fused);
+                    let (u_hit, d_hit) = sys.inputs(t, &y);
+                    let got = [u_hit, d_hit].concat();
+                    let (u_hit, d_hit) = sys_ref.inputs(t, &y);
+                    assert_eq!(bits(&got), bits(&[u_hit, d_hit].concat()), "t = {t}");
+                    // after an evaluation by the general path, its buffers hold the inputs
+                    let y_gen = states(k + 2000);
+                    sys.rhs_fixed::<2>(t, &y_gen, &mut a);
+                    assert!(!sys.last_fused);
+                    let (u_gen, d_gen) = sys.inputs(t, &y_gen);
+                    let got = [u_gen, d_gen].concat();
+                    let (u_gen, d_gen) = sys_ref.inputs(t, &y_gen);
+                    assert_eq!(bits(&got), bits(&[u_gen, d_gen].concat()), "t = {t}");
                     // the inputs `u` and `d` alone, at a point not evaluated before
                     let y_new = states(k + 1000);
                     let (u_new, d_new) = sys.inputs(t, &y_new);
                     let got = [u_new, d_new].concat();
                     let (u_old, d_old) = sys_ref.inputs(t, &y_new);
                     let want = [u_old, d_old].concat();
-                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                     assert_eq!(bits(&got), bits(&want), "t = {t}, y = {y_new:?}");
                     assert_eq!(sys.controller.status_of(), sys_ref.controller.status_of());
                     // the controller's own torque, in the simulation and in real time
