@@ -113,9 +113,17 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         if !self.at_last_point(t, y) {
             self.eval_inputs(t, y);
         }
+        let (u, d, _) = self.last_evaluation();
+        (u, d)
+    }
+
+    /// `u`, `d` and the state of the last evaluation: the fused loop's arrays or the buffers,
+    /// whichever it wrote ([`Self::last_fused`]).
+    #[inline]
+    fn last_evaluation(&self) -> (&[f64], &[f64], &[f64]) {
         match &self.fused {
-            Some(f) if self.last_fused => (&f.u, &f.d),
-            _ => (&self.u, &self.d),
+            Some(f) if self.last_fused => (&f.u, &f.d, &f.last_y),
+            _ => (&self.u, &self.d, &self.last_y),
         }
     }
 
@@ -126,10 +134,7 @@ impl<'a, Pl: EulerLagrange + ?Sized, C: Simulated + ?Sized, D: Disturbance + ?Si
         if !same(t, self.last_t) {
             return false;
         }
-        let last = match &self.fused {
-            Some(f) if self.last_fused => &f.last_y[..],
-            _ => &self.last_y[..],
-        };
+        let (_, _, last) = self.last_evaluation();
         match (y, last) {
             (&[a, b, c, d], &[e, f, g, h]) => {
                 // `&` rather than `&&`: one branch for the four comparisons
