@@ -32,13 +32,17 @@ pub fn crba(model: &RobotModel, data: &mut RobotData, q: &[f64], m: &mut DMatrix
     for i in (0..n).rev() {
         let si = s[i];
         let f = ycrb[i].apply(&si);
-        ms[i * (n + 1)] = si.dot(&f);
+        // column `i` (entries `(k, i)`) and the columns before it (entries `(i, k)`, `k < i`):
+        // a body's ancestors come before it in the depth-first order
+        let (before, col) = ms.split_at_mut(i * n);
+        let col = &mut col[..n];
+        col[i] = si.dot(&f);
         let parent = bodies[i].parent;
         let mut j = parent;
         while let Some(k) = j {
             let mij = s[k].dot(&f);
-            ms[i + k * n] = mij;
-            ms[k + i * n] = mij;
+            col[k] = mij;
+            before[i + k * n] = mij;
             j = bodies[k].parent;
         }
         if let Some(p) = parent {
